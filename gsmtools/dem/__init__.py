@@ -1,0 +1,1 @@
+"""LAMMPS environment and, later, DEM samples, decks and runs."""

@@ -1,0 +1,1 @@
+"""Shape libraries: HDF5 store, range queries, DXF export and statistics (paper 2.3)."""

@@ -1,0 +1,1 @@
+"""Particle recognition: masks to contours (and, later, detection and segmentation)."""

@@ -1,0 +1,1 @@
+"""Synthetic scenes of ballast, cobble and sand with exact ground truth."""
