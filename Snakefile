@@ -1,0 +1,26 @@
+# gsmtools: from scene images to shape libraries (and, stage by stage, to DEM micromechanics).
+#
+#   snakemake --cores 2                     the embedded demo study (config/config.yaml)
+#   snakemake --cores 2 --configfile my.yaml   a study of your own (merged over the demo)
+#   snakemake --profile profiles/slurm      the same DAG on a SLURM cluster
+#
+# The config is validated against config/schema.yaml before any rule runs.
+
+from snakemake.utils import min_version
+
+min_version("9.0")
+
+
+configfile: "config/config.yaml"
+
+
+include: "workflow/rules/common.smk"
+include: "workflow/rules/scenes.smk"
+include: "workflow/rules/contours.smk"
+include: "workflow/rules/library.smk"
+
+
+rule all:
+    input:
+        get_final_outputs(),
+    default_target: True

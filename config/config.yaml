@@ -1,0 +1,82 @@
+# The demo study of gsmtools: `snakemake --cores 2` runs it on a laptop, no downloads.
+# Every key is described, with its unit and allowed range, in config/schema.yaml.
+# Runtime settings (cores, partitions, accounts) live in profiles/, not here.
+
+study:
+  name: demo
+  seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
+
+materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
+  ballast:
+    library: L_B
+    class: coarse
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.2, particles_per_scene: 28}
+    shape: {size_mm_mean: 20.0, size_mm_sd: 4.0, elongation_mean: 0.70, elongation_sd: 0.10, angularity: 0.85, roughness: 0.015}
+  cobble:
+    library: L_C
+    class: coarse
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.2, particles_per_scene: 28}
+    shape: {size_mm_mean: 20.0, size_mm_sd: 4.0, elongation_mean: 0.86, elongation_sd: 0.07, angularity: 0.15, roughness: 0.008}
+  sand:
+    library: L_F
+    class: sand
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.01, particles_per_scene: 28}
+    shape: {size_mm_mean: 1.0, size_mm_sd: 0.2, elongation_mean: 0.90, elongation_sd: 0.05, angularity: 0.10, roughness: 0.006}
+
+contours:
+  source: ground_truth           # masks of the fully visible particles (the recognition stage will replace this)
+  resample_points: 256
+  min_area_px: 200
+
+shapes:                          # shape indexes, paper Eqs. 3-12
+  resample_points: 256
+  ai_harmonics: 24
+  ai_increments: 256
+  rg_harmonics: 16               # the paper's N for the smooth contour
+
+library:
+  stats_bins: 20
+
+clumps:
+  min_area_iou: 0.95
+  max_discs: 24
+
+dem:                             # paper Tables 1-2, SI units
+  scale: demo
+  boxes:
+    demo: {width_m: 0.15, height_m: 0.30}
+    paper: {width_m: 0.60, height_m: 1.20}
+  coarse_size_m: 7.5e-3
+  fine_size_m: 1.5e-3
+  density_kg_m3: 2600.0
+  kn_particle_N_m: 1.0e+8
+  kn_wall_N_m: 1.0e+9
+  kn_ks_ratio: 1.25
+  local_damping: 0.7
+  friction_packing: 0.0
+  friction_shearing: 0.5
+  wall_friction_shearing: 0.0
+  confining_stress_Pa: 2.0e+5
+  stress_tolerance: 0.01
+  unbalanced_force_ratio: 1.0e-3
+  axial_strain_rate_per_s: 0.5
+  max_inertial_number: 1.0e-3
+  final_axial_strain: 0.30
+  timestep_factor: 0.2
+  output_strain_interval: 0.01
+  checkpoint_strain_interval: 0.05
+  mpi_tasks: 2
+
+samples:                         # paper Table 1
+  SC0B:  {coarse: ballast, sand_content_percent: 0}
+  SC10B: {coarse: ballast, sand_content_percent: 10}
+  SC20B: {coarse: ballast, sand_content_percent: 20}
+  SC30B: {coarse: ballast, sand_content_percent: 30}
+  SC0C:  {coarse: cobble, sand_content_percent: 0}
+  SC10C: {coarse: cobble, sand_content_percent: 10}
+  SC20C: {coarse: cobble, sand_content_percent: 20}
+  SC30C: {coarse: cobble, sand_content_percent: 30}
+
+analysis:
+  residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)
+  sliding_threshold: 0.9999      # paper Eq. 22

@@ -1,0 +1,1 @@
+../gsmtools/config_schema.yaml

@@ -1,0 +1,173 @@
+"""The ``gsm`` command: thin verbs over the package.
+
+::
+
+    gsm doctor
+    gsm config validate [CONFIG]
+    gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
+    gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
+    gsm library build CONTOURS.h5 --out LIB.h5 [--config CONFIG]
+    gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
+    gsm library stats LIB.h5 [LIB.h5 ...] --png FIG.png --json STATS.json [--bins N]
+    gsm shapes measure FILE(.dxf|.csv) --out OUT(.csv|.json) [--config CONFIG]
+
+Every verb that takes ``--config`` validates the whole config before it does any work.
+Errors are printed as one message (no traceback) and give exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from gsmtools.config import ConfigError, derived_seed, load_config
+
+DEFAULT_CONFIG = Path("config/config.yaml")
+
+
+def _config(args: argparse.Namespace) -> dict:
+    return load_config(args.config)
+
+
+def _add_config(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="study config (default: %(default)s)")
+
+
+def cmd_doctor(args: argparse.Namespace) -> int:
+    from gsmtools.doctor import report, run_checks
+
+    text, status = report(run_checks())
+    print(text)
+    return status
+
+
+def cmd_config_validate(args: argparse.Namespace) -> int:
+    cfg = load_config(args.file)
+    print(f"{args.file}: valid ({len(cfg['materials'])} materials, {len(cfg['samples'])} samples)")
+    return 0
+
+
+def cmd_scenes_generate(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import make_scenes
+
+    cfg = _config(args)
+    if args.material not in cfg["materials"]:
+        raise ConfigError(f"material {args.material!r} is not in {args.config}; choose one of {sorted(cfg['materials'])}")
+    preview = args.preview or args.out.with_name(args.out.stem + "_preview.png")
+    make_scenes(args.material, cfg["materials"][args.material], derived_seed(cfg, "scenes", args.material), args.out, preview)
+    return 0
+
+
+def cmd_contours_extract(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import make_contours
+
+    make_contours(args.scenes, _config(args)["contours"], args.out)
+    return 0
+
+
+def cmd_library_build(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import library_name_for, make_library
+
+    cfg = _config(args)
+    make_library(args.contours, cfg["shapes"], library_name_for(cfg, args.contours), args.out)
+    return 0
+
+
+def cmd_library_query(args: argparse.Namespace) -> int:
+    from gsmtools.library.store import query_library
+
+    ranges = {k: v for k, v in (("size", args.size), ("EI", args.ei), ("AI", args.ai), ("Rg", args.rg)) if v}
+    sel = query_library(args.library, ranges, out_dxf=args.out, out_png=args.png)
+    print(f"{len(sel.number)} of the library's records match {ranges or 'no ranges'}")
+    for path in (args.out, args.png):
+        if path:
+            print(f"wrote {path}")
+    return 0
+
+
+def cmd_library_stats(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import make_library_stats
+
+    make_library_stats(args.libraries, args.bins, args.png, args.json)
+    print(f"wrote {args.png} and {args.json}")
+    return 0
+
+
+def cmd_shapes_measure(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import measure_outline_file
+
+    shapes = _config(args)["shapes"] if args.config is not None else None
+    n = measure_outline_file(args.file, args.out, shapes)
+    print(f"measured {n} contours from {args.file} into {args.out}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="gsm", description="gsmtools: gravel-sand mixtures from photographs to DEM.")
+    verbs = parser.add_subparsers(dest="verb", required=True)
+
+    verbs.add_parser("doctor", help="check the installation").set_defaults(func=cmd_doctor)
+
+    config = verbs.add_parser("config", help="study configs").add_subparsers(dest="action", required=True)
+    p = config.add_parser("validate", help="validate a config against the schema")
+    p.add_argument("file", type=Path, nargs="?", default=DEFAULT_CONFIG)
+    p.set_defaults(func=cmd_config_validate)
+
+    scenes = verbs.add_parser("scenes", help="synthetic scenes").add_subparsers(dest="action", required=True)
+    p = scenes.add_parser("generate", help="seeded synthetic scenes of one material with ground truth")
+    p.add_argument("--material", required=True)
+    p.add_argument("--out", type=Path, required=True, help="scenes HDF5 file")
+    p.add_argument("--preview", type=Path, help="preview PNG (default: next to --out)")
+    _add_config(p)
+    p.set_defaults(func=cmd_scenes_generate)
+
+    contours = verbs.add_parser("contours", help="particle contours").add_subparsers(dest="action", required=True)
+    p = contours.add_parser("extract", help="contours (mm) of the fully visible particles of a scenes file")
+    p.add_argument("scenes", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    _add_config(p)
+    p.set_defaults(func=cmd_contours_extract)
+
+    library = verbs.add_parser("library", help="shape libraries").add_subparsers(dest="action", required=True)
+    p = library.add_parser("build", help="measure a contours file into a shape library")
+    p.add_argument("contours", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    _add_config(p)
+    p.set_defaults(func=cmd_library_build)
+    p = library.add_parser("query", help="select records by ranges; draw them and export DXF")
+    p.add_argument("library", type=Path)
+    for flag, what in (("--size", "equivalent diameter, mm"), ("--ei", "EI"), ("--ai", "AI"), ("--rg", "Rg")):
+        p.add_argument(flag, metavar="LO:HI", help=f"range of {what}; either end may be left open")
+    p.add_argument("--out", type=Path, help="DXF file of the selected contours (closed polylines, mm)")
+    p.add_argument("--png", type=Path, help="picture of the selection")
+    p.set_defaults(func=cmd_library_query)
+    p = library.add_parser("stats", help="densities of EI, AI, Rg with normal and Lorentz fits (paper Fig. 11)")
+    p.add_argument("libraries", type=Path, nargs="+")
+    p.add_argument("--png", type=Path, required=True)
+    p.add_argument("--json", type=Path, required=True)
+    p.add_argument("--bins", type=int, default=20)
+    p.set_defaults(func=cmd_library_stats)
+
+    shapes = verbs.add_parser("shapes", help="shape indexes").add_subparsers(dest="action", required=True)
+    p = shapes.add_parser("measure", help="EI, AI, Rg and size of outlines from a DXF or CSV file")
+    p.add_argument("file", type=Path, help="DXF with closed polylines, or CSV with columns contour_id,x,y (mm)")
+    p.add_argument("--out", type=Path, required=True, help="CSV or JSON, by suffix")
+    p.add_argument("--config", type=Path, default=None, help="take the shape-index settings from this config")
+    p.set_defaults(func=cmd_shapes_measure)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``gsm`` console script."""
+    args = build_parser().parse_args(argv)
+    try:
+        return args.func(args)
+    except (ConfigError, ValueError, FileNotFoundError, OSError) as exc:
+        print(f"gsm: error: {exc}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

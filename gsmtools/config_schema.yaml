@@ -1,0 +1,164 @@
+# JSON Schema (draft 2020-12, written as YAML) of a gsmtools study config.
+# Every numeric knob is typed and ranged and states its unit. Unknown keys are errors.
+# The same file is config/schema.yaml (a link), which Snakemake and `gsm` both validate against.
+$schema: "https://json-schema.org/draft/2020-12/schema"
+title: gsmtools study
+type: object
+additionalProperties: false
+required: [study, materials, contours, shapes, library, clumps, dem, samples, analysis]
+
+$defs:
+  shape_model:
+    type: object
+    description: Random outline model of the synthetic scenes (elongation, angularity, roughness).
+    additionalProperties: false
+    required: [size_mm_mean, size_mm_sd, elongation_mean, elongation_sd, angularity, roughness]
+    properties:
+      size_mm_mean: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "mean equivalent diameter of the outlines, mm"}
+      size_mm_sd: {type: number, minimum: 0, maximum: 1000, description: "standard deviation of the equivalent diameter, mm"}
+      elongation_mean: {type: number, exclusiveMinimum: 0, maximum: 1, description: "mean aspect ratio b/a of the outlines, dimensionless, (0, 1]"}
+      elongation_sd: {type: number, minimum: 0, maximum: 0.5, description: "standard deviation of b/a, dimensionless"}
+      angularity: {type: number, minimum: 0, maximum: 1, description: "corner sharpness, dimensionless: 0 fully rounded, 1 sharp polygon corners"}
+      roughness: {type: number, minimum: 0, maximum: 0.1, description: "relative amplitude of high-frequency radial noise, dimensionless"}
+  scenes:
+    type: object
+    description: Synthetic scenes of one material.
+    additionalProperties: false
+    required: [count, image_size_px, mm_per_px, particles_per_scene]
+    properties:
+      count: {type: integer, minimum: 1, maximum: 10000, description: "scenes generated for the material, count"}
+      image_size_px: {type: integer, minimum: 64, maximum: 8192, description: "side of the square scene image, pixels"}
+      mm_per_px: {type: number, exclusiveMinimum: 0, maximum: 100, description: "scale of the scene, mm per pixel"}
+      particles_per_scene: {type: integer, minimum: 1, maximum: 100000, description: "particles drawn into each scene, count"}
+  material:
+    type: object
+    additionalProperties: false
+    required: [library, class, scenes, shape]
+    properties:
+      library: {type: string, pattern: "^L_[A-Z]$", description: "name of the shape library, as in the paper (L_B, L_C, L_F)"}
+      class: {enum: [coarse, sand], description: "body class in the DEM: coarse (gravel) or sand (fines)"}
+      scenes: {$ref: "#/$defs/scenes"}
+      shape: {$ref: "#/$defs/shape_model"}
+  box:
+    type: object
+    additionalProperties: false
+    required: [width_m, height_m]
+    properties:
+      width_m: {type: number, exclusiveMinimum: 0, maximum: 100, description: "box width W, m"}
+      height_m: {type: number, exclusiveMinimum: 0, maximum: 100, description: "box height H, m"}
+
+properties:
+  study:
+    type: object
+    additionalProperties: false
+    required: [name, seed]
+    properties:
+      name: {type: string, pattern: "^[A-Za-z0-9_-]{1,64}$", description: "study name: letters, digits, _ and -"}
+      seed: {type: integer, minimum: 0, maximum: 4294967295, description: "root seed; every random choice is derived from it"}
+
+  materials:
+    type: object
+    description: "Materials of the study; keys are ballast, cobble and sand."
+    additionalProperties: false
+    minProperties: 1
+    properties:
+      ballast: {$ref: "#/$defs/material"}
+      cobble: {$ref: "#/$defs/material"}
+      sand: {$ref: "#/$defs/material"}
+
+  contours:
+    type: object
+    additionalProperties: false
+    required: [source, resample_points, min_area_px]
+    properties:
+      source: {enum: [ground_truth], description: "where contours come from: ground_truth masks of fully visible particles of the synthetic scenes"}
+      resample_points: {type: integer, minimum: 16, maximum: 8192, description: "points per contour after arc-length resampling, count"}
+      min_area_px: {type: integer, minimum: 1, maximum: 1000000, description: "particles with fewer mask pixels are skipped, pixels"}
+
+  shapes:
+    type: object
+    description: Settings of the shape indexes (paper Eqs. 3-12).
+    additionalProperties: false
+    required: [resample_points, ai_harmonics, ai_increments, rg_harmonics]
+    properties:
+      resample_points: {type: integer, minimum: 32, maximum: 8192, description: "points per contour used for the Fourier series, count"}
+      ai_harmonics: {type: integer, minimum: 2, maximum: 1024, description: "harmonics N of the Fourier series for AI (Eqs. 5-9), count"}
+      ai_increments: {type: integer, minimum: 8, maximum: 65536, description: "increments w of the polar angle for AI (Eq. 11), count"}
+      rg_harmonics: {type: integer, minimum: 2, maximum: 1024, description: "harmonics N of the smooth contour for Rg (paper: 16), count"}
+
+  library:
+    type: object
+    additionalProperties: false
+    required: [stats_bins]
+    properties:
+      stats_bins: {type: integer, minimum: 5, maximum: 500, description: "histogram bins of the probability densities (Fig. 11), count"}
+
+  clumps:
+    type: object
+    description: Multisphere clump templates (DESIGN.md section 5).
+    additionalProperties: false
+    required: [min_area_iou, max_discs]
+    properties:
+      min_area_iou: {type: number, exclusiveMinimum: 0, maximum: 1, description: "shape tolerance: least area IoU of the disc union against the polygon, dimensionless"}
+      max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body, count"}
+
+  dem:
+    type: object
+    description: Biaxial test (DESIGN.md section 6, paper Tables 1-2). SI units.
+    additionalProperties: false
+    required: [scale, boxes, coarse_size_m, fine_size_m, density_kg_m3, kn_particle_N_m, kn_wall_N_m,
+               kn_ks_ratio, local_damping, friction_packing, friction_shearing, wall_friction_shearing,
+               confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
+               max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
+               checkpoint_strain_interval, mpi_tasks]
+    properties:
+      scale: {enum: [demo, paper], description: "which box of `boxes` the samples use"}
+      boxes:
+        type: object
+        additionalProperties: false
+        required: [demo, paper]
+        properties:
+          demo: {$ref: "#/$defs/box"}
+          paper: {$ref: "#/$defs/box"}
+      coarse_size_m: {type: number, exclusiveMinimum: 0, maximum: 1, description: "equivalent diameter of coarse bodies, m (paper: 7.5e-3)"}
+      fine_size_m: {type: number, exclusiveMinimum: 0, maximum: 1, description: "equivalent diameter of sand bodies, m (paper: 1.5e-3)"}
+      density_kg_m3: {type: number, exclusiveMinimum: 0, maximum: 100000, description: "solid density, kg/m^3 (paper: 2600)"}
+      kn_particle_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "particle normal stiffness, N/m (paper: 1e8)"}
+      kn_wall_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "wall normal stiffness, N/m (paper: 1e9)"}
+      kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
+      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient, dimensionless (paper: 0.7)"}
+      friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
+      friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}
+      wall_friction_shearing: {type: number, minimum: 0, maximum: 10, description: "wall friction during shearing, dimensionless"}
+      confining_stress_Pa: {type: number, exclusiveMinimum: 0, maximum: 1.0e+9, description: "isotropic packing and lateral confining stress, Pa (paper: 2e5)"}
+      stress_tolerance: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "relative tolerance of the wall stress against target, dimensionless"}
+      unbalanced_force_ratio: {type: number, exclusiveMinimum: 0, maximum: 1, description: "equilibrium criterion: mean unbalanced force over mean contact force, dimensionless"}
+      axial_strain_rate_per_s: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "axial strain rate of shearing, 1/s"}
+      max_inertial_number: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest inertial number I = rate * d * sqrt(rho / p) accepted, dimensionless (quasi-static: 1e-3)"}
+      final_axial_strain: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain at the end of shearing, dimensionless (paper: 0.30)"}
+      timestep_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "timestep as a fraction of the critical timestep, dimensionless"}
+      output_strain_interval: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain between output frames, dimensionless"}
+      checkpoint_strain_interval: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain between restart files, dimensionless"}
+      mpi_tasks: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each LAMMPS run, count"}
+
+  samples:
+    type: object
+    description: "Samples of the study (paper Table 1); keys are sample names such as SC10B."
+    minProperties: 1
+    propertyNames: {pattern: "^[A-Za-z0-9_-]{1,64}$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [coarse, sand_content_percent]
+      properties:
+        coarse: {enum: [ballast, cobble], description: "material of the coarse bodies"}
+        sand_content_percent: {type: number, minimum: 0, maximum: 100, description: "sand content SC by solid area, percent"}
+
+  analysis:
+    type: object
+    description: Macro- and micro-mechanical analysis (DESIGN.md section 7).
+    additionalProperties: false
+    required: [residual_window, sliding_threshold]
+    properties:
+      residual_window: {type: number, exclusiveMinimum: 0, maximum: 1, description: "last fraction of the axial-strain range averaged for the residual friction angle, dimensionless"}
+      sliding_threshold: {type: number, exclusiveMinimum: 0, maximum: 1, description: "a contact slides when |f_t| / (mu f_n) exceeds this, dimensionless (paper Eq. 22: 0.9999)"}

@@ -1,0 +1,172 @@
+"""A seeded random model of particle outlines: elongation, angularity, roughness, size.
+
+One outline is made in four steps:
+
+1. a random convex polygon with 5 to 9 corners (angles jittered about a regular
+   polygon, radii in [0.75, 1]) is shrunk by the factor ``angularity`` and dilated by a
+   disc of radius ``1 - angularity`` (a Minkowski sum): ``angularity = 1`` keeps sharp
+   corners, ``0`` gives a circle, values between round the corners with a radius of
+   that fraction of the particle's radius;
+2. the body is turned to its principal axes (second moments of area) and its minor
+   axis scaled so that the ratio of the extents along the axes is the drawn elongation
+   b/a (normal, ``elongation_mean`` +- ``elongation_sd``, clipped to [0.3, 1]);
+3. random-phase radial Fourier noise of harmonics 8 to 32 (amplitude falling as 1/k)
+   with relative RMS ``roughness`` is added about the centroid;
+4. the outline is scaled to an equivalent diameter (diameter of the disc of equal
+   area) drawn from a log-normal law of mean ``size_mm_mean`` and standard deviation
+   ``size_mm_sd``, and turned to a uniform random orientation.
+
+Outlines are closed counter-clockwise polygons in mm, centroid at the origin, resampled
+to uniform arc length, last vertex not repeated.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.spatial import ConvexHull
+
+from gsmtools.recognition.contours import ensure_ccw, resample_by_arclength, signed_area
+
+_HARMONICS = np.arange(8, 33)
+_ARC_POINTS = 24  # points per rounded corner before resampling
+_ELONGATION_CLIP = (0.3, 1.0)
+
+
+@dataclass(frozen=True)
+class ShapeModel:
+    """Statistical model of particle outlines of one material.
+
+    Parameters
+    ----------
+    size_mm_mean, size_mm_sd : float
+        Mean and standard deviation of the equivalent diameter, mm (log-normal).
+    elongation_mean, elongation_sd : float
+        Mean and standard deviation of the target elongation b/a, in (0, 1].
+    angularity : float
+        Sharpness of corners in [0, 1]: 1 sharp polygon corners, 0 fully rounded.
+    roughness : float
+        Relative RMS amplitude of the high-frequency radial noise, in [0, 0.1].
+    """
+
+    size_mm_mean: float
+    size_mm_sd: float
+    elongation_mean: float
+    elongation_sd: float
+    angularity: float
+    roughness: float
+
+    def __post_init__(self) -> None:
+        checks = [
+            (self.size_mm_mean > 0, "size_mm_mean must be > 0"),
+            (0 <= self.size_mm_sd < self.size_mm_mean, "size_mm_sd must be in [0, size_mm_mean)"),
+            (0 < self.elongation_mean <= 1, "elongation_mean must be in (0, 1]"),
+            (0 <= self.elongation_sd <= 0.5, "elongation_sd must be in [0, 0.5]"),
+            (0 <= self.angularity <= 1, "angularity must be in [0, 1]"),
+            (0 <= self.roughness <= 0.1, "roughness must be in [0, 0.1]"),
+        ]
+        for ok, message in checks:
+            if not ok:
+                raise ValueError(f"{message}, got {self}")
+
+    def sample(self, rng: np.random.Generator, n: int, n_vertices: int = 192) -> list[np.ndarray]:
+        """Draw ``n`` outlines.
+
+        Parameters
+        ----------
+        rng : numpy.random.Generator
+        n : int
+            Number of outlines.
+        n_vertices : int
+            Vertices per outline.
+
+        Returns
+        -------
+        list of (n_vertices, 2) ndarray of float, mm
+            Closed CCW polygons, centroid at the origin.
+        """
+        sigma2 = np.log1p((self.size_mm_sd / self.size_mm_mean) ** 2)
+        sizes = rng.lognormal(np.log(self.size_mm_mean) - sigma2 / 2, np.sqrt(sigma2), n)
+        ratios = np.clip(rng.normal(self.elongation_mean, self.elongation_sd, n), *_ELONGATION_CLIP)
+        return [self._one(rng, d, e, n_vertices) for d, e in zip(sizes, ratios)]
+
+    def _one(self, rng: np.random.Generator, diameter: float, ratio: float, n_vertices: int) -> np.ndarray:
+        xy = _rounded_polygon(rng, self.angularity)
+        xy = _stretch(xy, ratio)
+        xy = resample_by_arclength(xy, n_vertices)
+        xy = _roughen(rng, xy, self.roughness)
+        xy = xy - _centroid(xy)
+        xy *= diameter / np.sqrt(4 * signed_area(xy) / np.pi)
+        phi = rng.uniform(0, 2 * np.pi)
+        rot = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
+        return ensure_ccw(xy @ rot.T)
+
+
+def _rounded_polygon(rng: np.random.Generator, angularity: float) -> np.ndarray:
+    """Convex k-gon of unit size shrunk by ``angularity``, dilated by ``1 - angularity``."""
+    k = int(rng.integers(5, 10))
+    angles = (np.arange(k) + rng.uniform(-0.35, 0.35, k)) * 2 * np.pi / k + rng.uniform(0, 2 * np.pi)
+    corners = angularity * np.column_stack([np.cos(angles), np.sin(angles)]) * rng.uniform(0.75, 1.0, (k, 1))
+    corners = corners[ConvexHull(corners).vertices] if angularity > 0 else corners[:1]
+    radius = 1.0 - angularity
+    if radius == 0:
+        return corners
+    m = len(corners)
+    if m == 1:
+        t = np.linspace(0, 2 * np.pi, 4 * _ARC_POINTS, endpoint=False)
+        return corners[0] + radius * np.column_stack([np.cos(t), np.sin(t)])
+    edges = np.roll(corners, -1, axis=0) - corners
+    normal_angle = np.arctan2(-edges[:, 0], edges[:, 1])  # outward normals of the CCW edges
+    points = []
+    for i in range(m):
+        start = normal_angle[i - 1]
+        stop = start + (normal_angle[i] - start) % (2 * np.pi)
+        t = np.linspace(start, stop, _ARC_POINTS)
+        points.append(corners[i] + radius * np.column_stack([np.cos(t), np.sin(t)]))
+    return np.vstack(points)
+
+
+def _centroid(xy: np.ndarray) -> np.ndarray:
+    """Area centroid of a closed polygon (n, 2)."""
+    x, y = xy[:, 0], xy[:, 1]
+    x1, y1 = np.roll(x, -1), np.roll(y, -1)
+    cross = x * y1 - x1 * y
+    return np.array([np.sum((x + x1) * cross), np.sum((y + y1) * cross)]) / (3 * np.sum(cross))
+
+
+def _stretch(xy: np.ndarray, ratio: float) -> np.ndarray:
+    """Scale ``xy`` along its minor principal axis so that minor/major extent = ``ratio``."""
+    xy = xy - _centroid(xy)
+    _, vectors = np.linalg.eigh(np.cov(resample_by_arclength(xy, 256).T))
+    local = xy @ vectors[:, ::-1]  # columns: major, minor axis
+    extent = np.ptp(local, axis=0)
+    local[:, 1] *= ratio * extent[0] / extent[1]
+    return local
+
+
+def _roughen(rng: np.random.Generator, xy: np.ndarray, roughness: float) -> np.ndarray:
+    """Multiply the radius about the centroid by 1 + a random Fourier series of RMS ``roughness``."""
+    if roughness == 0:
+        return xy
+    c = _centroid(xy)
+    theta = np.arctan2(xy[:, 1] - c[1], xy[:, 0] - c[0])
+    amp = 1.0 / _HARMONICS
+    amp *= roughness * np.sqrt(2.0 / np.sum(amp**2))
+    phase = rng.uniform(0, 2 * np.pi, _HARMONICS.size)
+    noise = np.cos(np.outer(theta, _HARMONICS) + phase) @ amp
+    return c + (xy - c) * (1.0 + noise)[:, None]
+
+
+DEFAULT_SHAPE_MODELS: dict[str, ShapeModel] = {
+    "ballast": ShapeModel(
+        size_mm_mean=40.0, size_mm_sd=8.0, elongation_mean=0.70, elongation_sd=0.10, angularity=0.92, roughness=0.015
+    ),
+    "cobble": ShapeModel(
+        size_mm_mean=30.0, size_mm_sd=7.0, elongation_mean=0.88, elongation_sd=0.07, angularity=0.35, roughness=0.006
+    ),
+    "sand": ShapeModel(
+        size_mm_mean=1.0, size_mm_sd=0.25, elongation_mean=0.92, elongation_sd=0.05, angularity=0.25, roughness=0.008
+    ),
+}
+"""Shape models resembling crushed ballast (angular, elongated), river cobble and sand."""

@@ -1,0 +1,112 @@
+"""The schema types, ranges and closes every knob; errors name the key."""
+
+import copy
+
+import pytest
+import yaml
+
+from gsmtools.config import ConfigError, derived_seed, load_config, load_schema, validate_config
+
+
+def _set(cfg, dotted, value):
+    keys = dotted.split(".")
+    node = cfg
+    for k in keys[:-1]:
+        node = node[k]
+    node[keys[-1]] = value
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "needle"),
+    [
+        ("dem.kn_particle_N_m", -5.0, "dem.kn_particle_N_m"),
+        ("samples.SC10B.sand_content_percent", 140, "samples.SC10B.sand_content_percent"),
+        ("shapes.ai_harmonics", "ten", "shapes.ai_harmonics"),
+        ("shapes.ai_harmonics", True, "shapes.ai_harmonics"),
+        ("dem.local_damping", 1.0, "dem.local_damping"),
+        ("materials.ballast.class", "rock", "one of 'coarse', 'sand'"),
+        ("materials.sand.scenes.count", 0, "materials.sand.scenes.count"),
+        ("dem.scale", "huge", "'demo', 'paper'"),
+        ("study.name", "demo; shell rm -rf /", "study.name"),
+    ],
+)
+def test_bad_value_names_key(demo_config, key, value, needle):
+    _set(demo_config, key, value)
+    with pytest.raises(ConfigError, match="invalid config") as info:
+        validate_config(demo_config)
+    assert needle in str(info.value)
+
+
+def test_unknown_key_is_refused_with_allowed_keys(demo_config):
+    demo_config["dem"]["kn_partcle_N_m"] = 1e8  # a typo
+    with pytest.raises(ConfigError) as info:
+        validate_config(demo_config)
+    assert "'kn_partcle_N_m'" in str(info.value) and "kn_particle_N_m" in str(info.value)
+
+
+def test_every_numeric_knob_is_ranged_and_has_a_unit():
+    """Each number or integer in the schema has bounds and a description (its unit)."""
+    schema = load_schema()
+    unranged = []
+
+    def walk(node, path):
+        if isinstance(node, dict):
+            if node.get("type") in ("number", "integer"):
+                has_lo = "minimum" in node or "exclusiveMinimum" in node
+                has_hi = "maximum" in node or "exclusiveMaximum" in node
+                if not (has_lo and has_hi and node.get("description")):
+                    unranged.append(path)
+            for k, v in node.items():
+                walk(v, f"{path}.{k}")
+
+    walk(schema, "")
+    assert unranged == []
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "needle"),
+    [
+        ("dem.fine_size_m", 0.01, "dem.fine_size_m"),
+        ("shapes.ai_harmonics", 200, "shapes.ai_harmonics"),
+        ("samples.SC0B.coarse", "cobble", None),  # allowed: cobble is a material
+        ("dem.output_strain_interval", 0.5, "dem.output_strain_interval"),
+    ],
+)
+def test_cross_key_rules(demo_config, key, value, needle):
+    _set(demo_config, key, value)
+    if needle is None:
+        validate_config(demo_config)
+        return
+    with pytest.raises(ConfigError) as info:
+        validate_config(demo_config)
+    assert needle in str(info.value)
+
+
+def test_sample_needs_its_coarse_material(demo_config):
+    del demo_config["materials"]["cobble"]
+    with pytest.raises(ConfigError, match="samples.SC0C.coarse"):
+        validate_config(demo_config)
+
+
+def test_load_config_names_the_file(tmp_path, demo_config):
+    bad = copy.deepcopy(demo_config)
+    bad["dem"]["timestep_factor"] = 3.0
+    path = tmp_path / "bad.yaml"
+    path.write_text(yaml.safe_dump(bad))
+    with pytest.raises(ConfigError, match=r"(?s)bad\.yaml.*dem\.timestep_factor"):
+        load_config(path)
+    path.write_text("study: [unclosed")
+    with pytest.raises(ConfigError, match="not valid YAML"):
+        load_config(path)
+
+
+def test_derived_seeds_are_stable_and_distinct(demo_config):
+    a = derived_seed(demo_config, "scenes", "ballast")
+    assert a == derived_seed(copy.deepcopy(demo_config), "scenes", "ballast")
+    assert a != derived_seed(demo_config, "scenes", "cobble")
+    demo_config["study"]["seed"] += 1
+    assert a != derived_seed(demo_config, "scenes", "ballast")
+
+
+def test_schema_file_in_config_folder_is_the_package_schema(repo_root):
+    assert yaml.safe_load((repo_root / "config" / "schema.yaml").read_text()) == load_schema()

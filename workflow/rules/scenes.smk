@@ -1,0 +1,20 @@
+# Synthetic scenes with exact ground truth (DESIGN.md section 2).
+
+
+rule scenes:
+    output:
+        scenes="results/scenes/{material}.h5",
+        preview="results/scenes/{material}_preview.png",
+    log:
+        "logs/scenes/{material}.log",
+    benchmark:
+        "benchmarks/scenes/{material}.tsv"
+    params:
+        material=get_material,
+        seed=get_scene_seed,
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/scenes.py"
