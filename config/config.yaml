@@ -7,31 +7,32 @@ study:
   seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
 
 materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
-  ballast:
+  ballast:                       # angular crushed rock, elongated
     library: L_B
     class: coarse
-    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.2, particles_per_scene: 28}
-    shape: {size_mm_mean: 20.0, size_mm_sd: 4.0, elongation_mean: 0.70, elongation_sd: 0.10, angularity: 0.85, roughness: 0.015}
-  cobble:
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.5, particles_per_scene: 30}
+    shape: {size_mm_mean: 40.0, size_mm_sd: 8.0, elongation_mean: 0.70, elongation_sd: 0.10, angularity: 0.92, roughness: 0.015}
+  cobble:                        # rounded river gravel (paper: mean EI 0.8807)
     library: L_C
     class: coarse
-    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.2, particles_per_scene: 28}
-    shape: {size_mm_mean: 20.0, size_mm_sd: 4.0, elongation_mean: 0.86, elongation_sd: 0.07, angularity: 0.15, roughness: 0.008}
-  sand:
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.4, particles_per_scene: 30}
+    shape: {size_mm_mean: 30.0, size_mm_sd: 7.0, elongation_mean: 0.88, elongation_sd: 0.07, angularity: 0.35, roughness: 0.006}
+  sand:                          # fines (paper: mean EI 0.9183)
     library: L_F
     class: sand
-    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.01, particles_per_scene: 28}
-    shape: {size_mm_mean: 1.0, size_mm_sd: 0.2, elongation_mean: 0.90, elongation_sd: 0.05, angularity: 0.10, roughness: 0.006}
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.02, particles_per_scene: 40}
+    shape: {size_mm_mean: 1.0, size_mm_sd: 0.25, elongation_mean: 0.92, elongation_sd: 0.05, angularity: 0.25, roughness: 0.008}
 
 contours:
   source: ground_truth           # masks of the fully visible particles (the recognition stage will replace this)
   resample_points: 256
-  min_area_px: 200
+  min_area_px: 20
+  smooth_px: 0.7                 # Gaussian smoothing of the mask before the 0.5 iso-line, pixels
 
 shapes:                          # shape indexes, paper Eqs. 3-12
   resample_points: 256
-  ai_harmonics: 24
-  ai_increments: 256
+  ai_harmonics: 10               # N for AI; why 10: gsmtools.shapes.indexes.ShapeIndexSettings
+  ai_increments: 640             # w for AI: 64 samples per period of the 10th harmonic
   rg_harmonics: 16               # the paper's N for the smooth contour
 
 library:

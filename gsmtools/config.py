@@ -103,10 +103,10 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
                 f"config key 'shapes.{knob}': {shapes[knob]} harmonics need resample_points > {2 * shapes[knob]} "
                 f"(now {shapes['resample_points']}); lower {knob} or raise shapes.resample_points"
             )
-    if shapes["ai_increments"] < 4 * shapes["ai_harmonics"]:
+    if shapes["ai_increments"] < 8 * shapes["ai_harmonics"]:
         problems.append(
             f"config key 'shapes.ai_increments': {shapes['ai_increments']} increments cannot resolve "
-            f"{shapes['ai_harmonics']} harmonics; use at least {4 * shapes['ai_harmonics']}"
+            f"{shapes['ai_harmonics']} harmonics; use at least {8 * shapes['ai_harmonics']} (8 per period)"
         )
     dem = cfg["dem"]
     if dem["fine_size_m"] >= dem["coarse_size_m"]:

@@ -69,11 +69,12 @@ properties:
   contours:
     type: object
     additionalProperties: false
-    required: [source, resample_points, min_area_px]
+    required: [source, resample_points, min_area_px, smooth_px]
     properties:
       source: {enum: [ground_truth], description: "where contours come from: ground_truth masks of fully visible particles of the synthetic scenes"}
       resample_points: {type: integer, minimum: 16, maximum: 8192, description: "points per contour after arc-length resampling, count"}
       min_area_px: {type: integer, minimum: 1, maximum: 1000000, description: "particles with fewer mask pixels are skipped, pixels"}
+      smooth_px: {type: number, minimum: 0, maximum: 10, description: "standard deviation of the Gaussian smoothing of a mask before its 0.5 iso-line is traced, pixels"}
 
   shapes:
     type: object

@@ -48,7 +48,7 @@ def draw_selection(
     idx = idx[np.argsort(lib.size[idx], kind="stable")]
     shown = idx if len(idx) <= max_items else idx[np.linspace(0, len(idx) - 1, max_items).round().astype(int)]
     centred = [lib.contours[i] - _centroid(lib.contours[i]) for i in shown]
-    pitch = 1.25 * 2.0 * max(np.linalg.norm(c, axis=1).max() for c in centred)
+    pitch = 1.1 * 2.0 * max(np.linalg.norm(c, axis=1).max() for c in centred)
     ncol = math.ceil(math.sqrt(len(shown)))
     nrow = math.ceil(len(shown) / ncol)
     row_h = 1.45 * pitch  # contour cell plus room for the label underneath
@@ -62,7 +62,7 @@ def draw_selection(
         ax.fill(closed[:, 0] + cx, closed[:, 1] + cy, facecolor="0.85", edgecolor="k", linewidth=0.8)
         ax.text(
             cx,
-            cy - 0.55 * pitch,
+            cy - 0.5 * pitch,
             f"#{lib.number[i]}\nEI {lib.EI[i]:.3f}  AI {lib.AI[i]:.3f}\nRg {lib.Rg[i]:.4f}",
             ha="center",
             va="top",

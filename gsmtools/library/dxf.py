@@ -61,7 +61,8 @@ def write_dxf(
         pts = np.asarray(contour, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3:
             raise ValueError(f"contour {name!s} has shape {pts.shape}; expected (n, 2) with n >= 3")
-        poly = msp.add_lwpolyline(pts.tolist(), format="xy", close=True, dxfattribs={"layer": layer})
+        poly = msp.add_lwpolyline(pts.tolist(), format="xy", close=True)
+        poly.dxf.layer = layer
         poly.set_xdata(APPID, [(1000, str(name))])
     with atomic_path(path) as tmp:
         doc.saveas(tmp)
@@ -70,9 +71,9 @@ def write_dxf(
 def read_dxf(path: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
     """Read the closed LWPOLYLINE and 2D POLYLINE entities of a DXF's model space, in mm.
 
-    Open polylines and other entities are ignored, and so are bulges (arc segments). Coordinates are converted to mm from the
-    drawing's ``$INSUNITS``; a unitless drawing (0) is taken to be in mm. A repeated closing
-    point is dropped.
+    Open polylines, other entities and bulges (arc segments) are ignored. Coordinates are
+    converted to mm from the drawing's ``$INSUNITS``; a unitless drawing (0) is taken to be
+    in mm. A repeated closing point is dropped.
 
     Parameters
     ----------
@@ -93,7 +94,8 @@ def read_dxf(path: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
         if entity.dxftype() == "LWPOLYLINE":
             pts = np.array(entity.get_points("xy"), dtype=np.float64).reshape(-1, 2)
         elif entity.is_2d_polyline:
-            pts = np.array([(v.dxf.location.x, v.dxf.location.y) for v in entity.vertices], dtype=np.float64).reshape(-1, 2)
+            xy = [(v.dxf.location.x, v.dxf.location.y) for v in entity.vertices]
+            pts = np.array(xy, dtype=np.float64).reshape(-1, 2)
         else:
             continue
         if not entity.is_closed:

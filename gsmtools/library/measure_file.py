@@ -28,16 +28,13 @@ import json
 import math
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gsmtools.io.atomic import atomic_path
 from gsmtools.library.dxf import read_dxf
 from gsmtools.library.store import INDEX_FIELDS
-
-if TYPE_CHECKING:
-    from gsmtools.shapes.indexes import ShapeIndexSettings
+from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 _CSV_COLUMNS = ("contour_id", "x", "y")
 _OUTPUTS = (".csv", ".json")
@@ -154,8 +151,6 @@ def measure_outlines(
     ValueError
         For an output suffix other than .csv or .json, or a bad input (see :func:`read_outlines`).
     """
-    from gsmtools.shapes.indexes import ShapeIndexSettings, measure
-
     out_path = Path(out_path)
     suffix = out_path.suffix.lower()
     if suffix not in _OUTPUTS:

@@ -6,7 +6,10 @@ gamma; :func:`scipy.stats.cauchy.fit`, started from the median and half the inte
 range), and, for both fits, the log-likelihood and the Kolmogorov-Smirnov statistic. Both
 fits have two parameters, so the one with the larger log-likelihood is reported as
 ``better_fit``. An index with fewer than 3 values, or with all values equal, has no fits
-(``None``).
+(``None``). The Lorentz MLE does not exist when half or more of the values are equal (Copas
+1975, Biometrika 62: the likelihood grows without bound as gamma -> 0), as for AI = 0 of
+many smooth convex outlines; values within 1e-9 of their range count as equal, so that
+round-off ties too. Then ``cauchy`` is ``None`` and ``better_fit`` is ``normal``.
 
 JSON layout written by :func:`write_stats`::
 
@@ -39,6 +42,8 @@ from gsmtools.library.store import LIBRARY_NAMES, ShapeLibrary, read_library
 
 #: The indexes of Fig. 11, one column each.
 FIG11_INDEXES = ("EI", "AI", "Rg")
+#: Values closer than this fraction of their range count as equal (round-off, e.g. AI ~ 1e-17).
+_TIE = 1e-9
 
 
 def fit_index(values: np.ndarray, bins: int | str = "auto") -> dict[str, Any]:
@@ -73,13 +78,17 @@ def fit_index(values: np.ndarray, bins: int | str = "auto") -> dict[str, Any]:
     if len(x) < 3 or np.ptp(x) == 0:
         return out
     mean, sd = st.norm.fit(x)
-    location, scale = st.cauchy.fit(x)
     out["normal"] = {
         "mean": float(mean),
         "sd": float(sd),
         "loglik": float(st.norm.logpdf(x, mean, sd).sum()),
         "ks": float(st.kstest(x, "norm", args=(mean, sd)).statistic),
     }
+    out["better_fit"] = "normal"
+    ties = np.unique(np.round((x - x.min()) / np.ptp(x) / _TIE), return_counts=True)[1].max()
+    if 2 * ties >= len(x):
+        return out
+    location, scale = st.cauchy.fit(x)
     out["cauchy"] = {
         "location": float(location),
         "scale": float(scale),
@@ -155,13 +164,16 @@ def _panel(ax, s: dict[str, Any], name: str) -> None:
            linewidth=0.5, label=f"data (n = {s['n']})")
     pad = 0.1 * (edges[-1] - edges[0])
     x = np.linspace(edges[0] - pad, edges[-1] + pad, 400)
-    if s["normal"] is not None:
-        n = s["normal"]
+    n, cy = s["normal"], s["cauchy"]
+    if n is not None:
         ax.plot(x, st.norm.pdf(x, n["mean"], n["sd"]), color="tab:blue",
                 label=rf"Normal $\mu$={n['mean']:.4g}, $\sigma$={n['sd']:.3g}")
-        cy = s["cauchy"]
+    if cy is not None:
+        x = np.sort(np.append(x, cy["location"]))  # a sharp peak is drawn to its top
         ax.plot(x, st.cauchy.pdf(x, cy["location"], cy["scale"]), color="tab:red", linestyle="--",
                 label=rf"Lorentz $x_0$={cy['location']:.4g}, $\gamma$={cy['scale']:.3g}")
+    elif n is not None:
+        ax.plot([], [], " ", label="Lorentz: no MLE (half the values equal)")
     ax.set_xlabel(name)
     ax.set_ylabel("Probability density")
     ax.legend(fontsize=7.5, loc="best")
@@ -171,6 +183,7 @@ def stats_figure(
     lib_paths: Sequence[str | os.PathLike],
     out_png: str | os.PathLike,
     out_json: str | os.PathLike,
+    bins: int | str = "auto",
 ) -> dict[str, Any]:
     """Read libraries, compute their Fig. 11 statistics, write the JSON and the figure.
 
@@ -182,6 +195,8 @@ def stats_figure(
         Fig. 11 picture.
     out_json : path-like
         Statistics (module docstring).
+    bins : int or str
+        Histogram bins of each density (a count, or a numpy rule such as ``"auto"``).
 
     Returns
     -------
@@ -190,7 +205,7 @@ def stats_figure(
     """
     if not lib_paths:
         raise ValueError("stats_figure needs at least one library file")
-    stats = library_stats([read_library(p) for p in lib_paths])
+    stats = library_stats([read_library(p) for p in lib_paths], bins=bins)
     write_stats(out_json, stats)
     plot_fig11(out_png, stats)
     return stats

@@ -48,15 +48,13 @@ import dataclasses
 import json
 import os
 from collections.abc import Collection, Mapping, Sequence
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import h5py
 import numpy as np
 
 from gsmtools.io.h5 import atomic_h5, read_ragged, write_ragged
-
-if TYPE_CHECKING:
-    from gsmtools.shapes.indexes import ShapeIndexSettings
+from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 #: Library names of the paper, by material.
 LIBRARY_NAMES = {"ballast": "L_B", "cobble": "L_C", "sand": "L_F"}
@@ -220,8 +218,6 @@ def build_library(
     ValueError
         If no record is left (naming ``contours_path``).
     """
-    from gsmtools.shapes.indexes import measure
-
     with h5py.File(contours_path, "r") as f:
         material = str(f.attrs["material"])
         contours = read_ragged(f["contours"])

@@ -44,6 +44,7 @@ from scipy import ndimage
 
 from gsmtools.io.h5 import atomic_h5, read_ragged, write_ragged
 from gsmtools.shapes.frame import pixels_to_mm
+from gsmtools.shapes.polygon import ensure_ccw, resample_by_arclength, signed_area
 
 _CROP_MARGIN_PX = 3
 
@@ -74,53 +75,6 @@ class ContourSettings:
             raise ValueError(f"min_area_px must be >= 1, got {self.min_area_px}")
         if self.smooth_px < 0:
             raise ValueError(f"smooth_px must be >= 0, got {self.smooth_px}")
-
-
-def signed_area(xy: np.ndarray) -> float:
-    """Signed area of a closed polygon (positive when counter-clockwise).
-
-    Parameters
-    ----------
-    xy : (n, 2) ndarray of float
-        Vertices, last not repeated.
-
-    Returns
-    -------
-    float, in the squared unit of ``xy``
-    """
-    x, y = xy[:, 0], xy[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
-
-
-def ensure_ccw(xy: np.ndarray) -> np.ndarray:
-    """Return the polygon ``xy`` (n, 2) with counter-clockwise vertex order."""
-    xy = np.asarray(xy, dtype=np.float64)
-    return xy[::-1].copy() if signed_area(xy) < 0 else xy
-
-
-def resample_by_arclength(xy: np.ndarray, n: int) -> np.ndarray:
-    """Resample a closed polygon to ``n`` vertices equally spaced along its perimeter.
-
-    Parameters
-    ----------
-    xy : (m, 2) ndarray of float
-        Closed polygon, last vertex not repeated.
-    n : int
-        Number of output vertices.
-
-    Returns
-    -------
-    (n, 2) ndarray of float
-        The first output vertex is the first input vertex; orientation is kept.
-    """
-    xy = np.asarray(xy, dtype=np.float64)
-    closed = np.vstack([xy, xy[:1]])
-    seg = np.hypot(*np.diff(closed, axis=0).T)
-    s = np.concatenate([[0.0], np.cumsum(seg)])
-    if s[-1] <= 0:
-        raise ValueError("cannot resample a polygon of zero perimeter")
-    t = np.linspace(0.0, s[-1], n, endpoint=False)
-    return np.column_stack([np.interp(t, s, closed[:, 0]), np.interp(t, s, closed[:, 1])])
 
 
 def _segment_table() -> dict[int, list[tuple[int, int]]]:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from gsmtools.recognition.contours import ensure_ccw, resample_by_arclength, signed_area
+from gsmtools.shapes.polygon import Polygon, ensure_ccw, resample_by_arclength
 
 _HARMONICS = np.arange(8, 33)
 _ARC_POINTS = 24  # points per rounded corner before resampling
@@ -96,8 +96,8 @@ class ShapeModel:
         xy = _stretch(xy, ratio)
         xy = resample_by_arclength(xy, n_vertices)
         xy = _roughen(rng, xy, self.roughness)
-        xy = xy - _centroid(xy)
-        xy *= diameter / np.sqrt(4 * signed_area(xy) / np.pi)
+        body = Polygon(xy)
+        xy = (xy - body.centroid) * (diameter / np.sqrt(4 * body.area / np.pi))
         phi = rng.uniform(0, 2 * np.pi)
         rot = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
         return ensure_ccw(xy @ rot.T)
@@ -127,18 +127,11 @@ def _rounded_polygon(rng: np.random.Generator, angularity: float) -> np.ndarray:
     return np.vstack(points)
 
 
-def _centroid(xy: np.ndarray) -> np.ndarray:
-    """Area centroid of a closed polygon (n, 2)."""
-    x, y = xy[:, 0], xy[:, 1]
-    x1, y1 = np.roll(x, -1), np.roll(y, -1)
-    cross = x * y1 - x1 * y
-    return np.array([np.sum((x + x1) * cross), np.sum((y + y1) * cross)]) / (3 * np.sum(cross))
-
-
 def _stretch(xy: np.ndarray, ratio: float) -> np.ndarray:
     """Scale ``xy`` along its minor principal axis so that minor/major extent = ``ratio``."""
-    xy = xy - _centroid(xy)
-    _, vectors = np.linalg.eigh(np.cov(resample_by_arclength(xy, 256).T))
+    body = Polygon(xy)
+    _, vectors = np.linalg.eigh([[body.Iyy, body.Ixy], [body.Ixy, body.Ixx]])  # covariance of area
+    xy = xy - body.centroid
     local = xy @ vectors[:, ::-1]  # columns: major, minor axis
     extent = np.ptp(local, axis=0)
     local[:, 1] *= ratio * extent[0] / extent[1]
@@ -149,7 +142,7 @@ def _roughen(rng: np.random.Generator, xy: np.ndarray, roughness: float) -> np.n
     """Multiply the radius about the centroid by 1 + a random Fourier series of RMS ``roughness``."""
     if roughness == 0:
         return xy
-    c = _centroid(xy)
+    c = Polygon(xy).centroid
     theta = np.arctan2(xy[:, 1] - c[1], xy[:, 0] - c[0])
     amp = 1.0 / _HARMONICS
     amp *= roughness * np.sqrt(2.0 / np.sum(amp**2))

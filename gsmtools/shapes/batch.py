@@ -55,21 +55,13 @@ def pack_contours(contours: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarra
     return points, lengths
 
 
-def next_vertex(lengths: np.ndarray) -> np.ndarray:
-    """Flat index of the vertex after each vertex, wrapping within each contour.
-
-    Parameters
-    ----------
-    lengths : (B,) ndarray of int, all >= 1
-
-    Returns
-    -------
-    (P,) ndarray of int
-    """
-    nxt = np.arange(1, int(lengths.sum()) + 1)
-    ends = np.cumsum(lengths)
-    nxt[ends - 1] = ends - lengths
-    return nxt
+def _edges(points: np.ndarray, lengths: np.ndarray) -> np.ndarray:
+    """Edge vectors ``p_{j+1} - p_j`` of every contour, closing edge last: (P, 2)."""
+    ends = np.cumsum(lengths) - 1
+    edge = np.empty_like(points)
+    edge[:-1] = points[1:] - points[:-1]
+    edge[ends] = points[ends - lengths + 1] - points[ends]
+    return edge
 
 
 def resample_packed(points: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarray:
@@ -94,28 +86,33 @@ def resample_packed(points: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarr
         If a contour has zero perimeter; the message names its index.
     """
     n_contours = len(lengths)
-    nxt = next_vertex(lengths)
-    edge = points[nxt] - points
-    seg = np.hypot(edge[:, 0], edge[:, 1])
-    starts = np.cumsum(lengths) - lengths
-    perim = np.add.reduceat(seg, starts) if n_contours else np.empty(0)
+    if not n_contours:
+        return np.empty((0, n, 2))
+    # Close each contour (repeat its first vertex) and lay the contours out on one axis:
+    # contour b runs over [2b, 2b + 1] by fraction of its perimeter, so a single np.interp
+    # with sorted targets resamples the whole batch.
+    closed_len = lengths + 1
+    starts = np.cumsum(closed_len) - closed_len
+    src = np.arange(int(closed_len.sum())) - np.repeat(starts - (np.cumsum(lengths) - lengths), closed_len)
+    src[starts + lengths] = src[starts]
+    xy = points[src]
+    seg = np.zeros(len(xy))
+    d = xy[1:] - xy[:-1]
+    seg[1:] = np.sqrt(d[:, 0] ** 2 + d[:, 1] ** 2)
+    seg[starts] = 0.0
+    cum = np.cumsum(seg)
+    cum -= np.repeat(cum[starts], closed_len)
+    perim = cum[starts + lengths]
     bad = np.flatnonzero(~(perim > 0))
     if bad.size:
         raise ValueError(f"contour {bad[0]}: zero perimeter, cannot resample")
-    owner = np.repeat(np.arange(n_contours), lengths)
-    # Key of each edge start: contour index + fraction of that contour's perimeter,
-    # sorted over the whole batch and free of scale: one searchsorted finds all edges.
-    local = np.cumsum(seg) - seg
-    local -= np.repeat(local[starts], lengths)
-    key = owner + local / perim[owner]
-    target = (np.arange(n_contours)[:, None] + np.arange(n)[None, :] / n).ravel()
-    idx = np.searchsorted(key, target, side="right") - 1
-    first = np.repeat(starts, n)
-    idx = np.clip(idx, first, first + np.repeat(lengths, n) - 1)
-    along = (target - key[idx]) * perim[owner[idx]]
-    frac = np.clip(np.divide(along, seg[idx], out=np.zeros_like(along), where=seg[idx] > 0), 0, 1)
-    out = points[idx] + frac[:, None] * edge[idx]
-    return out.reshape(n_contours, n, 2)
+    key = cum * np.repeat(1.0 / perim, closed_len)
+    key += np.repeat(2.0 * np.arange(n_contours), closed_len)
+    target = (2.0 * np.arange(n_contours)[:, None] + np.arange(n)[None, :] / n).ravel()
+    out = np.empty((n_contours, n, 2))
+    out[..., 0] = np.interp(target, key, xy[:, 0]).reshape(n_contours, n)
+    out[..., 1] = np.interp(target, key, xy[:, 1]).reshape(n_contours, n)
+    return out
 
 
 class ContourBatch:
@@ -147,32 +144,33 @@ class ContourBatch:
 
     def __init__(self, contours: Sequence[np.ndarray]) -> None:
         points, lengths = pack_contours(contours)
-        owner = np.repeat(np.arange(len(lengths)), lengths)
-        bad = owner[~np.isfinite(points).all(axis=1)]
-        if bad.size:
-            raise ValueError(f"contour {bad[0]}: non-finite coordinate")
+        finite = np.isfinite(points).all(axis=1)
+        if not finite.all():
+            first_bad = np.searchsorted(np.cumsum(lengths), np.argmin(finite), side="right")
+            raise ValueError(f"contour {first_bad}: non-finite coordinate")
         short = np.flatnonzero(lengths < 3)
         if short.size:
             raise ValueError(f"contour {short[0]}: fewer than 3 points")
         offsets = np.cumsum(lengths) - lengths
-        nxt = next_vertex(lengths)
         if len(lengths):
-            # Centre each contour on its first vertex: shoelace sums stay well-conditioned.
-            rel = points - points[offsets][owner]
-            cross = rel[:, 0] * rel[nxt, 1] - rel[nxt, 0] * rel[:, 1]
+            # Shoelace relative to each contour's first vertex: well-conditioned far from
+            # the origin. With e_j = p_{j+1} - p_j, p_j x p_{j+1} = p_j x e_j.
+            rel = points - np.repeat(points[offsets], lengths, axis=0)
+            edge = _edges(points, lengths)
+            cross = rel[:, 0] * edge[:, 1] - rel[:, 1] * edge[:, 0]
             signed = 0.5 * np.add.reduceat(cross, offsets)
-            edge = points[nxt] - points
-            perimeter = np.add.reduceat(np.hypot(edge[:, 0], edge[:, 1]), offsets)
+            perimeter = np.add.reduceat(np.sqrt(edge[:, 0] ** 2 + edge[:, 1] ** 2), offsets)
         else:
             signed = perimeter = np.empty(0)
         flat = np.flatnonzero(np.abs(signed) <= ZERO_AREA_RATIO * perimeter**2)
         if flat.size:
             raise ValueError(f"contour {flat[0]}: zero area")
-        clockwise = np.repeat(signed < 0, lengths)
-        if clockwise.any():
-            n_own = lengths[owner]
-            j = np.arange(len(points)) - offsets[owner]
-            points = points[offsets[owner] + np.where(clockwise, (n_own - j) % n_own, j)]
+        if np.any(signed < 0):
+            # Reverse clockwise contours in place of the batch, keeping vertex 0 first.
+            start = np.repeat(offsets, lengths)
+            j = np.arange(len(points)) - start
+            rev = np.where(j == 0, 0, np.repeat(lengths, lengths) - j)
+            points = points[start + np.where(np.repeat(signed < 0, lengths), rev, j)]
         self.points = points
         self.lengths = lengths
         self.offsets = offsets

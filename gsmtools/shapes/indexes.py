@@ -27,23 +27,37 @@ class ShapeIndexSettings:
     ----------
     resample_points : int, default 256
         ``M``, points per contour after uniform arc-length resampling; >= 16.
-    ai_harmonics : int, default 12
+    ai_harmonics : int, default 10
         ``N`` of the Fourier series for the angularity index (Eqs. 5-9); the paper does
         not give it. AI of Eq. 11 is zero for any curve whose tangent turns monotonically,
         so a convex outline scores only through the tangent reversals that the truncated
-        series makes where the curvature changes abruptly (ringing near a corner, or near
-        the joint of a straight side and a rounded corner). ``N`` sets how far that ringing
-        is resolved. With ``N = 12`` (M = 256 resampled points): ellipse 0, rounded square
-        (corner radius 0.15 of the side) about 0.03, square about 0.15, five-pointed star
-        about 0.8, so each class is separated by a wide margin. Smaller ``N`` (<= 6) makes
-        the rounded square indistinguishable from an ellipse; larger ``N`` (>= 20)
-        reaches the scale of pixel staircases: a digitised disc 40 px across, which should
-        score near 0, then scores like a rounded square.
-    ai_increments : int, default 128
+        series makes where the curvature changes abruptly (ringing at a corner, or at the
+        joint of a straight side and a rounded corner); ``N`` sets how that ringing is
+        resolved. Measured with M = 256 on a side-2 square: ellipse 0, rounded square
+        with corner radius 0.25 / 0.15 / 0.05 of the side 0.054 / 0.25 / 0.50, square
+        0.53, five-pointed star 2.21: each class apart by a wide margin and AI rising
+        with corner sharpness. Why 10:
+
+        * N <= 4 gives 0 for every convex shape (no separation from the ellipse).
+        * For a square only the harmonics 1, 3, 5, 7, ... exist, alternately turning
+          with the contour (1, 5, 9, 13) and against it (3, 7, 11, 15). Stopping after a
+          co-rotating one (N = 5-6, 9-10, 13-14) orders AI by corner sharpness; stopping
+          after a counter-rotating one (N = 7-8, 11-12, 15-16) does not: there a square
+          scores below a rounded square.
+        * Pixel noise: the outline of a digitised disc 30-60 px across scores 0 up to
+          N = 12, 0.01 (40 px) at N = 14 and 0.1-1.4 from N = 15 on.
+
+        N = 10 is thus the finest truncation of the ordering family with a margin of
+        pixel-noise immunity; N = 6 would separate the classes less.
+    ai_increments : int, default 640
         ``w`` of Eq. 11, the number of equal steps of ``phi`` at which the gradient
         direction is sampled; must be >= 8 ``N`` so that every period of the ``N``-th
-        harmonic gets at least 8 samples and no tangent reversal is stepped over.
-        ``128 >= 8 * 12``; AI changes by less than 1 % when ``w`` is raised further.
+        harmonic gets at least 8 samples and no tangent reversal is stepped over. The
+        sum in Eq. 11 misses the tips of the reversals between samples, and how much it
+        misses depends on where the ``phi`` grid falls, i.e. on the starting point and
+        orientation of the contour: with 64 samples per period of the 10th harmonic a
+        rotated, rescaled, re-started contour keeps AI within 3e-4 (relative), against
+        2.4e-3 with ``w = 320`` and a few % low with ``w = 80``.
     rg_harmonics : int, default 16
         ``N`` of the smooth contour for roughness (Eq. 12), the paper's value.
 
@@ -55,8 +69,8 @@ class ShapeIndexSettings:
     """
 
     resample_points: int = 256
-    ai_harmonics: int = 12
-    ai_increments: int = 128
+    ai_harmonics: int = 10
+    ai_increments: int = 640
     rg_harmonics: int = 16
 
     def __post_init__(self) -> None:
@@ -222,7 +236,7 @@ def feret_diameters(batch: ContourBatch, directions: int = 180) -> tuple[np.ndar
     Widths are taken over ``directions`` equally spaced directions in [0, pi). The
     maximum is then exact to a relative ``1 - cos(pi / 2 directions)`` (4e-5 for 180);
     the minimum sits at a kink of the width function, so it is refined with another
-    ``directions`` samples over +-1 coarse step around the coarse best, leaving a relative
+    ``directions + 1`` samples over +-1 coarse step around the coarse best, leaving a relative
     error of about ``pi / directions^2`` (1e-4 for 180) of the maximum.
 
     Parameters
@@ -239,7 +253,7 @@ def feret_diameters(batch: ContourBatch, directions: int = 180) -> tuple[np.ndar
     coarse = step * np.arange(directions)
     width = _widths(batch, np.broadcast_to(coarse, (len(batch), directions)))
     best = coarse[np.argmin(width, axis=1)]
-    fine = best[:, None] + np.linspace(-step, step, directions)[None, :]
+    fine = best[:, None] + np.linspace(-step, step, directions + 1)[None, :]
     return _widths(batch, fine).min(axis=1), width.max(axis=1)
 
 

@@ -29,12 +29,6 @@ def rng() -> np.random.Generator:
 
 
 @pytest.fixture
-def indexes():
-    """The shape-index module, imported only by the tests that measure."""
-    return pytest.importorskip("gsmtools.shapes.indexes")
-
-
-@pytest.fixture
 def write_contours_file() -> Callable[..., None]:
     """Return ``write(path, contours, material="ballast", classes=None)`` making a file U_m."""
 

@@ -1,0 +1,86 @@
+"""The Snakemake DAG connects, runs a tiny study, and reruns only what a changed knob feeds."""
+
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+
+pytestmark = [pytest.mark.workflow, pytest.mark.slow]
+
+SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
+
+
+def tiny_config(root: Path) -> dict:
+    """The demo study shrunk to two small scenes per material."""
+    cfg = yaml.safe_load((root / "config" / "config.yaml").read_text())
+    for mat in cfg["materials"].values():
+        mat["scenes"].update(count=2, image_size_px=256)
+        mat["scenes"]["mm_per_px"] *= 2
+    return cfg
+
+
+def snakemake(workdir: Path, root: Path, *args: str) -> subprocess.CompletedProcess:
+    cmd = [SNAKEMAKE, "--snakefile", str(root / "Snakefile"), "--directory", str(workdir),
+           "--configfile", str(workdir / "config.yaml"), "--cores", "2", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, timeout=900)
+
+
+def planned_jobs(out: subprocess.CompletedProcess) -> dict[str, int]:
+    """Rule name -> job count from the 'Job stats' table of a dry run."""
+    table = out.stdout + out.stderr
+    counts = dict(re.findall(r"^(\w+)\s+(\d+)\s*$", table, flags=re.MULTILINE))
+    return {rule: int(n) for rule, n in counts.items() if rule != "total"}
+
+
+@pytest.fixture(scope="module")
+def study(tmp_path_factory, repo_root) -> Path:
+    """A tiny study run to completion once for the module."""
+    workdir = tmp_path_factory.mktemp("study")
+    (workdir / "config.yaml").write_text(yaml.safe_dump(tiny_config(repo_root)))
+    out = snakemake(workdir, repo_root)
+    assert out.returncode == 0, out.stderr[-4000:]
+    return workdir
+
+
+def test_study_builds_every_library_and_figure(study):
+    for mat in ("ballast", "cobble", "sand"):
+        assert (study / "results" / "library" / f"{mat}.h5").stat().st_size > 0
+        assert (study / "results" / "figures" / f"library_{mat}.png").stat().st_size > 0
+    assert (study / "results" / "figures" / "fig11_shape_indexes.png").stat().st_size > 0
+    assert (study / "logs" / "library" / "ballast.log").exists()
+
+
+def test_nothing_to_do_after_a_complete_run(study, repo_root):
+    out = snakemake(study, repo_root, "-n")
+    assert out.returncode == 0
+    assert planned_jobs(out) == {}
+
+
+def test_shape_knob_reruns_only_library_rules(study, repo_root):
+    cfg = yaml.safe_load((study / "config.yaml").read_text())
+    cfg["shapes"]["ai_harmonics"] += 4
+    changed = study / "changed"
+    changed.mkdir()
+    for item in ("results", "logs", ".snakemake"):
+        shutil.copytree(study / item, changed / item, symlinks=True)
+    (changed / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = snakemake(changed, repo_root, "-n")
+    assert out.returncode == 0, out.stderr[-3000:]
+    jobs = planned_jobs(out)
+    assert jobs.get("library") == 3
+    assert set(jobs) <= {"library", "library_sheet", "library_stats", "all"}
+    assert "scenes" not in jobs and "contours" not in jobs
+
+
+def test_bad_config_stops_before_any_work(tmp_path, repo_root):
+    cfg = tiny_config(repo_root)
+    cfg["dem"]["kn_particle_N_m"] = -1.0
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = snakemake(tmp_path, repo_root)
+    assert out.returncode != 0
+    assert "dem.kn_particle_N_m" in out.stdout + out.stderr
+    assert not (tmp_path / "results").exists()
