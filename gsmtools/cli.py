@@ -76,7 +76,7 @@ def cmd_library_build(args: argparse.Namespace) -> int:
 
 
 def cmd_library_query(args: argparse.Namespace) -> int:
-    from gsmtools.library.store import query_library
+    from gsmtools.library.query import query_library
 
     ranges = {k: v for k, v in (("size", args.size), ("EI", args.ei), ("AI", args.ai), ("Rg", args.rg)) if v}
     sel = query_library(args.library, ranges, out_dxf=args.out, out_png=args.png)

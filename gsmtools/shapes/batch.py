@@ -93,7 +93,8 @@ def resample_packed(points: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarr
     # with sorted targets resamples the whole batch.
     closed_len = lengths + 1
     starts = np.cumsum(closed_len) - closed_len
-    src = np.arange(int(closed_len.sum())) - np.repeat(starts - (np.cumsum(lengths) - lengths), closed_len)
+    offsets = np.cumsum(lengths) - lengths
+    src = np.arange(int(closed_len.sum())) - np.repeat(starts - offsets, closed_len)
     src[starts + lengths] = src[starts]
     xy = points[src]
     seg = np.zeros(len(xy))
@@ -193,6 +194,4 @@ class ContourBatch:
         (B, n, 2) ndarray of float, mm
             Counter-clockwise, starting at each contour's first vertex.
         """
-        if not len(self):
-            return np.empty((0, n, 2))
         return resample_packed(self.points, self.lengths, n)
