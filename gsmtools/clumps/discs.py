@@ -1,0 +1,364 @@
+"""A closed polygon as the fewest overlapping discs that meet an area-IoU tolerance.
+
+Everything here works in the *normalised frame* of a particle: the polygon is translated
+so that its area centroid is the origin and scaled so that its equivalent diameter
+``d_eq = sqrt(4 A / pi)`` is 1. Lengths are then in units of ``d_eq`` and a template can be
+scaled to any particle size later (:mod:`gsmtools.clumps.templates`).
+
+Algorithm of :func:`fit_discs`
+------------------------------
+1. **One disc.** The disc of equal area (radius 0.5) at the centroid is tried first. If
+   its area IoU with the polygon reaches the tolerance it is the body: a round sand grain
+   becomes one disc (DESIGN.md section 5), and since the body's mass comes from the
+   polygon, a one-disc body also has exactly the polygon's mass.
+2. **Greedy inscribed discs.** Otherwise the polygon is rasterised (pixel centres tested
+   exactly against the polygon, ``pixels`` pixels across its larger extent, so about
+   0.005 d_eq per pixel by default) and its Euclidean distance transform is taken. The
+   disc centred at the *uncovered* polygon pixel farthest from the boundary is added,
+   with that distance (less half a pixel, so the disc stays inside) as its radius, until
+   the raster IoU of the disc union reaches the tolerance or ``max_discs`` discs are
+   placed. A candidate of radius below ``min_radius`` stops the search: discs that small
+   add little area but cost contacts and neighbour-list work in the DEM (every
+   remaining candidate is smaller still).
+3. **Pruning.** When the tolerance is met, discs are dropped one at a time, the one
+   covering the least area no other disc covers first, while the IoU stays at or above
+   the tolerance: the greedy order often leaves a disc that later, larger-coverage
+   neighbours have made redundant.
+4. If the greedy search stops short of the tolerance, its discs are returned unpruned
+   and :attr:`DiscFit.converged` is False. That happens with ``max_discs`` discs (the
+   limit binds), or with fewer when the floor is reached first: then the tolerance is
+   out of reach of inscribed discs of at least ``min_radius`` (with the default floor,
+   typically from IoU 0.96 on for library grains). The greedy result is kept even where
+   the single equal-area disc had a higher IoU, so that ``n_discs < max_discs`` means
+   the tolerance was met or the floor stopped the search.
+
+The IoU is measured on the raster of step 2 (pixel centres), for the one-disc test too.
+The greedy discs are inscribed, so their union lies inside the polygon and their IoU is
+the covered fraction of the polygon's area.
+
+:func:`union_outline` gives the exact outline of a disc union (circular arcs, sampled),
+so that its EI, AI and Rg can be measured with :func:`gsmtools.shapes.indexes.measure`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from gsmtools.shapes.polygon import Polygon
+
+#: Area of every polygon in the normalised frame (d_eq = 1).
+NORMALISED_AREA = np.pi / 4.0
+
+
+@dataclass(frozen=True)
+class DiscFit:
+    """Discs representing one polygon, in its normalised frame (d_eq = 1, centroid at 0).
+
+    Attributes
+    ----------
+    xyr : (k, 3) ndarray of float, units of d_eq
+        Disc centres ``x, y`` and radii ``r``; read-only.
+    area_iou : float
+        Area intersection over union of the disc union and the polygon (on the raster).
+    n_discs : int
+        ``k``.
+    converged : bool
+        Whether ``area_iou`` reached the requested tolerance.
+    area : float
+        Area of the normalised polygon, ``pi / 4`` exactly.
+    polar_moment : float, dimensionless
+        Polar second moment of area of the true polygon about its centroid, ``J / d_eq^4``.
+    """
+
+    xyr: np.ndarray
+    area_iou: float
+    n_discs: int
+    converged: bool
+    area: float
+    polar_moment: float
+
+
+def normalise(contour: np.ndarray) -> tuple[np.ndarray, Polygon]:
+    """Move a polygon to its normalised frame: centroid at the origin, d_eq = 1.
+
+    Parameters
+    ----------
+    contour : (n, 2) array_like of float, any length unit
+        Closed polygon, first point not repeated (a repeated one is dropped).
+
+    Returns
+    -------
+    outline : (n, 2) ndarray of float, units of d_eq
+        Counter-clockwise polygon in the normalised frame.
+    polygon : Polygon
+        The polygon as given (validated), for its area and second moment.
+    """
+    polygon = Polygon(contour)
+    d_eq = np.sqrt(4.0 * polygon.area / np.pi)
+    return (polygon.vertices - polygon.centroid) / d_eq, polygon
+
+
+def fit_discs(
+    contour: np.ndarray,
+    min_area_iou: float,
+    max_discs: int,
+    pixels: int = 200,
+    min_radius: float = 0.025,
+) -> DiscFit:
+    """Fit the fewest overlapping discs whose union meets an area-IoU tolerance.
+
+    The algorithm is described in this module's docstring.
+
+    Parameters
+    ----------
+    contour : (n, 2) array_like of float, any length unit
+        Closed simple polygon, first point not repeated.
+    min_area_iou : float
+        Tolerance, in (0, 1].
+    max_discs : int
+        Most discs of the body, >= 1.
+    pixels : int, default 200
+        Raster resolution: pixels across the larger extent of the polygon, >= 20.
+    min_radius : float, default 0.025
+        Smallest greedy disc radius, units of d_eq (a disc diameter of 0.05 d_eq).
+
+    Returns
+    -------
+    DiscFit
+
+    Raises
+    ------
+    ValueError
+        For an invalid polygon or parameter.
+    """
+    if not 0.0 < min_area_iou <= 1.0:
+        raise ValueError(f"min_area_iou must be in (0, 1], got {min_area_iou}")
+    if max_discs < 1:
+        raise ValueError(f"max_discs must be >= 1, got {max_discs}")
+    if pixels < 20:
+        raise ValueError(f"pixels must be >= 20, got {pixels}")
+    if min_radius < 0:
+        raise ValueError(f"min_radius must be >= 0, got {min_radius}")
+    outline, polygon = normalise(contour)
+    polar_moment = polygon.second_moment / (4.0 * polygon.area / np.pi) ** 2
+    raster = _Raster(outline, pixels)
+
+    one = np.array([[0.0, 0.0, 0.5]])
+    one_iou = raster.iou(one)
+    if one_iou >= min_area_iou:
+        best, iou = one, one_iou
+    else:
+        best, iou = raster.greedy(min_area_iou, max_discs, min_radius)
+    best.setflags(write=False)
+    return DiscFit(
+        xyr=best,
+        area_iou=float(iou),
+        n_discs=len(best),
+        converged=bool(iou >= min_area_iou),
+        area=NORMALISED_AREA,
+        polar_moment=float(polar_moment),
+    )
+
+
+class _Raster:
+    """A polygon sampled at pixel centres; the one place where (row, col) meets (x, y).
+
+    Pixel ``[row, col]`` has its centre at ``origin + (col, row) * step``: rows follow +y
+    (no image flip; the raster is never shown).
+    """
+
+    MARGIN = 2  # empty pixels around the polygon, so the distance transform sees outside
+
+    def __init__(self, outline: np.ndarray, pixels: int) -> None:
+        lo, hi = outline.min(axis=0), outline.max(axis=0)
+        self.step = float((hi - lo).max()) / pixels
+        self.origin = lo - self.MARGIN * self.step
+        ncol, nrow = (np.ceil((hi - lo) / self.step).astype(int) + 2 * self.MARGIN + 1).tolist()
+        self.inside = _scanline_fill(outline, self.origin, self.step, (nrow, ncol))
+        self.n_inside = int(self.inside.sum())
+
+    def _disc_window(self, disc: np.ndarray) -> tuple[slice, slice, np.ndarray]:
+        """Rows, cols and the mask of pixel centres within one disc ``(x, y, r)``."""
+        cx, cy = (disc[:2] - self.origin) / self.step
+        rad = disc[2] / self.step
+        nrow, ncol = self.inside.shape
+        r0, r1 = max(int(np.floor(cy - rad)), 0), min(int(np.ceil(cy + rad)) + 1, nrow)
+        c0, c1 = max(int(np.floor(cx - rad)), 0), min(int(np.ceil(cx + rad)) + 1, ncol)
+        rr, cc = np.ogrid[r0:r1, c0:c1]
+        return slice(r0, r1), slice(c0, c1), (rr - cy) ** 2 + (cc - cx) ** 2 <= rad * rad
+
+    def iou(self, xyr: np.ndarray) -> float:
+        """Area IoU of the union of discs ``xyr`` (k, 3) with the polygon."""
+        union = np.zeros_like(self.inside)
+        for disc in xyr:
+            rows, cols, mask = self._disc_window(disc)
+            union[rows, cols] |= mask
+        inter = np.count_nonzero(union & self.inside)
+        return inter / np.count_nonzero(union | self.inside)
+
+    def greedy(self, min_area_iou: float, max_discs: int, min_radius: float) -> tuple[np.ndarray, float]:
+        """Inscribed discs at the farthest uncovered pixel, then pruning; ``(xyr, iou)``."""
+        dist = cv2.distanceTransform(self.inside.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
+        score = dist.astype(np.float64) - 0.5  # pixel-centre distance, less half a pixel: inside
+        score[~self.inside] = -1.0
+        count = np.zeros(self.inside.shape, dtype=np.int32)
+        discs: list[np.ndarray] = []
+        covered = 0
+        while len(discs) < max_discs and covered < min_area_iou * self.n_inside:
+            at = int(np.argmax(score))
+            row, col = divmod(at, score.shape[1])
+            rad = score[row, col] * self.step
+            if rad <= 0 or rad < min_radius:
+                break
+            disc = np.array([*(self.origin + np.array([col, row]) * self.step), rad])
+            rows, cols, mask = self._disc_window(disc)
+            covered += int(np.count_nonzero(mask & (count[rows, cols] == 0)))
+            count[rows, cols] += mask
+            score[rows, cols][mask] = -1.0
+            discs.append(disc)
+        if covered >= min_area_iou * self.n_inside:
+            discs = self._prune(discs, count, covered, min_area_iou)
+            covered = int(np.count_nonzero(count))
+        return np.array(discs).reshape(-1, 3), covered / self.n_inside
+
+    def _prune(
+        self, discs: list[np.ndarray], count: np.ndarray, covered: int, min_area_iou: float
+    ) -> list[np.ndarray]:
+        """Drop discs whose unique coverage is least while the IoU stays >= tolerance.
+
+        ``count`` (pixel coverage counts) is updated in place.
+        """
+        windows = [self._disc_window(d) for d in discs]
+        keep = list(range(len(discs)))
+        while len(keep) > 1:
+            unique = [int(np.count_nonzero(mask & (count[rows, cols] == 1))) for rows, cols, mask in
+                      (windows[i] for i in keep)]
+            j = int(np.argmin(unique))
+            if covered - unique[j] < min_area_iou * self.n_inside:
+                break
+            rows, cols, mask = windows[keep[j]]
+            count[rows, cols] -= mask
+            covered -= unique[j]
+            del keep[j]
+        return [discs[i] for i in keep]
+
+
+def _scanline_fill(outline: np.ndarray, origin: np.ndarray, step: float, shape: tuple[int, int]) -> np.ndarray:
+    """Pixel centres inside a polygon (even-odd rule, half-open in y), (nrow, ncol) bool."""
+    nrow, ncol = shape
+    p = (outline - origin) / step  # pixel units: col, row
+    q = np.roll(p, -1, axis=0)
+    y = np.arange(nrow)[:, None]
+    lo, hi = np.minimum(p[:, 1], q[:, 1]), np.maximum(p[:, 1], q[:, 1])
+    crosses = (lo <= y) & (y < hi)  # (nrow, n): row centre line crosses edge
+    dy = np.where(q[:, 1] != p[:, 1], q[:, 1] - p[:, 1], 1.0)
+    x = p[:, 0] + (y - p[:, 1]) * (q[:, 0] - p[:, 0]) / dy
+    x = np.sort(np.where(crosses, x, np.inf), axis=1)
+    width = int(crosses.sum(axis=1).max(initial=0))
+    x = x[:, :width]
+    ends = np.clip(np.ceil(x), 0, ncol).astype(np.int64)  # first pixel centre at or right of x
+    edges = np.zeros((nrow, ncol + 1), dtype=np.int64)
+    rows = np.broadcast_to(np.arange(nrow)[:, None], ends.shape)
+    valid = np.isfinite(x)
+    sign = np.where(np.arange(width) % 2 == 0, 1, -1)[None, :] * valid
+    np.add.at(edges, (rows[valid], ends[valid]), sign[valid])
+    return np.cumsum(edges, axis=1)[:, :ncol] > 0
+
+
+def union_outline(xyr: np.ndarray, spacing: float = 0.005) -> np.ndarray:
+    """Outer outline of a union of discs, sampled along its circular arcs.
+
+    On every circle the arcs not covered by another disc are found analytically; each
+    arc ends where another circle's free arc begins, so the arcs chain into closed
+    loops. The loop of largest area is the outline (holes run clockwise and have
+    negative area; of a union in several pieces the largest piece is taken).
+
+    Parameters
+    ----------
+    xyr : (k, 3) array_like of float
+        Disc centres and radii, any length unit, radii > 0.
+    spacing : float, default 0.005
+        Largest distance between consecutive outline points, same unit as ``xyr``.
+
+    Returns
+    -------
+    (m, 2) ndarray of float
+        Counter-clockwise closed outline, first point not repeated.
+    """
+    xyr = np.asarray(xyr, dtype=np.float64)
+    if xyr.ndim != 2 or xyr.shape[1] != 3 or len(xyr) == 0:
+        raise ValueError(f"expected (k, 3) discs with k >= 1, got shape {xyr.shape}")
+    if not (np.isfinite(xyr).all() and (xyr[:, 2] > 0).all()):
+        raise ValueError("discs need finite centres and radii > 0")
+    arcs = _free_arcs(xyr)
+    starts = np.array([_point(xyr[i], s) for i, s, _ in arcs])
+    owner = np.array([i for i, _, _ in arcs])
+    follow = []
+    for i, _, e in arcs:
+        gap = np.linalg.norm(starts - _point(xyr[i], e), axis=1)
+        gap[owner == i] = np.inf  # a free arc ends where another circle takes over
+        follow.append(int(np.argmin(gap)) if np.isfinite(gap).any() else -1)
+    best, best_area, seen = None, -np.inf, set()
+    for first in range(len(arcs)):
+        if first in seen:
+            continue
+        loop, a = [], first
+        while a not in seen and a >= 0:
+            seen.add(a)
+            i, s, e = arcs[a]
+            n = max(2, int(np.ceil((e - s) * xyr[i, 2] / spacing)))
+            t = s + (e - s) * np.arange(n) / n  # the end point is the next arc's start
+            loop.append(xyr[i, :2] + xyr[i, 2] * np.column_stack([np.cos(t), np.sin(t)]))
+            a = follow[a]
+        pts = np.concatenate(loop)
+        nxt = np.roll(pts, -1, axis=0)
+        area = 0.5 * np.sum(pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1])
+        if area > best_area:
+            best, best_area = pts, area
+    return best
+
+
+def _point(disc: np.ndarray, angle: float) -> np.ndarray:
+    return disc[:2] + disc[2] * np.array([np.cos(angle), np.sin(angle)])
+
+
+def _free_arcs(xyr: np.ndarray) -> list[tuple[int, float, float]]:
+    """Arcs ``(disc, start, end)``, ``start < end`` (radians, CCW), covered by no other disc."""
+    centre, rad = xyr[:, :2], xyr[:, 2]
+    arcs = []
+    eps = 1e-12 * rad.max()
+    for i in range(len(xyr)):
+        d = np.linalg.norm(centre - centre[i], axis=1)
+        others = np.arange(len(xyr)) != i
+        inside = others & (d + rad[i] <= rad + eps)
+        # Identical discs: only the first one counts.
+        inside &= (d + rad[i] < rad - eps) | (rad > rad[i] + eps) | (np.arange(len(xyr)) < i)
+        if inside.any():
+            continue
+        cut = others & (d < rad[i] + rad) & (d + rad > rad[i] + eps) & (d > eps)
+        theta = np.arctan2(*(centre[cut] - centre[i])[:, ::-1].T)
+        cos_half = (rad[i] ** 2 + d[cut] ** 2 - rad[cut] ** 2) / (2 * rad[i] * d[cut])
+        half = np.arccos(np.clip(cos_half, -1.0, 1.0))
+        lo = np.mod(theta - half, 2 * np.pi)
+        covered = sorted(
+            [(a, min(a + 2 * h, 2 * np.pi)) for a, h in zip(lo, half)]
+            + [(0.0, a + 2 * h - 2 * np.pi) for a, h in zip(lo, half) if a + 2 * h > 2 * np.pi]
+        )
+        free, reach = [], 0.0
+        for a, b in covered:
+            if a > reach:
+                free.append((reach, a))
+            reach = max(reach, b)
+        if not covered:
+            arcs.append((i, 0.0, 2 * np.pi))
+            continue
+        if reach < 2 * np.pi:
+            free.append((reach, 2 * np.pi))
+        if len(free) > 1 and free[0][0] == 0.0 and free[-1][1] == 2 * np.pi:
+            free[0] = (free[-1][0] - 2 * np.pi, free[0][1])  # one arc across angle 0
+            free.pop()
+        arcs.extend((i, a, b) for a, b in free)
+    return arcs

@@ -1,0 +1,120 @@
+"""LAMMPS input for a stage: data file, rigid-body file, and decks filled from ``templates/``.
+
+Templates are plain LAMMPS input with ``$name`` placeholders (:class:`string.Template`).
+Only two kinds of value are ever filled in: finite numbers (formatted here, never taken as
+text) and file paths that this module made and checked (letters, digits, ``/._-`` only).
+LAMMPS can run shell commands, so nothing else may reach a deck.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+import string
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from gsmtools.dem.state import AssemblyState
+
+TEMPLATES = ("system.lmp", "contacts.lmp", "walls.lmp")
+_SAFE_PATH = re.compile(r"^[A-Za-z0-9_./-]+$")
+_Z_HALF = 0.5  # half thickness of the periodic z slab, m (only sets the box; 2D physics)
+
+
+def template_dir() -> Path:
+    """The ``templates/`` folder: beside the package in a source tree, or packaged data."""
+    local = Path(__file__).resolve().parents[2] / "templates"
+    if local.is_dir():
+        return local
+    return Path(str(resources.files("gsmtools") / "templates"))
+
+
+def number(value: float | int) -> str:
+    """A LAMMPS-safe text of a finite number (ints stay ints; floats in round-trip form)."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"only numbers go into a LAMMPS deck, got {value!r}")
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if not math.isfinite(value):
+        raise ValueError(f"non-finite number {value!r} cannot go into a LAMMPS deck")
+    return repr(float(value))
+
+
+def safe_path(path: str | Path) -> str:
+    """``path`` as text, refused unless it has only letters, digits and ``/._-``."""
+    text = str(path)
+    if not _SAFE_PATH.match(text):
+        raise ValueError(f"path {text!r} has characters that may not go into a LAMMPS deck; use letters, digits, / . _ -")
+    return text
+
+
+def fill(name: str, values: Mapping[str, float | int | Path]) -> str:
+    """Fill template ``name`` with numbers and :class:`~pathlib.Path` objects only."""
+    text = (template_dir() / name).read_text()
+    safe = {k: safe_path(v) if isinstance(v, Path) else number(v) for k, v in values.items()}
+    try:
+        return string.Template(text).substitute(safe)
+    except KeyError as exc:
+        raise KeyError(f"template {name} needs a value for {exc}") from None
+
+
+def write_data_file(path: Path, state: AssemblyState) -> None:
+    """LAMMPS data file (atom style sphere + a Molecules section) of ``state``.
+
+    Atoms carry diameter and a density; the density of a 2D disc is chosen so that the
+    sphere-style mass LAMMPS computes (4/3 pi r^3 rho) equals ``state.atoms['mass']``.
+    """
+    a = state.atoms
+    xlo, xhi, ylo, yhi = state.walls
+    margin = 2.0 * float(a["radius"].max()) if state.n_atoms else 0.0
+    lo_x, hi_x = min(xlo, float(a["x"].min())) - margin, max(xhi, float(a["x"].max())) + margin
+    lo_y, hi_y = min(ylo, float(a["y"].min())) - margin, max(yhi, float(a["y"].max())) + margin
+    # the box holds the walls' whole travel: shearing shortens y, lateral walls may spread
+    span_x = hi_x - lo_x
+    lo_x, hi_x = lo_x - 0.5 * span_x, hi_x + 0.5 * span_x
+    density = a["mass"] / (4.0 / 3.0 * np.pi * a["radius"] ** 3)
+    lines = [
+        "gsmtools assembly (SI units, 2D, per metre of thickness)",
+        "",
+        f"{state.n_atoms} atoms",
+        "2 atom types",
+        "",
+        f"{number(lo_x)} {number(hi_x)} xlo xhi",
+        f"{number(lo_y)} {number(hi_y)} ylo yhi",
+        f"{number(-_Z_HALF)} {number(_Z_HALF)} zlo zhi",
+        "",
+        "Atoms # sphere",
+        "",
+    ]
+    ids, types = a["atom_id"].astype(np.int64), a["atom_type"].astype(np.int64)
+    for i in range(state.n_atoms):
+        lines.append(f"{ids[i]} {types[i]} {2.0 * a['radius'][i]!r} {density[i]!r} {a['x'][i]!r} {a['y'][i]!r} 0.0")
+    lines += ["", "Velocities", ""]
+    for i in range(state.n_atoms):
+        lines.append(f"{ids[i]} {a['vx'][i]!r} {a['vy'][i]!r} 0.0 0.0 0.0 {a['omega'][i]!r}")
+    lines += ["", "Molecules", ""]
+    bodies = a["atom_body"].astype(np.int64)
+    lines += [f"{ids[i]} {bodies[i]}" for i in range(state.n_atoms)]
+    path.write_text("\n".join(lines) + "\n")
+
+
+def write_rigid_file(path: Path, state: AssemblyState) -> None:
+    """``fix rigid/small ... infile`` lines: mass, centre of mass and inertia of each body.
+
+    A planar lamina with polar moment J has Izz = J; Ixx = Iyy = J/2, Ixy = 0 is a valid
+    tensor for it (perpendicular-axis theorem) and only Izz enters a 2D rotation.
+    Angular momentum lz = J omega carries the body's spin across a restart.
+    """
+    b = state.bodies
+    lines = ["# id mass x y z ixx iyy izz ixy ixz iyz vx vy vz lx ly lz ixcm iycm izcm", str(len(b["body_id"]))]
+    for i in range(len(b["body_id"])):
+        j = float(b["inertia"][i])
+        lines.append(
+            f"{int(b['body_id'][i])} {float(b['mass'][i])!r} {float(b['com_x'][i])!r} {float(b['com_y'][i])!r} 0.0 "
+            f"{0.5 * j!r} {0.5 * j!r} {j!r} 0.0 0.0 0.0 {float(b['vx'][i])!r} {float(b['vy'][i])!r} 0.0 "
+            f"0.0 0.0 {j * float(b['omega'][i])!r} 0 0 0"
+        )
+    path.write_text("\n".join(lines) + "\n")

@@ -1,0 +1,230 @@
+"""A running LAMMPS assembly under MPI: set-up from a state, short runs, walls, gathers.
+
+Every MPI rank holds one :class:`Simulation`; all methods are collective (every rank
+calls them in the same order). Gathered per-contact and per-body tables are returned on
+rank 0 and ``None`` elsewhere, unless a method says otherwise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from gsmtools.dem import lammps_env
+from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
+from gsmtools.dem.state import AssemblyState
+
+WALLS = ("xlo", "xhi", "ylo", "yhi")
+_INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
+
+
+class StageError(RuntimeError):
+    """A DEM stage that crashed, blew up or did not converge; the message says what to change."""
+
+
+@dataclass(frozen=True)
+class Physics:
+    """Contact law and integration settings of a stage (SI units, per metre of thickness)."""
+
+    kn_particle: float
+    kn_wall: float
+    kn_ks_ratio: float
+    friction: float
+    wall_friction: float
+    local_damping: float
+    timestep: float
+    skin: float
+
+
+class Simulation:
+    """One LAMMPS instance holding ``state``, with the decks of ``templates/`` filled by ``physics``.
+
+    Parameters
+    ----------
+    comm : mpi4py communicator
+    state : AssemblyState
+        Where to start (the same on every rank).
+    physics : Physics
+    workdir : Path
+        Folder for the data and rigid-body files (letters, digits, ``/._-`` only).
+    """
+
+    def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path) -> None:
+        self.comm, self.physics = comm, physics
+        self.rank = comm.Get_rank()
+        data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
+        if self.rank == 0:
+            workdir.mkdir(parents=True, exist_ok=True)
+            write_data_file(data, state)
+            write_rigid_file(rigid, state)
+        comm.Barrier()
+        self.atom_body = state.atoms["atom_body"].astype(np.int64)
+        self.atom_type = state.atoms["atom_type"].astype(np.int64)
+        self.radius = state.atoms["radius"].copy()
+        self.atom_mass = state.atoms["mass"].copy()
+        self.bodies = {k: v.copy() for k, v in state.bodies.items()}
+        self.angle0 = dict(zip(state.bodies["body_id"].astype(np.int64).tolist(), state.bodies["angle"].tolist()))
+        self.time0 = state.time
+        self.n_atoms = state.n_atoms
+        self._started = False
+        self.lmp = lammps_env.open_lammps(comm=comm)
+        xlo, xhi, ylo, yhi = state.walls
+        values = {
+            "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
+            "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
+            "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
+            "friction": physics.friction, "kn_wall": physics.kn_wall,
+            "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
+        }
+        decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]
+        self._commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self._commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
+
+    # ---- running ------------------------------------------------------------------------
+    def _commands(self, text: str) -> None:
+        try:
+            self.lmp.commands_string(text)
+        except Exception as exc:  # LAMMPS raises a bare Exception carrying its message and input line
+            raise StageError(f"LAMMPS refused the deck: {exc}") from None
+
+    def run(self, steps: int) -> None:
+        """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
+        flags = "" if not self._started else " pre no post no"
+        try:
+            self.lmp.command(f"run {int(steps)}{flags}")
+        except Exception as exc:
+            raise StageError(
+                f"LAMMPS stopped at step {self.step}: {exc}; the run is unstable: lower dem.timestep_factor "
+                f"or the loading rate"
+            ) from None
+        self._started = True
+        if self.lmp.get_natoms() != self.n_atoms:
+            raise StageError(f"atoms were lost at step {self.step} ({self.lmp.get_natoms()} of {self.n_atoms} left); "
+                             f"lower dem.timestep_factor")
+        vmax = self.max_speed()
+        if not math.isfinite(vmax):
+            raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+
+    @property
+    def step(self) -> int:
+        return int(self.lmp.extract_global("ntimestep"))
+
+    @property
+    def time(self) -> float:
+        return self.time0 + float(self.lmp.extract_global("atime"))
+
+    def max_speed(self) -> float:
+        """Largest disc speed, m/s."""
+        return float(self.lmp.extract_compute("vmax", 0, 0))
+
+    # ---- walls --------------------------------------------------------------------------
+    def walls(self) -> np.ndarray:
+        """Current (xlo, xhi, ylo, yhi), m."""
+        return np.array([float(self.lmp.extract_variable(w)) for w in WALLS])
+
+    def set_wall_velocities(self, velocities: np.ndarray) -> None:
+        """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y."""
+        now, t = self.walls(), float(self.lmp.extract_global("atime"))
+        lmp = self.lmp
+        lmp.set_internal_variable("t0", t)
+        for name, pos, vel in zip(WALLS, now, velocities):
+            lmp.set_internal_variable(f"{name}0", float(pos))
+            lmp.set_internal_variable(f"v{name}", float(vel))
+
+    def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
+        """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""
+        forces, contacts = np.zeros(4), np.zeros(4)
+        for i, name in enumerate(WALLS):
+            vec = self.lmp.numpy.extract_compute(f"f{name}", 0, 1)
+            forces[i], contacts[i] = _INTO_SAMPLE[i] * float(vec[0]), float(vec[1])
+        return forces, contacts
+
+    # ---- gathers ------------------------------------------------------------------------
+    def _gather_rows(self, local: np.ndarray | None, width: int) -> np.ndarray | None:
+        rows = np.zeros((0, width)) if local is None else np.asarray(local, dtype=np.float64).reshape(-1, width)
+        parts = self.comm.gather(rows, root=0)
+        return np.concatenate(parts) if self.rank == 0 else None
+
+    def _atoms(self, name: str, count: int) -> np.ndarray:
+        """Per-atom property ordered by atom id (all ranks)."""
+        data = self.lmp.gather_atoms(name, 1, count)
+        return np.ctypeslib.as_array(data).reshape(self.n_atoms, count).copy()
+
+    def _local_atom_rows(self, fix_id: str, width: int) -> np.ndarray | None:
+        nlocal = int(self.lmp.extract_global("nlocal"))
+        if nlocal == 0:
+            return None
+        ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.float64)
+        table = self.lmp.numpy.extract_fix(fix_id, 1, 2)[:nlocal]
+        return np.column_stack([ids, table[:, :width]])
+
+    def contacts(self) -> dict[str, np.ndarray] | None:
+        """Disc-disc contacts (rank 0): ids, normal (from atom2 to atom1), forces on atom1, geometry."""
+        pairs = self._gather_rows(self._local("pairs", 4), 4)
+        ids = self._gather_rows(self._local("pairids", 2), 2)
+        x = self._atoms("x", 3)[:, :2]
+        if self.rank != 0:
+            return None
+        a1, a2 = ids[:, 0].astype(np.int64), ids[:, 1].astype(np.int64)
+        i1, i2 = a1 - 1, a2 - 1
+        dist = pairs[:, 0]
+        overlap = self.radius[i1] + self.radius[i2] - dist
+        keep = overlap > 0
+        a1, a2, i1, i2, dist, overlap, pairs = a1[keep], a2[keep], i1[keep], i2[keep], dist[keep], overlap[keep], pairs[keep]
+        normal = (x[i1] - x[i2]) / dist[:, None]
+        point = x[i2] + normal * (self.radius[i2] - 0.5 * overlap)[:, None]
+        return {
+            "atom1": a1, "atom2": a2, "body1": self.atom_body[i1], "body2": self.atom_body[i2],
+            "point": point, "normal": normal, "fn": pairs[:, 1], "ft": pairs[:, 2:4], "overlap": overlap,
+        }
+
+    def _local(self, compute_id: str, width: int) -> np.ndarray | None:
+        data = self.lmp.numpy.extract_compute(compute_id, 2, 2 if width > 1 else 1)
+        return None if data is None else np.asarray(data).reshape(-1, width)
+
+    def wall_contacts(self) -> dict[str, np.ndarray] | None:
+        """Disc-wall contacts (rank 0): wall index, atom, body, contact point, force on the atom."""
+        tables = []
+        for w, name in enumerate(WALLS):
+            rows = self._gather_rows(self._local_atom_rows(f"w{name}", 7), 8)
+            if self.rank == 0:
+                rows = rows[rows[:, 1] > 0]
+                tables.append(np.column_stack([np.full(len(rows), w), rows]))
+        if self.rank != 0:
+            return None
+        t = np.concatenate(tables) if tables else np.zeros((0, 9))
+        atom = t[:, 1].astype(np.int64)
+        return {"wall": t[:, 0].astype(np.int64), "atom": atom, "body": self.atom_body[atom - 1],
+                "force": t[:, 3:5], "point": t[:, 6:8]}
+
+    def snapshot(self) -> AssemblyState:
+        """The current state (all ranks): atoms by id, rigid bodies by body id."""
+        x, v, omega = self._atoms("x", 3), self._atoms("v", 3), self._atoms("omega", 3)
+        rig = self._gather_rows(self._local("bodies_local", 9), 9)
+        rig = self.comm.bcast(rig, root=0)
+        order = np.argsort(rig[:, 1])
+        rig = rig[order]  # columns: id mol x y vx vy omegaz quatw quatk
+        bodies = {k: v.copy() for k, v in self.bodies.items()}
+        if not np.array_equal(rig[:, 1].astype(np.int64), bodies["body_id"].astype(np.int64)):
+            raise StageError("rigid bodies were lost or renumbered; lower dem.timestep_factor")
+        bodies.update(com_x=rig[:, 2], com_y=rig[:, 3], vx=rig[:, 4], vy=rig[:, 5], omega=rig[:, 6])
+        angle0 = np.array([self.angle0[int(b)] for b in bodies["body_id"]])
+        bodies["angle"] = angle0 + 2.0 * np.arctan2(rig[:, 8], rig[:, 7])
+        atoms = {
+            "atom_id": np.arange(1, self.n_atoms + 1), "atom_type": self.atom_type, "atom_body": self.atom_body,
+            "radius": self.radius, "x": x[:, 0], "y": x[:, 1], "vx": v[:, 0], "vy": v[:, 1],
+            "omega": omega[:, 2], "mass": self.atom_mass,
+        }
+        return AssemblyState(atoms, bodies, tuple(self.walls()), self.time)
+
+    def close(self) -> None:
+        self.lmp.close()
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,227 @@
+"""The two loading stages of a biaxial test, driven from Python between short LAMMPS runs.
+
+**Packing** (friction 0): all four walls are servo-controlled (:mod:`gsmtools.dem.servo`)
+until every wall stress is within ``stress_tolerance`` of the confining stress and the
+sample is in equilibrium: the unbalanced-force ratio (mean over bodies of the magnitude
+of the net contact force, over the mean contact force) is below ``unbalanced_force_ratio``.
+
+**Shearing** (friction ``mu``): the bottom and top walls approach each other at a constant
+speed ``strain_rate * H0 / 2`` each (``H0`` the height at the start of shearing), the two
+lateral walls are servo-controlled to the confining stress, until the axial strain
+``(H0 - H) / H0`` reaches ``final_axial_strain``.
+
+Both record the walls every servo interval and a full frame (bodies and contacts) at
+fixed strain intervals (shearing) or at the start and end (packing), and write
+checkpoints from which an interrupted stage resumes.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from gsmtools.dem.servo import servo_velocities, wall_stresses
+from gsmtools.dem.simulation import Simulation, StageError
+from gsmtools.dem.state import AssemblyState
+
+log = logging.getLogger("gsmtools")
+
+SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
+EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
+PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
+WALL_TRAVEL_PER_INTERVAL = 0.02  # most a wall moves in one interval, in smallest disc diameters
+HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
+
+
+@dataclass(frozen=True)
+class StageParams:
+    """Everything a stage needs, in SI units (written by the workflow as JSON)."""
+
+    stage: str
+    kn_particle_N_m: float
+    kn_wall_N_m: float
+    kn_ks_ratio: float
+    friction: float
+    wall_friction: float
+    local_damping: float
+    confining_stress_Pa: float
+    stress_tolerance: float
+    unbalanced_force_ratio: float
+    axial_strain_rate_per_s: float
+    final_axial_strain: float
+    output_strain_interval: float
+    checkpoint_strain_interval: float
+    timestep_s: float
+    max_steps: int
+
+    def __post_init__(self) -> None:
+        if self.stage not in ("pack", "shear"):
+            raise ValueError(f"stage must be 'pack' or 'shear', got {self.stage!r}")
+        for name, value in asdict(self).items():
+            if name == "stage":
+                continue
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value):
+                raise ValueError(f"stage parameter {name} must be a finite number, got {value!r}")
+            if value < 0:
+                raise ValueError(f"stage parameter {name} must not be negative, got {value!r}")
+
+    @classmethod
+    def from_json(cls, text: str) -> StageParams:
+        data = json.loads(text)
+        unknown = set(data) - set(cls.__dataclass_fields__)
+        if unknown:
+            raise ValueError(f"unknown stage parameters {sorted(unknown)}")
+        return cls(**data)
+
+    def digest(self) -> str:
+        """Hash of the parameters: a checkpoint made with other parameters is not resumed."""
+        return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+
+
+class Recorder:
+    """Wall history and frames of a stage (kept on every rank; only rank 0 writes them)."""
+
+    def __init__(self, history: dict[str, list] | None = None, frames: list[dict] | None = None) -> None:
+        self.history = history or {k: [] for k in HISTORY_FIELDS}
+        self.frames = frames or []
+
+    def record(self, sim: Simulation, strain: float, forces: np.ndarray, contacts: np.ndarray) -> None:
+        walls = sim.walls()
+        row = (sim.time, sim.step, strain, walls, forces, wall_stresses(forces, walls), contacts, sim.max_speed())
+        for key, value in zip(HISTORY_FIELDS, row):
+            self.history[key].append(np.asarray(value, dtype=np.float64))
+
+    def frame(self, sim: Simulation, strain: float, mu: float) -> dict[str, Any] | None:
+        """Gather a full frame: bodies and contacts (returned on rank 0)."""
+        state = sim.snapshot()
+        contacts = sim.contacts()
+        walls = sim.wall_contacts()
+        if sim.rank != 0:
+            return None
+        contacts["sliding"] = np.linalg.norm(contacts["ft"], axis=1) >= mu * contacts["fn"] * (1 - 1e-9) if mu > 0 else (
+            np.zeros(len(contacts["fn"]), dtype=bool))
+        frame = {"strain": strain, "time": state.time, "walls": np.asarray(state.walls), "state": state,
+                 "contacts": contacts, "wall_contacts": walls}
+        self.frames.append(frame)
+        return frame
+
+
+def unbalanced_force_ratio(state: AssemblyState, contacts: dict, wall_contacts: dict) -> float:
+    """Mean |net contact force| over bodies, divided by the mean contact force magnitude."""
+    n_bodies = int(state.atoms["atom_body"].max())
+    net = np.zeros((n_bodies + 1, 2))
+    f1 = contacts["fn"][:, None] * contacts["normal"] + contacts["ft"]
+    np.add.at(net, contacts["body1"], f1)
+    np.add.at(net, contacts["body2"], -f1)
+    np.add.at(net, wall_contacts["body"], wall_contacts["force"])
+    magnitudes = np.concatenate([np.linalg.norm(f1, axis=1), np.linalg.norm(wall_contacts["force"], axis=1)])
+    if magnitudes.size == 0 or magnitudes.mean() == 0:
+        return float("inf")
+    present = np.unique(state.atoms["atom_body"])
+    return float(np.linalg.norm(net[present], axis=1).mean() / magnitudes.mean())
+
+
+def _max_wall_speed(state: AssemblyState, params: StageParams) -> float:
+    tau = SERVO_INTERVAL_STEPS * params.timestep_s
+    return WALL_TRAVEL_PER_INTERVAL * 2.0 * float(state.atoms["radius"].min()) / tau
+
+
+def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, started: float, extra: str = "") -> None:
+    if sim.rank == 0:
+        s = " ".join(f"{v / 1e3:7.1f}" for v in stresses)
+        log.info("%s step %8d strain %.4f wall stress kPa [%s] %s(%.0f s)", stage, sim.step, strain, s, extra,
+                 time.perf_counter() - started)
+
+
+def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
+         checkpoint: Callable[[Recorder], None]) -> dict[str, float]:
+    """Servo all walls to the confining stress until equilibrium; return the final figures."""
+    target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
+    v_max = _max_wall_speed(state, params)
+    if not recorder.frames:
+        recorder.frame(sim, 0.0, params.friction)
+    started, cycle, ratio = time.perf_counter(), 0, float("inf")
+    while True:
+        forces, contacts = sim.wall_forces()
+        stresses = wall_stresses(forces, sim.walls())
+        within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))
+        if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
+            snap, pairs, wall_pairs = sim.snapshot(), sim.contacts(), sim.wall_contacts()
+            ratio = unbalanced_force_ratio(snap, pairs, wall_pairs) if sim.rank == 0 else None
+            ratio = sim.comm.bcast(ratio, root=0)
+            if ratio <= params.unbalanced_force_ratio:
+                recorder.record(sim, 0.0, forces, contacts)
+                break
+        sim.set_wall_velocities(servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, tau, v_max))
+        sim.run(SERVO_INTERVAL_STEPS)
+        recorder.record(sim, 0.0, forces, contacts)
+        cycle += 1
+        if cycle % 50 == 0:
+            _progress("pack", sim, 0.0, stresses, started, f"unbalanced {ratio:.2e} ")
+        if cycle % PACK_CHECKPOINT_INTERVALS == 0:
+            checkpoint(recorder)
+        if sim.step > params.max_steps:
+            raise StageError(
+                f"packing did not reach {target:.0f} Pa within {params.stress_tolerance:.0%} and unbalanced-force "
+                f"ratio {params.unbalanced_force_ratio} in {params.max_steps} steps (last ratio {ratio:.2e}); raise "
+                f"dem.max_stage_steps or loosen dem.stress_tolerance / dem.unbalanced_force_ratio"
+            )
+    sim.set_wall_velocities(np.zeros(4))
+    recorder.frame(sim, 0.0, params.friction)
+    _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
+    return {"unbalanced_force_ratio": ratio, "max_stress_deviation": float(np.abs(stresses / target - 1).max()),
+            "steps": sim.step}
+
+
+def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
+          checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
+    """Compress axially at a constant rate with servo-controlled lateral walls to the final strain."""
+    target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
+    v_max = _max_wall_speed(state, params)
+    v_axial = 0.5 * params.axial_strain_rate_per_s * height0
+    active = np.array([True, True, False, False])
+    strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0
+    next_frame = params.output_strain_interval * (len(recorder.frames))
+    next_ckpt = params.checkpoint_strain_interval * (np.floor(strain / params.checkpoint_strain_interval) + 1)
+    started, cycle = time.perf_counter(), 0
+    if not recorder.frames:
+        recorder.frame(sim, strain, params.friction)
+        next_frame = params.output_strain_interval
+    while strain < params.final_axial_strain - 1e-12:
+        forces, contacts = sim.wall_forces()
+        v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, tau, v_max, active=active)
+        v[2], v[3] = v_axial, -v_axial
+        sim.set_wall_velocities(v)
+        remaining = (params.final_axial_strain - strain) * height0 / (2 * v_axial * params.timestep_s)
+        sim.run(int(min(SERVO_INTERVAL_STEPS, max(1, np.ceil(remaining)))))
+        walls = sim.walls()
+        strain = (height0 - (walls[3] - walls[2])) / height0
+        forces, contacts = sim.wall_forces()
+        recorder.record(sim, strain, forces, contacts)
+        cycle += 1
+        if strain >= next_frame - 1e-12 or strain >= params.final_axial_strain - 1e-12:
+            recorder.frame(sim, strain, params.friction)
+            next_frame += params.output_strain_interval
+        if strain >= next_ckpt:
+            checkpoint(recorder)
+            next_ckpt += params.checkpoint_strain_interval
+        if cycle % 50 == 0:
+            _progress("shear", sim, strain, wall_stresses(forces, walls), started)
+        if sim.step > params.max_steps:
+            raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "
+                             f"dem.max_stage_steps or dem.axial_strain_rate_per_s")
+    lateral = np.array(recorder.history["wall_stress"])[:, :2] / target - 1.0
+    strains = np.array(recorder.history["axial_strain"])
+    settled = strains >= min(0.01, params.final_axial_strain / 2)
+    return {
+        "worst_lateral_deviation": float(np.abs(lateral).max()),
+        "worst_lateral_deviation_after_1pct": float(np.abs(lateral[settled]).max()) if settled.any() else float("nan"),
+        "steps": sim.step,
+    }

@@ -1,0 +1,74 @@
+"""The state of a DEM assembly between LAMMPS runs: discs, rigid bodies, walls, time.
+
+It is what a stage starts from (the generated sample, or the end of packing) and what a
+checkpoint stores. Units SI, 2D quantities per metre of thickness.
+
+Atoms (A,): ``atom_id`` (1-based), ``atom_type`` (1 disc of a coarse body, 2 sand grain),
+``atom_body`` (body id), ``radius`` m, ``x``, ``y`` m, ``vx``, ``vy`` m/s, ``omega`` rad/s,
+``mass`` kg/m (sand: the grain's mass; coarse discs: body mass shared evenly, used only
+for bookkeeping since LAMMPS takes the body's mass from the rigid-body file).
+
+Rigid bodies (R,), the coarse bodies: ``body_id``, ``mass`` kg/m, ``com_x``, ``com_y`` m,
+``inertia`` kg m (polar, about the centre of mass, per metre), ``vx``, ``vy`` m/s,
+``omega`` rad/s, ``angle`` rad (orientation against the clump template).
+
+Walls: ``walls`` = (xlo, xhi, ylo, yhi) m; ``time`` s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+
+import h5py
+import numpy as np
+
+ATOM_FIELDS = ("atom_id", "atom_type", "atom_body", "radius", "x", "y", "vx", "vy", "omega", "mass")
+BODY_FIELDS = ("body_id", "mass", "com_x", "com_y", "inertia", "vx", "vy", "omega", "angle")
+
+
+@dataclass(frozen=True, eq=False)
+class AssemblyState:
+    """Discs, rigid bodies and walls at one instant (see the module docstring)."""
+
+    atoms: dict[str, np.ndarray]
+    bodies: dict[str, np.ndarray]
+    walls: tuple[float, float, float, float]
+    time: float = 0.0
+
+    def __post_init__(self) -> None:
+        missing = [k for k in ATOM_FIELDS if k not in self.atoms] + [k for k in BODY_FIELDS if k not in self.bodies]
+        if missing:
+            raise ValueError(f"assembly state lacks {missing}")
+        n, r = len(self.atoms["atom_id"]), len(self.bodies["body_id"])
+        if any(len(self.atoms[k]) != n for k in ATOM_FIELDS) or any(len(self.bodies[k]) != r for k in BODY_FIELDS):
+            raise ValueError("assembly state arrays differ in length")
+        for k in ("radius", "x", "y", "vx", "vy", "omega"):
+            if not np.all(np.isfinite(self.atoms[k])):
+                raise ValueError(f"assembly state: non-finite atom {k} (a blown-up run?)")
+        xlo, xhi, ylo, yhi = self.walls
+        if not (xlo < xhi and ylo < yhi):
+            raise ValueError(f"walls {self.walls} do not enclose a box")
+
+    @property
+    def n_atoms(self) -> int:
+        return len(self.atoms["atom_id"])
+
+    def with_walls(self, walls: tuple[float, float, float, float]) -> AssemblyState:
+        return replace(self, walls=tuple(float(w) for w in walls))
+
+
+def write_state(group: h5py.Group, state: AssemblyState) -> None:
+    """Store ``state`` under an HDF5 group (``atoms/``, ``bodies/``, attrs ``walls``, ``time``)."""
+    for name, table in (("atoms", state.atoms), ("bodies", state.bodies)):
+        g = group.create_group(name)
+        for key, values in table.items():
+            g.create_dataset(key, data=values)
+    group.attrs["walls"] = np.asarray(state.walls, dtype=np.float64)
+    group.attrs["time"] = state.time
+
+
+def read_state(group: h5py.Group) -> AssemblyState:
+    """Inverse of :func:`write_state`."""
+    atoms = {k: group["atoms"][k][...] for k in group["atoms"]}
+    bodies = {k: group["bodies"][k][...] for k in group["bodies"]}
+    return AssemblyState(atoms, bodies, tuple(float(w) for w in group.attrs["walls"]), float(group.attrs["time"]))
