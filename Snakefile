@@ -18,6 +18,8 @@ include: "workflow/rules/common.smk"
 include: "workflow/rules/scenes.smk"
 include: "workflow/rules/contours.smk"
 include: "workflow/rules/library.smk"
+include: "workflow/rules/clumps.smk"
+include: "workflow/rules/dem.smk"
 
 
 rule all:

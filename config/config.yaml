@@ -38,14 +38,15 @@ shapes:                          # shape indexes, paper Eqs. 3-12
 library:
   stats_bins: 20
 
-clumps:
-  min_area_iou: 0.95
+clumps:                          # multisphere bodies; bench/results/clump_fidelity.md measures the trade
+  min_area_iou_coarse: 0.90      # ballast ~7 discs, cobble ~3 (a third are single discs)
+  min_area_iou_sand: 0.85        # every demo sand grain is one disc
   max_discs: 24
 
 dem:                             # paper Tables 1-2, SI units
   scale: demo
   boxes:
-    demo: {width_m: 0.15, height_m: 0.30}
+    demo: {width_m: 0.17, height_m: 0.34}    # about 1,000 coarse bodies at SC = 0
     paper: {width_m: 0.60, height_m: 1.20}
   coarse_size_m: 7.5e-3
   fine_size_m: 1.5e-3
@@ -53,7 +54,8 @@ dem:                             # paper Tables 1-2, SI units
   kn_particle_N_m: 1.0e+8
   kn_wall_N_m: 1.0e+9
   kn_ks_ratio: 1.25
-  local_damping: 0.7
+  local_damping: 0.7             # Cundall local damping of lone discs (PFC's 0.7)
+  contact_damping_ratio: 0.3     # viscous contact damping: rigid bodies cannot take local damping in LAMMPS
   friction_packing: 0.0
   friction_shearing: 0.5
   wall_friction_shearing: 0.0
@@ -67,6 +69,9 @@ dem:                             # paper Tables 1-2, SI units
   output_strain_interval: 0.01
   checkpoint_strain_interval: 0.05
   mpi_tasks: 2
+  packed_solid_fraction: 0.80
+  loose_factor: 1.8
+  max_stage_steps: 3000000
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}

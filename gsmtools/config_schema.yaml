@@ -98,9 +98,10 @@ properties:
     type: object
     description: Multisphere clump templates (DESIGN.md section 5).
     additionalProperties: false
-    required: [min_area_iou, max_discs]
+    required: [min_area_iou_coarse, min_area_iou_sand, max_discs]
     properties:
-      min_area_iou: {type: number, exclusiveMinimum: 0, maximum: 1, description: "shape tolerance: least area IoU of the disc union against the polygon, dimensionless"}
+      min_area_iou_coarse: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of coarse bodies: least area IoU of the disc union against the polygon, dimensionless"}
+      min_area_iou_sand: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of sand grains (a round grain meeting it is one disc), dimensionless"}
       max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body, count"}
 
   dem:
@@ -108,10 +109,10 @@ properties:
     description: Biaxial test (DESIGN.md section 6, paper Tables 1-2). SI units.
     additionalProperties: false
     required: [scale, boxes, coarse_size_m, fine_size_m, density_kg_m3, kn_particle_N_m, kn_wall_N_m,
-               kn_ks_ratio, local_damping, friction_packing, friction_shearing, wall_friction_shearing,
+               kn_ks_ratio, local_damping, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
                confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
                max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
-               checkpoint_strain_interval, mpi_tasks]
+               checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps]
     properties:
       scale: {enum: [demo, paper], description: "which box of `boxes` the samples use"}
       boxes:
@@ -128,6 +129,7 @@ properties:
       kn_wall_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "wall normal stiffness, N/m (paper: 1e9)"}
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
       local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient, dimensionless (paper: 0.7)"}
+      contact_damping_ratio: {type: number, minimum: 0, maximum: 1, description: "viscous normal damping of contacts as a fraction of critical for a pair of mean rigid bodies; damps the rigid bodies, which local damping cannot (dimensionless)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}
       wall_friction_shearing: {type: number, minimum: 0, maximum: 10, description: "wall friction during shearing, dimensionless"}
@@ -137,10 +139,13 @@ properties:
       axial_strain_rate_per_s: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "axial strain rate of shearing, 1/s"}
       max_inertial_number: {type: number, exclusiveMinimum: 0, maximum: 1, description: "largest inertial number I = rate * d * sqrt(rho / p) accepted, dimensionless (quasi-static: 1e-3)"}
       final_axial_strain: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain at the end of shearing, dimensionless (paper: 0.30)"}
-      timestep_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "timestep as a fraction of the critical timestep, dimensionless"}
+      timestep_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "timestep as a fraction of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact; above 1 the integration is unstable, dimensionless"}
       output_strain_interval: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain between output frames, dimensionless"}
       checkpoint_strain_interval: {type: number, exclusiveMinimum: 0, maximum: 0.6, description: "axial strain between restart files, dimensionless"}
       mpi_tasks: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each LAMMPS run, count"}
+      packed_solid_fraction: {type: number, exclusiveMinimum: 0.3, maximum: 0.95, description: "estimate of the solid area fraction after packing; sets the number of bodies for the box, dimensionless"}
+      loose_factor: {type: number, minimum: 1.2, maximum: 10, description: "area of the generation box over W x H: bodies are placed loose, then the walls pack them, dimensionless"}
+      max_stage_steps: {type: integer, minimum: 1000, maximum: 1000000000, description: "most timesteps a packing or shearing stage may take before it is stopped as not converging, count"}
 
   samples:
     type: object

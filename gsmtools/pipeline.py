@@ -8,6 +8,7 @@ the rule scripts send to the rule's log.
 
 from __future__ import annotations
 
+import json
 import logging
 import os
 import sys
@@ -18,6 +19,12 @@ from typing import Any
 import h5py
 import numpy as np
 
+from gsmtools.clumps.build import draw_templates, make_clumps
+from gsmtools.clumps.templates import read_templates
+from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
+from gsmtools.dem.stages import StageParams
+from gsmtools.dem.timestep import inertial_number, stable_timestep
+from gsmtools.io.atomic import atomic_path
 from gsmtools.library.draw import draw_selection
 from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
@@ -114,3 +121,107 @@ def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapp
     """``gsm shapes measure``: indexes of outlines from a DXF or CSV file; returns the count."""
     settings = ShapeIndexSettings(**shapes_cfg) if shapes_cfg is not None else ShapeIndexSettings()
     return len(measure_outlines(in_path, out_path, settings))
+
+
+# ---- DEM ---------------------------------------------------------------------------------
+
+
+def make_clump_templates(library_path: PathLike, clumps_cfg: Mapping[str, Any], body_class: str,
+                         out_h5: PathLike, out_png: PathLike) -> None:
+    """Rule ``clumps``: multisphere templates of every library contour, and a picture of some."""
+    _progress()
+    tolerance = clumps_cfg[f"min_area_iou_{body_class}"]
+    templates = make_clumps(library_path, out_h5, tolerance, clumps_cfg["max_discs"], {"clumps": dict(clumps_cfg)})
+    draw_templates(out_png, templates)
+    log.info("%s: %d templates, %.2f discs per body on average, mean area IoU %.3f", library_path,
+             len(templates.number), templates.n_discs.mean(), templates.area_iou.mean())
+
+
+def _body_templates(path: PathLike) -> BodyTemplates:
+    t = read_templates(path)
+    return BodyTemplates(xyr=list(t.discs), polar_moment=t.polar_moment, number=t.number)
+
+
+def make_sample(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int, coarse_clumps: PathLike,
+                sand_clumps: PathLike | None, out_h5: PathLike, out_png: PathLike) -> None:
+    """Rule ``sample``: bodies drawn from the templates, placed loose in the generation box."""
+    _progress()
+    box = knobs["boxes"][knobs["scale"]]
+    spec = SampleSpec(width_m=box["width_m"], height_m=box["height_m"], coarse_size_m=knobs["coarse_size_m"],
+                      fine_size_m=knobs["fine_size_m"], sand_content=sample_cfg["sand_content_percent"] / 100.0,
+                      density_kg_m3=knobs["density_kg_m3"], packed_solid_fraction=knobs["packed_solid_fraction"],
+                      loose_factor=knobs["loose_factor"], seed=seed)
+    coarse = _body_templates(coarse_clumps) if spec.sand_content < 1 else None
+    sand = _body_templates(sand_clumps) if sand_clumps is not None and spec.sand_content > 0 else None
+    sample = generate_sample(spec, coarse, sand)
+    write_sample(out_h5, sample, {"sample": dict(sample_cfg), "seed": seed})
+    write_preview_png(out_png, sample)
+    log.info("sample: %d coarse and %d sand bodies, %d discs, SC %.4f by area", sample.n_coarse, sample.n_sand,
+             sample.n_atoms, sample.sand_content_by_area)
+
+
+SAMPLE_KNOBS = ("scale", "boxes", "coarse_size_m", "fine_size_m", "density_kg_m3", "packed_solid_fraction",
+                "loose_factor")
+_COMMON_KNOBS = ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping", "contact_damping_ratio",
+                 "confining_stress_Pa",
+                 "timestep_factor", "max_stage_steps")
+STAGE_KNOBS = {
+    "pack": (*_COMMON_KNOBS, "friction_packing", "stress_tolerance", "unbalanced_force_ratio"),
+    "shear": (*_COMMON_KNOBS, "friction_shearing", "wall_friction_shearing", "axial_strain_rate_per_s",
+              "final_axial_strain", "output_strain_interval", "checkpoint_strain_interval", "max_inertial_number",
+              "coarse_size_m", "density_kg_m3"),
+}
+"""The ``dem`` knobs each step reads: a rule gets only these as params, so that changing a
+shearing knob reruns shearing and not packing."""
+
+
+def dem_knobs(dem_cfg: Mapping[str, Any], step: str) -> dict[str, Any]:
+    """The subset of ``dem`` that ``step`` ("sample", "pack" or "shear") depends on."""
+    keys = SAMPLE_KNOBS if step == "sample" else STAGE_KNOBS[step]
+    return {k: dem_cfg[k] for k in keys}
+
+
+def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike) -> tuple[dict[str, Any], float]:
+    """Parameters of a DEM stage from its knobs (:func:`dem_knobs`): timestep and quasi-static check.
+
+    Returns the parameters and the inertial number of the loading rate (0 for packing).
+
+    Raises
+    ------
+    ValueError
+        When the loading rate's inertial number exceeds ``dem.max_inertial_number``.
+    """
+    sample = read_sample(sample_path)
+    k_max = max(knobs["kn_particle_N_m"], knobs["kn_wall_N_m"])
+    dt = stable_timestep(float(np.min(sample.mass)), k_max, knobs["timestep_factor"])
+    params = {"stage": stage, "timestep_s": dt, "max_steps": knobs["max_stage_steps"],
+              **{k: knobs[k] for k in ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping",
+                                       "contact_damping_ratio", "confining_stress_Pa")}}
+    if stage == "pack":
+        params.update(friction=knobs["friction_packing"], wall_friction=knobs["friction_packing"],
+                      stress_tolerance=knobs["stress_tolerance"], unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
+                      axial_strain_rate_per_s=0.0, final_axial_strain=0.0, output_strain_interval=0.0,
+                      checkpoint_strain_interval=0.0)
+        return params, 0.0
+    rate = knobs["axial_strain_rate_per_s"]
+    inertial = inertial_number(rate, knobs["coarse_size_m"], knobs["density_kg_m3"], knobs["confining_stress_Pa"])
+    if inertial > knobs["max_inertial_number"]:
+        raise ValueError(
+            f"dem.axial_strain_rate_per_s = {rate} gives inertial number I = {inertial:.2e} above "
+            f"dem.max_inertial_number = {knobs['max_inertial_number']:.1e}: lower the rate, or raise the limit "
+            f"knowingly (bench/loading_rate.py measures what a faster rate changes)"
+        )
+    params.update(friction=knobs["friction_shearing"], wall_friction=knobs["wall_friction_shearing"],
+                  stress_tolerance=0.0, unbalanced_force_ratio=0.0, axial_strain_rate_per_s=rate,
+                  **{k: knobs[k] for k in ("final_axial_strain", "output_strain_interval", "checkpoint_strain_interval")})
+    return params, inertial
+
+
+def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike, out_json: PathLike) -> None:
+    """Rules ``pack_params`` / ``shear_params``: the JSON the MPI driver reads."""
+    _progress()
+    params, inertial = stage_params(stage, knobs, sample_path)
+    StageParams(**params)  # validated before any run
+    with atomic_path(out_json) as tmp:
+        tmp.write_text(json.dumps(params, indent=2, sort_keys=True))
+    log.info("%s: timestep %.3e s, inertial number of the loading rate %.2e", stage, params["timestep_s"], inertial)

@@ -89,14 +89,13 @@ def write_data_file(path: Path, state: AssemblyState) -> None:
         "Atoms # sphere",
         "",
     ]
-    ids, types = a["atom_id"].astype(np.int64), a["atom_type"].astype(np.int64)
-    for i in range(state.n_atoms):
-        lines.append(f"{ids[i]} {types[i]} {2.0 * a['radius'][i]!r} {density[i]!r} {a['x'][i]!r} {a['y'][i]!r} 0.0")
+    ids, types, bodies = (a[k].astype(np.int64).tolist() for k in ("atom_id", "atom_type", "atom_body"))
+    diam, dens = (2.0 * a["radius"]).tolist(), density.tolist()
+    x, y, vx, vy, w = (a[k].astype(np.float64).tolist() for k in ("x", "y", "vx", "vy", "omega"))
+    lines += [f"{ids[i]} {types[i]} {diam[i]!r} {dens[i]!r} {x[i]!r} {y[i]!r} 0.0" for i in range(state.n_atoms)]
     lines += ["", "Velocities", ""]
-    for i in range(state.n_atoms):
-        lines.append(f"{ids[i]} {a['vx'][i]!r} {a['vy'][i]!r} 0.0 0.0 0.0 {a['omega'][i]!r}")
+    lines += [f"{ids[i]} {vx[i]!r} {vy[i]!r} 0.0 0.0 0.0 {w[i]!r}" for i in range(state.n_atoms)]
     lines += ["", "Molecules", ""]
-    bodies = a["atom_body"].astype(np.int64)
     lines += [f"{ids[i]} {bodies[i]}" for i in range(state.n_atoms)]
     path.write_text("\n".join(lines) + "\n")
 

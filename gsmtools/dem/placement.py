@@ -166,8 +166,8 @@ def place_bodies(
         cy = rng.uniform(ylo + inner[t], yhi - inner[t])
         cand = _pose(flat, t_start[t], k[t], bound[t], cx, cy, ang)
         ok = _inside(cand, xlo, xhi, ylo, yhi)
-        ok[ok] = ~_hits(_subset(cand, ok), placed, cell, (xlo, ylo, xhi, yhi))
-        keep = _greedy(_subset(cand, ok), cand_body[ok], cell, (xlo, ylo, xhi, yhi))
+        ok[ok] = ~_hits(_subset(cand, ok), placed, cell, (xlo, xhi, ylo, yhi))
+        keep = _greedy(_subset(cand, ok), cand_body[ok], cell, (xlo, xhi, ylo, yhi))
         chosen = np.flatnonzero(ok)[keep]
         if len(chosen):
             group = _subset(cand, _mask(m, chosen))
@@ -253,9 +253,9 @@ def _bounding_pairs(q: _Bodies, p: _Bodies, cell: float, box) -> tuple[np.ndarra
     """Pairs ``(i, j)`` whose bounding circles overlap, from a cell list of ``p``.
 
     ``cell`` must be at least the largest ``q.bound + p.bound``, so that the 3 x 3 cells around
-    a query's cell hold every partner.
+    a query's cell hold every partner. ``box`` is ``(xlo, xhi, ylo, yhi)``.
     """
-    xlo, ylo, xhi, yhi = box
+    xlo, xhi, ylo, yhi = box
     nx = max(1, int(np.ceil((xhi - xlo) / cell)))
     ny = max(1, int(np.ceil((yhi - ylo) / cell)))
 
@@ -285,14 +285,30 @@ def _bounding_pairs(q: _Bodies, p: _Bodies, cell: float, box) -> tuple[np.ndarra
 
 
 def _discs_touch(q: _Bodies, p: _Bodies, i: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """(P,) bool: some disc of body ``q[i]`` overlaps some disc of body ``p[j]`` (all disc pairs)."""
-    kq, kp = q.count[i], p.count[j]
-    owner, local = _expand(kq * kp)
-    kp_o = kp[owner]
-    a = q.start[i][owner] + local // kp_o
-    b = p.start[j][owner] + local % kp_o
+    """(P,) bool: some disc of body ``q[i]`` overlaps some disc of body ``p[j]``.
+
+    Only discs that reach into the other body's bounding circle can touch it; all pairs of
+    those discs are tested exactly.
+    """
+    qa, qn = _discs_near(q, i, p.cx[j], p.cy[j], p.bound[j])
+    pb, pn = _discs_near(p, j, q.cx[i], q.cy[i], q.bound[i])
+    owner, local = _expand(qn * pn)
+    pn_o = pn[owner]
+    a = qa[(np.cumsum(qn) - qn)[owner] + local // pn_o]
+    b = pb[(np.cumsum(pn) - pn)[owner] + local % pn_o]
     hit = (q.dx[a] - p.dx[b]) ** 2 + (q.dy[a] - p.dy[b]) ** 2 < (q.dr[a] + p.dr[b]) ** 2
     return np.bincount(owner[hit], minlength=len(i)) > 0
+
+
+def _discs_near(b: _Bodies, i: np.ndarray, cx, cy, radius) -> tuple[np.ndarray, np.ndarray]:
+    """Discs of bodies ``b[i]`` overlapping the circles ``(cx, cy, radius)``, one circle per entry of ``i``.
+
+    Returns the disc indices, grouped by entry, and the number of discs kept per entry.
+    """
+    owner, local = _expand(b.count[i])
+    disc = b.start[i][owner] + local
+    near = (b.dx[disc] - cx[owner]) ** 2 + (b.dy[disc] - cy[owner]) ** 2 < (b.dr[disc] + radius[owner]) ** 2
+    return disc[near], np.bincount(owner[near], minlength=len(i))
 
 
 def _hits(q: _Bodies, p: _Bodies, cell: float, box) -> np.ndarray:

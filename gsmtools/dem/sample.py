@@ -168,6 +168,9 @@ class SampleSpec:
         ``packed_solid_fraction * W * H``.
     loose_factor : float
         Area of the generation box over ``W * H``, > 1 (each side scaled by its square root).
+        The default 1.8 gives a generation solid fraction of 0.44 at the default
+        ``packed_solid_fraction``: random sequential placement of discs saturates near 0.547,
+        less next to walls, and 0.50 (factor 1.6) already fails in small boxes of round bodies.
     seed : int
         Seed of the numpy Generator that draws templates, angles and positions.
     """
@@ -179,7 +182,7 @@ class SampleSpec:
     sand_content: float = 0.0
     density_kg_m3: float = 2600.0
     packed_solid_fraction: float = 0.80
-    loose_factor: float = 1.6
+    loose_factor: float = 1.8
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -364,7 +367,7 @@ def generate_sample(
         queue = rng.integers(len(templates), size=n)
         placement = _place_class(spec, name, [a * size for a in templates.xyr], queue, rng, obstacles, max_failures)
         classes.append((name, templates, size, queue, placement))
-        obstacles = placement if obstacles is None else _join(obstacles, placement)
+        obstacles = placement  # sand goes into the gaps between the coarse bodies
     return _assemble(spec, classes)
 
 
@@ -389,18 +392,6 @@ def _place_class(spec, name, shapes, queue, rng, obstacles, max_failures) -> Pla
             f"{name} bodies do not fit in the generation box {box[1]:g} m x {box[3]:g} m ({err}): "
             "enlarge width_m / height_m"
         ) from err
-
-
-def _join(a: Placement, b: Placement) -> Placement:
-    return Placement(
-        np.concatenate([a.x, b.x]),
-        np.concatenate([a.y, b.y]),
-        np.concatenate([a.angle, b.angle]),
-        np.concatenate([a.disc_x, b.disc_x]),
-        np.concatenate([a.disc_y, b.disc_y]),
-        np.concatenate([a.disc_r, b.disc_r]),
-        np.concatenate([a.disc_start, a.disc_start[-1] + b.disc_start[1:]]),
-    )
 
 
 def _assemble(spec: SampleSpec, classes: list) -> Sample:

@@ -37,6 +37,9 @@ class Physics:
     local_damping: float
     timestep: float
     skin: float
+    servo_steps: int
+    gamma_n: float
+    wall_damping: float
 
 
 class Simulation:
@@ -76,12 +79,20 @@ class Simulation:
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
-            "friction": physics.friction, "kn_wall": physics.kn_wall,
+            "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
+            "wall_damping": physics.wall_damping,
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
         }
         decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]
         self._commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self._commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
+        self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
+        # mean wall forces over each servo interval (the servo and the records use these, not the
+        # noisy value of one step); defined after the set-up so that it never averages unset arrays
+        every = max(1, physics.servo_steps // 10)  # 10 samples an interval: sampling each step costs 3x a step
+        self._commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
+                       "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
+        self._started = False  # the next run sets up again, with the new fix
 
     # ---- running ------------------------------------------------------------------------
     def _commands(self, text: str) -> None:
@@ -113,8 +124,14 @@ class Simulation:
         return int(self.lmp.extract_global("ntimestep"))
 
     @property
+    def elapsed(self) -> float:
+        """Simulated time of this LAMMPS instance, s (its ``time`` thermo keyword)."""
+        return float(self.lmp.get_thermo("time"))
+
+    @property
     def time(self) -> float:
-        return self.time0 + float(self.lmp.extract_global("atime"))
+        """Simulated time of the stage, s, across restarts from checkpoints."""
+        return self.time0 + self.elapsed
 
     def max_speed(self) -> float:
         """Largest disc speed, m/s."""
@@ -127,7 +144,7 @@ class Simulation:
 
     def set_wall_velocities(self, velocities: np.ndarray) -> None:
         """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y."""
-        now, t = self.walls(), float(self.lmp.extract_global("atime"))
+        now, t = self.walls(), self.elapsed
         lmp = self.lmp
         lmp.set_internal_variable("t0", t)
         for name, pos, vel in zip(WALLS, now, velocities):
@@ -138,8 +155,10 @@ class Simulation:
         """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""
         forces, contacts = np.zeros(4), np.zeros(4)
         for i, name in enumerate(WALLS):
-            vec = self.lmp.numpy.extract_compute(f"f{name}", 0, 1)
-            forces[i], contacts[i] = _INTO_SAMPLE[i] * float(vec[0]), float(vec[1])
+            contacts[i] = float(self.lmp.numpy.extract_compute(f"f{name}", 0, 1)[1])
+            forces[i] = _INTO_SAMPLE[i] * float(self.lmp.extract_fix("wallmean", 0, 1, i))
+        if not np.all(np.isfinite(forces)):
+            raise StageError(f"non-finite wall forces at step {self.step}: the run blew up; lower dem.timestep_factor")
         return forces, contacts
 
     # ---- gathers ------------------------------------------------------------------------

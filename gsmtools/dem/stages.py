@@ -1,9 +1,11 @@
 """The two loading stages of a biaxial test, driven from Python between short LAMMPS runs.
 
 **Packing** (friction 0): all four walls are servo-controlled (:mod:`gsmtools.dem.servo`)
-until every wall stress is within ``stress_tolerance`` of the confining stress and the
-sample is in equilibrium: the unbalanced-force ratio (mean over bodies of the magnitude
-of the net contact force, over the mean contact force) is below ``unbalanced_force_ratio``.
+until the mean stress of each pair of opposite walls is within ``stress_tolerance`` of
+the confining stress and the sample is in equilibrium: the unbalanced-force ratio (mean
+over bodies of the magnitude of the net contact force, over the mean contact force) is
+below ``unbalanced_force_ratio``. The worst single-wall deviation is reported: opposite
+walls were seen to settle up to ~1.3 % apart (198.5 and 201.7 kPa) in a 750-body packing.
 
 **Shearing** (friction ``mu``): the bottom and top walls approach each other at a constant
 speed ``strain_rate * H0 / 2`` each (``H0`` the height at the start of shearing), the two
@@ -37,6 +39,7 @@ SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
 WALL_TRAVEL_PER_INTERVAL = 0.02  # most a wall moves in one interval, in smallest disc diameters
+FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
 
@@ -51,6 +54,7 @@ class StageParams:
     friction: float
     wall_friction: float
     local_damping: float
+    contact_damping_ratio: float
     confining_stress_Pa: float
     stress_tolerance: float
     unbalanced_force_ratio: float
@@ -86,11 +90,17 @@ class StageParams:
 
 
 class Recorder:
-    """Wall history and frames of a stage (kept on every rank; only rank 0 writes them)."""
+    """Wall history and frames of a stage (history on every rank, frames on rank 0).
 
-    def __init__(self, history: dict[str, list] | None = None, frames: list[dict] | None = None) -> None:
+    ``body_class[b - 1]`` is the class ("coarse" or "sand") of body ``b``.
+    """
+
+    def __init__(self, body_class: np.ndarray, history: dict[str, list] | None = None,
+                 frames: list[dict] | None = None, count: int = 0) -> None:
+        self.body_class = np.asarray(body_class)
         self.history = history or {k: [] for k in HISTORY_FIELDS}
         self.frames = frames or []
+        self.count = count  # frames taken so far, known on every rank (control flow must agree)
 
     def record(self, sim: Simulation, strain: float, forces: np.ndarray, contacts: np.ndarray) -> None:
         walls = sim.walls()
@@ -103,14 +113,37 @@ class Recorder:
         state = sim.snapshot()
         contacts = sim.contacts()
         walls = sim.wall_contacts()
+        self.count += 1
         if sim.rank != 0:
             return None
-        contacts["sliding"] = np.linalg.norm(contacts["ft"], axis=1) >= mu * contacts["fn"] * (1 - 1e-9) if mu > 0 else (
-            np.zeros(len(contacts["fn"]), dtype=bool))
-        frame = {"strain": strain, "time": state.time, "walls": np.asarray(state.walls), "state": state,
-                 "contacts": contacts, "wall_contacts": walls}
+        limit = mu * contacts["fn"] * (1.0 - 1e-9)
+        contacts["sliding"] = (np.linalg.norm(contacts["ft"], axis=1) >= limit) & (mu > 0)
+        frame = {"strain": strain, "time": state.time, "walls": np.asarray(state.walls),
+                 "bodies": frame_bodies(state, self.body_class), "contacts": contacts, "wall_contacts": walls}
         self.frames.append(frame)
         return frame
+
+
+def frame_bodies(state: AssemblyState, body_class: np.ndarray) -> dict[str, np.ndarray]:
+    """Per-body table of a state, sorted by body id: rigid bodies, then lone discs merged in.
+
+    A lone disc keeps angle 0 (LAMMPS does not track it; its rotation does not change its shape).
+    """
+    a, b = state.atoms, state.bodies
+    lone = np.flatnonzero(a["atom_type"] == 2)
+    ids = np.concatenate([b["body_id"], a["atom_body"][lone]]).astype(np.int64)
+    order = np.argsort(ids)
+    table = {
+        "id": ids,
+        "x": np.concatenate([b["com_x"], a["x"][lone]]), "y": np.concatenate([b["com_y"], a["y"][lone]]),
+        "angle": np.concatenate([b["angle"], np.zeros(len(lone))]),
+        "vx": np.concatenate([b["vx"], a["vx"][lone]]), "vy": np.concatenate([b["vy"], a["vy"][lone]]),
+        "omega": np.concatenate([b["omega"], a["omega"][lone]]),
+        "mass": np.concatenate([b["mass"], a["mass"][lone]]),
+    }
+    table = {k: v[order] for k, v in table.items()}
+    table["class"] = np.asarray(body_class)[table["id"] - 1]
+    return table
 
 
 def unbalanced_force_ratio(state: AssemblyState, contacts: dict, wall_contacts: dict) -> float:
@@ -145,13 +178,14 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     """Servo all walls to the confining stress until equilibrium; return the final figures."""
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_max = _max_wall_speed(state, params)
-    if not recorder.frames:
+    if recorder.count == 0:
         recorder.frame(sim, 0.0, params.friction)
     started, cycle, ratio = time.perf_counter(), 0, float("inf")
     while True:
         forces, contacts = sim.wall_forces()
         stresses = wall_stresses(forces, sim.walls())
-        within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))
+        axis_means = np.array([stresses[:2].mean(), stresses[2:].mean()])
+        within = bool(np.all(np.abs(axis_means / target - 1.0) <= params.stress_tolerance))
         if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
             snap, pairs, wall_pairs = sim.snapshot(), sim.contacts(), sim.wall_contacts()
             ratio = unbalanced_force_ratio(snap, pairs, wall_pairs) if sim.rank == 0 else None
@@ -159,7 +193,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             if ratio <= params.unbalanced_force_ratio:
                 recorder.record(sim, 0.0, forces, contacts)
                 break
-        sim.set_wall_velocities(servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, tau, v_max))
+        sim.set_wall_velocities(servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m,
+                                                 params.kn_particle_N_m, tau, v_max))
         sim.run(SERVO_INTERVAL_STEPS)
         recorder.record(sim, 0.0, forces, contacts)
         cycle += 1
@@ -176,8 +211,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     sim.set_wall_velocities(np.zeros(4))
     recorder.frame(sim, 0.0, params.friction)
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
-    return {"unbalanced_force_ratio": ratio, "max_stress_deviation": float(np.abs(stresses / target - 1).max()),
-            "steps": sim.step}
+    return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
+            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step}
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
@@ -188,15 +223,16 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     active = np.array([True, True, False, False])
     strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0
-    next_frame = params.output_strain_interval * (len(recorder.frames))
+    next_frame = params.output_strain_interval * recorder.count
     next_ckpt = params.checkpoint_strain_interval * (np.floor(strain / params.checkpoint_strain_interval) + 1)
     started, cycle = time.perf_counter(), 0
-    if not recorder.frames:
+    if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, tau, v_max, active=active)
+        v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, params.kn_particle_N_m, tau,
+                             v_max, active=active)
         v[2], v[3] = v_axial, -v_axial
         sim.set_wall_velocities(v)
         remaining = (params.final_axial_strain - strain) * height0 / (2 * v_axial * params.timestep_s)

@@ -72,3 +72,35 @@ def read_state(group: h5py.Group) -> AssemblyState:
     atoms = {k: group["atoms"][k][...] for k in group["atoms"]}
     bodies = {k: group["bodies"][k][...] for k in group["bodies"]}
     return AssemblyState(atoms, bodies, tuple(float(w) for w in group.attrs["walls"]), float(group.attrs["time"]))
+
+
+def state_from_sample(sample) -> AssemblyState:
+    """The state at rest of a generated :class:`~gsmtools.dem.sample.Sample`.
+
+    A body of several discs becomes a rigid body (atom type 1) with the mass, centre of
+    mass and polar inertia of its true polygon; a body of one disc stays a lone disc
+    (atom type 2) whose mass is the polygon's (the disc has the polygon's area by
+    construction) and whose inertia LAMMPS takes as a disc's, m r^2 / 2.
+    """
+    n_discs = np.asarray(sample.n_discs)
+    rigid = n_discs > 1
+    body_index = np.asarray(sample.atom_body) - 1  # body ids are 1..B in order
+    if not np.array_equal(np.asarray(sample.body_id), np.arange(1, len(n_discs) + 1)):
+        raise ValueError("sample body ids must run 1..B")
+    atom_rigid = rigid[body_index]
+    mass = np.asarray(sample.mass)[body_index] / n_discs[body_index]
+    zeros = np.zeros(len(sample.atom_id))
+    atoms = {
+        "atom_id": np.asarray(sample.atom_id), "atom_type": np.where(atom_rigid, 1, 2),
+        "atom_body": np.asarray(sample.atom_body), "radius": np.asarray(sample.atom_radius, dtype=np.float64),
+        "x": np.asarray(sample.atom_x, dtype=np.float64), "y": np.asarray(sample.atom_y, dtype=np.float64),
+        "vx": zeros, "vy": zeros, "omega": zeros, "mass": mass,
+    }
+    nb = int(rigid.sum())
+    bodies = {
+        "body_id": np.asarray(sample.body_id)[rigid], "mass": np.asarray(sample.mass)[rigid],
+        "com_x": np.asarray(sample.x)[rigid], "com_y": np.asarray(sample.y)[rigid],
+        "inertia": np.asarray(sample.inertia)[rigid], "vx": np.zeros(nb), "vy": np.zeros(nb),
+        "omega": np.zeros(nb), "angle": np.asarray(sample.angle)[rigid],
+    }
+    return AssemblyState(atoms, bodies, tuple(float(v) for v in sample.box), 0.0)

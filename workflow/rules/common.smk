@@ -2,7 +2,11 @@
 
 from snakemake.exceptions import WorkflowError
 
+import sys
+
 from gsmtools.config import ConfigError, derived_seed, validate_config
+from gsmtools.dem.lammps_env import mpirun
+from gsmtools.pipeline import dem_knobs
 
 try:
     validate_config(config)
@@ -10,10 +14,14 @@ except ConfigError as exc:
     raise WorkflowError(f"{exc}\nFix the value in config/config.yaml (or in the --configfile you gave).") from None
 
 MATERIALS = list(config["materials"])
+SAMPLES = list(config["samples"])
+PYTHON = sys.executable  # the environment's Python: the one that has gsmtools and the MPI wheel
+MPIRUN = str(mpirun())  # the mpich wheel's launcher; profiles/slurm sets resources mpi=srun
 
 
 wildcard_constraints:
     material="|".join(MATERIALS),
+    sample="|".join(SAMPLES),
 
 
 def get_material(wildcards):
@@ -31,14 +39,56 @@ def get_library_name(wildcards):
     return config["materials"][wildcards.material]["library"]
 
 
+def get_body_class(wildcards):
+    """DEM class of a material's bodies: coarse or sand."""
+    return config["materials"][wildcards.material]["class"]
+
+
+def get_sample(wildcards):
+    """Config of one sample of Table 1: coarse material and sand content."""
+    return config["samples"][wildcards.sample]
+
+
+def get_sample_seed(wildcards):
+    """Seed of one sample's generation, derived from the study seed."""
+    return derived_seed(config, "sample", wildcards.sample)
+
+
+def get_sample_clumps(wildcards):
+    """Clump templates a sample draws from: its coarse material, and sand if it has any."""
+    sample = config["samples"][wildcards.sample]
+    files = {"coarse": f"results/clumps/{sample['coarse']}.h5"}
+    if sample["sand_content_percent"] > 0:
+        files["sand"] = "results/clumps/sand.h5"
+    return files
+
+
+def get_sample_knobs(wildcards):
+    """The dem knobs of sample generation (box, sizes, density, packing estimate)."""
+    return dem_knobs(config["dem"], "sample")
+
+
+def get_pack_knobs(wildcards):
+    """The dem knobs of packing only."""
+    return dem_knobs(config["dem"], "pack")
+
+
+def get_shear_knobs(wildcards):
+    """The dem knobs of shearing only."""
+    return dem_knobs(config["dem"], "shear")
+
+
 def get_libraries(wildcards):
     """Every shape library of the study."""
     return expand("results/library/{material}.h5", material=MATERIALS)
 
 
 def get_final_outputs():
-    """What `snakemake` builds by default: the libraries, their sheets and Fig. 11."""
+    """What `snakemake` builds by default: libraries, Fig. 11, clumps, and every sample sheared."""
     return [
+        *expand("results/runs/{sample}/shear.h5", sample=SAMPLES),
+        *expand("results/runs/{sample}/sample.png", sample=SAMPLES),
+        *expand("results/figures/clumps_{material}.png", material=MATERIALS),
         *expand("results/library/{material}.h5", material=MATERIALS),
         *expand("results/figures/library_{material}.png", material=MATERIALS),
         *expand("results/scenes/{material}_preview.png", material=MATERIALS),

@@ -1,0 +1,103 @@
+# Biaxial tests in LAMMPS (DESIGN.md section 6): sample -> packing -> shearing per sample.
+# MPI rules launch through `{resources.mpi} -n {resources.tasks}`; profiles/slurm swaps
+# the launcher for srun.
+
+
+rule sample:
+    input:
+        unpack(get_sample_clumps),
+    output:
+        sample="results/runs/{sample}/sample.h5",
+        figure="results/runs/{sample}/sample.png",
+    log:
+        "logs/sample/{sample}.log",
+    params:
+        sample=get_sample,
+        knobs=get_sample_knobs,
+        seed=get_sample_seed,
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/sample.py"
+
+
+rule pack_params:
+    input:
+        "results/runs/{sample}/sample.h5",
+    output:
+        "results/runs/{sample}/pack.json",
+    log:
+        "logs/pack_params/{sample}.log",
+    params:
+        knobs=get_pack_knobs,
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/stage_params.py"
+
+
+rule shear_params:
+    input:
+        "results/runs/{sample}/sample.h5",
+    output:
+        "results/runs/{sample}/shear.json",
+    log:
+        "logs/shear_params/{sample}.log",
+    params:
+        knobs=get_shear_knobs,
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/stage_params.py"
+
+
+rule pack:
+    input:
+        start="results/runs/{sample}/sample.h5",
+        params="results/runs/{sample}/pack.json",
+    output:
+        "results/runs/{sample}/pack.h5",
+    log:
+        "logs/pack/{sample}.log",
+    benchmark:
+        "benchmarks/pack/{sample}.tsv"
+    params:
+        python=PYTHON,
+        checkpoints="results/runs/{sample}/checkpoints",
+    threads: config["dem"]["mpi_tasks"]
+    resources:
+        tasks=config["dem"]["mpi_tasks"],
+        mpi=MPIRUN,
+        mem_mb=4000,
+        runtime=120,
+    shell:
+        "{resources.mpi} -n {resources.tasks} {params.python} -m gsmtools.dem.driver pack "
+        "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
+
+
+rule shear:
+    input:
+        start="results/runs/{sample}/pack.h5",
+        params="results/runs/{sample}/shear.json",
+    output:
+        "results/runs/{sample}/shear.h5",
+    log:
+        "logs/shear/{sample}.log",
+    benchmark:
+        "benchmarks/shear/{sample}.tsv"
+    params:
+        python=PYTHON,
+        checkpoints="results/runs/{sample}/checkpoints",
+    threads: config["dem"]["mpi_tasks"]
+    resources:
+        tasks=config["dem"]["mpi_tasks"],
+        mpi=MPIRUN,
+        mem_mb=4000,
+        runtime=240,
+    shell:
+        "{resources.mpi} -n {resources.tasks} {params.python} -m gsmtools.dem.driver shear "
+        "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
