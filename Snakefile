@@ -1,7 +1,7 @@
 # gsmtools: from scene images to shape libraries (and, stage by stage, to DEM micromechanics).
 #
 #   snakemake --cores 2                     the embedded demo study (config/config.yaml)
-#   snakemake --cores 2 --configfile my.yaml   a study of your own (merged over the demo)
+#   snakemake --cores 2 --configfile my.yaml   a study of your own (a complete config: copy the demo's)
 #   snakemake --profile profiles/slurm      the same DAG on a SLURM cluster
 #
 # The config is validated against config/schema.yaml before any rule runs.
@@ -11,7 +11,11 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
-configfile: f"{workflow.basedir}/config/config.yaml"
+if not config:  # the demo study, unless --configfile gave a study of its own
+
+
+    configfile: f"{workflow.basedir}/config/config.yaml"
+
 
 
 include: "workflow/rules/common.smk"

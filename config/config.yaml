@@ -46,7 +46,7 @@ clumps:                          # multisphere bodies; bench/results/clump_fidel
 dem:                             # paper Tables 1-2, SI units
   scale: demo
   boxes:
-    demo: {width_m: 0.17, height_m: 0.34}    # about 1,000 coarse bodies at SC = 0
+    demo: {width_m: 0.06, height_m: 0.12}    # 130 coarse bodies at SC = 0, ~1,070 bodies at SC = 30 %
     paper: {width_m: 0.60, height_m: 1.20}
   coarse_size_m: 7.5e-3
   fine_size_m: 1.5e-3
@@ -54,16 +54,16 @@ dem:                             # paper Tables 1-2, SI units
   kn_particle_N_m: 1.0e+8
   kn_wall_N_m: 1.0e+9
   kn_ks_ratio: 1.25
-  local_damping: 0.7             # Cundall local damping of lone discs (PFC's 0.7)
-  contact_damping_ratio: 0.3     # viscous contact damping: rigid bodies cannot take local damping in LAMMPS
+  local_damping: 0.0             # Cundall local damping of lone discs; PFC's 0.7 keeps packings from equilibrium here (README)
+  contact_damping_ratio: 0.3     # viscous contact damping, the damping that reaches equilibrium (unbalanced ratio 3e-5)
   friction_packing: 0.0
   friction_shearing: 0.5
   wall_friction_shearing: 0.0
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 0.5
-  max_inertial_number: 1.0e-3
+  axial_strain_rate_per_s: 5.0   # demo: I = 4.3e-3, faster than quasi-static (paper-like: 1/s, I = 8.6e-4)
+  max_inertial_number: 5.0e-3    # the default limit is 1e-3; the demo raises it knowingly
   final_axial_strain: 0.30
   timestep_factor: 0.2
   output_strain_interval: 0.01

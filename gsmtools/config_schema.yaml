@@ -128,7 +128,7 @@ properties:
       kn_particle_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "particle normal stiffness, N/m (paper: 1e8)"}
       kn_wall_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "wall normal stiffness, N/m (paper: 1e9)"}
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
-      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping coefficient, dimensionless (paper: 0.7)"}
+      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping of lone discs (fix damping/cundall), dimensionless (paper: 0.7 in PFC; with LAMMPS it holds packings off equilibrium, see README)"}
       contact_damping_ratio: {type: number, minimum: 0, maximum: 1, description: "viscous normal damping of contacts as a fraction of critical for a pair of mean rigid bodies; damps the rigid bodies, which local damping cannot (dimensionless)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}

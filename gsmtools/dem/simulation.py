@@ -42,6 +42,22 @@ class Physics:
     wall_damping: float
 
 
+def ghost_cutoff(state: AssemblyState, skin: float) -> float:
+    """Ghost-atom cutoff, m: a contact (two largest discs plus skin) or a whole clump, if larger.
+
+    ``fix rigid/small`` needs every disc of a body within the ghost cutoff of its centre.
+    """
+    a, b = state.atoms, state.bodies
+    contact = 2.0 * float(a["radius"].max()) + skin
+    if len(b["body_id"]) == 0:
+        return contact
+    index = {int(bid): i for i, bid in enumerate(b["body_id"])}
+    rigid = np.flatnonzero(a["atom_type"] == 1)
+    rows = np.array([index[int(bid)] for bid in a["atom_body"][rigid]])
+    reach = np.hypot(a["x"][rigid] - b["com_x"][rows], a["y"][rigid] - b["com_y"][rows]) + a["radius"][rigid]
+    return max(contact, float(reach.max()) + skin)
+
+
 class Simulation:
     """One LAMMPS instance holding ``state``, with the decks of ``templates/`` filled by ``physics``.
 
@@ -77,6 +93,7 @@ class Simulation:
         xlo, xhi, ylo, yhi = state.walls
         values = {
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
+            "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
             "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,

@@ -10,7 +10,9 @@ walls were seen to settle up to ~1.3 % apart (198.5 and 201.7 kPa) in a 750-body
 **Shearing** (friction ``mu``): the bottom and top walls approach each other at a constant
 speed ``strain_rate * H0 / 2`` each (``H0`` the height at the start of shearing), the two
 lateral walls are servo-controlled to the confining stress, until the axial strain
-``(H0 - H) / H0`` reaches ``final_axial_strain``.
+``(H0 - H) / H0`` reaches ``final_axial_strain``. The lateral servo adds an integral term
+to the proportional one: the walls must keep moving as the sample dilates, and a purely
+proportional servo holds them only with a standing stress error.
 
 Both record the walls every servo interval and a full frame (bodies and contacts) at
 fixed strain intervals (shearing) or at the start and end (packing), and write
@@ -38,7 +40,8 @@ log = logging.getLogger("gsmtools")
 SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
-WALL_TRAVEL_PER_INTERVAL = 0.02  # most a wall moves in one interval, in smallest disc diameters
+WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in smallest disc diameters
+LATERAL_INTEGRAL_GAIN = 0.2  # shearing: the lateral walls follow the sample's dilation (PI servo)
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -229,10 +232,13 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
+    drift = np.zeros(4)  # integral part of the lateral servo: the dilation rate it has learnt
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
         v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, params.kn_particle_N_m, tau,
                              v_max, active=active)
+        drift = np.clip(drift + LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)
+        v = np.clip(v + drift, -v_max, v_max)
         v[2], v[3] = v_axial, -v_axial
         sim.set_wall_velocities(v)
         remaining = (params.final_axial_strain - strain) * height0 / (2 * v_axial * params.timestep_s)

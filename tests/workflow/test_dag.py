@@ -15,11 +15,14 @@ SNAKEMAKE = str(Path(sys.executable).parent / "snakemake")
 
 
 def tiny_config(root: Path) -> dict:
-    """The demo study shrunk to two small scenes per material."""
+    """The demo study shrunk: two small scenes per material, one small sample sheared to 2 %."""
     cfg = yaml.safe_load((root / "config" / "config.yaml").read_text())
     for mat in cfg["materials"].values():
         mat["scenes"].update(count=2, image_size_px=256)
         mat["scenes"]["mm_per_px"] *= 2
+    cfg["samples"] = {"T10C": {"coarse": "cobble", "sand_content_percent": 10}}
+    cfg["dem"]["boxes"]["demo"] = {"width_m": 0.04, "height_m": 0.08}
+    cfg["dem"].update(final_axial_strain=0.02, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
     return cfg
 
 
@@ -50,8 +53,12 @@ def test_study_builds_every_library_and_figure(study):
     for mat in ("ballast", "cobble", "sand"):
         assert (study / "results" / "library" / f"{mat}.h5").stat().st_size > 0
         assert (study / "results" / "figures" / f"library_{mat}.png").stat().st_size > 0
+        assert (study / "results" / "clumps" / f"{mat}.h5").stat().st_size > 0
     assert (study / "results" / "figures" / "fig11_shape_indexes.png").stat().st_size > 0
     assert (study / "logs" / "library" / "ballast.log").exists()
+    assert (study / "results" / "runs" / "T10C" / "shear.h5").stat().st_size > 0
+    assert (study / "results" / "figures" / "run_T10C.png").stat().st_size > 0
+    assert "shear finished" in (study / "logs" / "shear" / "T10C.log").read_text()
 
 
 def test_nothing_to_do_after_a_complete_run(study, repo_root):
@@ -60,20 +67,29 @@ def test_nothing_to_do_after_a_complete_run(study, repo_root):
     assert planned_jobs(out) == {}
 
 
-def test_shape_knob_reruns_only_library_rules(study, repo_root):
+def plan_after_change(study: Path, repo_root: Path, name: str, change) -> dict[str, int]:
+    """Copy the finished study, change its config, and return the dry run's job counts."""
     cfg = yaml.safe_load((study / "config.yaml").read_text())
-    cfg["shapes"]["ai_harmonics"] += 4
-    changed = study / "changed"
+    change(cfg)
+    changed = study / name
     changed.mkdir()
     for item in ("results", "logs", ".snakemake"):
         shutil.copytree(study / item, changed / item, symlinks=True)
     (changed / "config.yaml").write_text(yaml.safe_dump(cfg))
     out = snakemake(changed, repo_root, "-n")
     assert out.returncode == 0, out.stderr[-3000:]
-    jobs = planned_jobs(out)
-    assert jobs.get("library") == 3
-    assert set(jobs) <= {"library", "library_sheet", "library_stats", "all"}
+    return planned_jobs(out)
+
+
+def test_shape_knob_reruns_the_library_and_nothing_upstream(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "shape_knob", lambda c: c["shapes"].__setitem__("ai_harmonics", 14))
+    assert jobs.get("library") == 3 and jobs.get("library_stats") == 1
     assert "scenes" not in jobs and "contours" not in jobs
+
+
+def test_shearing_knob_reruns_only_shearing(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "shear_knob", lambda c: c["dem"].__setitem__("friction_shearing", 0.4))
+    assert set(jobs) == {"shear_params", "shear", "run_figure", "all"}
 
 
 def test_bad_config_stops_before_any_work(tmp_path, repo_root):

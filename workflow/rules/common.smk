@@ -86,7 +86,7 @@ def get_libraries(wildcards):
 def get_final_outputs():
     """What `snakemake` builds by default: libraries, Fig. 11, clumps, and every sample sheared."""
     return [
-        *expand("results/runs/{sample}/shear.h5", sample=SAMPLES),
+        *expand("results/figures/run_{sample}.png", sample=SAMPLES),
         *expand("results/runs/{sample}/sample.png", sample=SAMPLES),
         *expand("results/figures/clumps_{material}.png", material=MATERIALS),
         *expand("results/library/{material}.h5", material=MATERIALS),

@@ -101,3 +101,17 @@ rule shear:
     shell:
         "{resources.mpi} -n {resources.tasks} {params.python} -m gsmtools.dem.driver shear "
         "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
+
+
+rule run_figure:
+    input:
+        "results/runs/{sample}/shear.h5",
+    output:
+        "results/figures/run_{sample}.png",
+    log:
+        "logs/run_figure/{sample}.log",
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/run_figure.py"

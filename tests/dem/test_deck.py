@@ -1,0 +1,105 @@
+"""Decks take only numbers and checked paths; LAMMPS integrates the polygon's mass and inertia."""
+
+
+import numpy as np
+import pytest
+
+from gsmtools.dem.deck import fill, number, safe_path, write_data_file, write_rigid_file
+from gsmtools.dem.lammps_env import open_lammps
+from gsmtools.dem.state import AssemblyState
+from gsmtools.shapes.polygon import Polygon
+
+
+@pytest.mark.parametrize("bad", ["1; shell rm -rf /", "nan", None, True, float("nan"), float("inf")])
+def test_only_finite_numbers_go_into_a_deck(bad):
+    with pytest.raises((TypeError, ValueError)):
+        number(bad)
+
+
+def test_numbers_round_trip():
+    assert float(number(0.1)) == 0.1 and number(np.int64(3)) == "3" and float(number(np.float64(1e-7))) == 1e-7
+
+
+@pytest.mark.parametrize("bad", ["a b", "x;shell ls", "$(rm)", "a'b", 'a"b', "a\nb"])
+def test_unsafe_paths_are_refused(bad):
+    with pytest.raises(ValueError, match="LAMMPS deck"):
+        safe_path(bad)
+
+
+def test_fill_refuses_text_and_missing_values():
+    with pytest.raises(TypeError):
+        fill("contacts.lmp", {"kn_particle": "1e8; shell ls", "kt_particle": 1.0, "gamma_n": 0.0, "friction": 0.0})
+    with pytest.raises(KeyError, match="needs a value"):
+        fill("contacts.lmp", {"kn_particle": 1e8})
+
+
+def _clump_state() -> tuple[AssemblyState, float, float]:
+    """Two 3-disc bodies of an L-shaped polygon: mass and inertia of the polygon, not the discs."""
+    poly = Polygon(np.array([[0, 0], [8, 0], [8, 3], [3, 3], [3, 8], [0, 8]], dtype=float))  # mm
+    mass, com, inertia = poly.mass_properties(2600.0, 1.0)
+    c = com  # metres
+    discs = np.array([[1.5e-3, 1.5e-3], [6.5e-3, 1.5e-3], [1.5e-3, 6.5e-3]])
+    xs, ys, body = [], [], []
+    for b, shift in enumerate((0.0, 0.02)):
+        xs += list(discs[:, 0] + shift)
+        ys += list(discs[:, 1])
+        body += [b + 1] * 3
+    n = len(xs)
+    atoms = {"atom_id": np.arange(1, n + 1), "atom_type": np.ones(n, int), "atom_body": np.array(body),
+             "radius": np.full(n, 1.5e-3), "x": np.array(xs) + 0.01, "y": np.array(ys) + 0.01,
+             "vx": np.zeros(n), "vy": np.zeros(n), "omega": np.zeros(n), "mass": np.full(n, mass / 3)}
+    bodies = {"body_id": np.array([1, 2]), "mass": np.full(2, mass), "com_x": np.array([c[0], c[0] + 0.02]) + 0.01,
+              "com_y": np.full(2, c[1]) + 0.01, "inertia": np.full(2, inertia), "vx": np.zeros(2),
+              "vy": np.zeros(2), "omega": np.array([3.0, 0.0]), "angle": np.zeros(2)}
+    return AssemblyState(atoms, bodies, (0.0, 0.05, 0.0, 0.03)), mass, inertia
+
+
+def test_lammps_integrates_the_polygon_mass_and_inertia(tmp_path):
+    state, mass, inertia = _clump_state()
+    write_data_file(tmp_path / "a.data", state)
+    write_rigid_file(tmp_path / "b.rigid", state)
+    deck = f"""
+units si
+dimension 2
+atom_style sphere
+atom_modify map array
+boundary f f p
+comm_modify vel yes cutoff 0.02
+fix mol all property/atom mol ghost yes
+read_data {tmp_path / "a.data"} fix mol NULL Molecules
+neigh_modify exclude molecule/intra all
+pair_style gran/hooke/history 1e8 8e7 0 0 0 0
+pair_coeff * *
+fix bodies all rigid/small molecule infile {tmp_path / "b.rigid"}
+fix 2d all enforce2d
+compute rl all rigid/local bodies mass inertiaz omegaz
+timestep 1e-6
+thermo_style custom step  # two rigid bodies: no temperature compute with zero degrees of freedom
+run 10
+"""
+    with open_lammps() as lmp:
+        lmp.commands_string(deck)
+        table = lmp.numpy.extract_compute("rl", 2, 2).copy()  # the view dies with the instance
+    # the L-shape's mass and polar inertia, not 3 x (4/3 pi r^3 rho) and 2/5 m r^2 of spheres
+    np.testing.assert_allclose(table[:, 0], mass, rtol=1e-12)
+    np.testing.assert_allclose(table[:, 1], inertia, rtol=1e-9)
+    np.testing.assert_allclose(table[:, 2], [3.0, 0.0], atol=1e-12)  # spin carried in via lz = J omega
+    assert mass == pytest.approx(2600 * 39e-6, rel=1e-12)  # 39 mm^2 per metre of thickness
+
+
+def test_data_file_masses_are_the_state_masses(tmp_path):
+    state, _, _ = _clump_state()
+    write_data_file(tmp_path / "a.data", state)
+    deck = f"""
+units si
+dimension 2
+atom_style sphere
+atom_modify map array
+boundary f f p
+fix mol all property/atom mol ghost yes
+read_data {tmp_path / "a.data"} fix mol NULL Molecules
+"""
+    with open_lammps() as lmp:
+        lmp.commands_string(deck)
+        rmass = lmp.numpy.extract_atom("rmass")[: state.n_atoms].copy()
+    np.testing.assert_allclose(rmass, state.atoms["mass"], rtol=1e-12)

@@ -1,0 +1,140 @@
+"""Packing and shearing of a tiny sample through the MPI driver: targets, ranks, blow-ups, resume."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import numpy as np
+import pytest
+
+from gsmtools.dem.lammps_env import mpirun, subprocess_env
+from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
+from gsmtools.pipeline import dem_knobs, stage_params
+
+pytestmark = pytest.mark.slow
+
+ELONGATED = BodyTemplates(xyr=[np.array([[-0.3, 0.0, 0.3], [0.0, 0.0, 0.35], [0.3, 0.0, 0.3]]),
+                               np.array([[-0.2, -0.1, 0.35], [0.25, 0.1, 0.35]])],
+                          polar_moment=np.array([0.16, 0.12]), number=np.array([0, 1]))
+ROUND = BodyTemplates(xyr=[np.array([[0.0, 0.0, 0.5]])], polar_moment=np.array([np.pi / 32]), number=np.array([0]))
+
+
+def driver(stage, start, out, params, ckpt, ranks=1, timeout=600):
+    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, "-m", "gsmtools.dem.driver", stage, str(start), str(out),
+           "--params", str(params), "--checkpoint", str(ckpt)]
+    return subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, timeout=timeout)
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory, repo_root):
+    """A 4 cm x 8 cm sample of clumps and sand, its stage parameters, and its packing."""
+    import yaml
+
+    tmp = tmp_path_factory.mktemp("dem")
+    cfg = yaml.safe_load((repo_root / "config" / "config.yaml").read_text())
+    dem = cfg["dem"]
+    dem.update(final_axial_strain=0.02, output_strain_interval=0.005, checkpoint_strain_interval=0.005,
+               axial_strain_rate_per_s=1.0)  # quasi-static (I = 8.6e-4)
+    spec = SampleSpec(width_m=0.04, height_m=0.08, sand_content=0.1, seed=3)
+    write_sample(tmp / "sample.h5", generate_sample(spec, ELONGATED, ROUND))
+    for stage in ("pack", "shear"):
+        params, _ = stage_params(stage, dem_knobs(dem, stage), tmp / "sample.h5")
+        (tmp / f"{stage}.json").write_text(json.dumps(params))
+    out = driver("pack", tmp / "sample.h5", tmp / "pack.h5", tmp / "pack.json", tmp / "ck")
+    assert out.returncode == 0, out.stderr[-3000:]
+    return tmp, dem
+
+
+def test_packing_reaches_the_confining_stress(tiny):
+    tmp, dem = tiny
+    with h5py.File(tmp / "pack.h5") as f:
+        summary = json.loads(f.attrs["summary"])
+        stress = f["history/wall_stress"][-1]
+        assert f["frames"]  # start and end frames
+    target = dem["confining_stress_Pa"]
+    assert all(abs(s / target - 1) <= dem["stress_tolerance"] for s in summary["axis_stress_Pa"])
+    assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
+    assert np.all(np.abs(stress / target - 1) < 0.05)
+    assert not (tmp / "ck" / "pack.ckpt.h5").exists()  # removed once the stage is done
+
+
+@pytest.fixture(scope="module")
+def sheared(tiny):
+    tmp, _ = tiny
+    runs = {}
+    for ranks in (1, 2):
+        out = driver("shear", tmp / "pack.h5", tmp / f"shear{ranks}.h5", tmp / "shear.json", tmp / f"ck{ranks}", ranks)
+        assert out.returncode == 0, out.stderr[-3000:]
+        with h5py.File(tmp / f"shear{ranks}.h5") as f:
+            runs[ranks] = {k: f[f"history/{k}"][...] for k in ("axial_strain", "wall_stress")}
+            runs[ranks]["summary"] = json.loads(f.attrs["summary"])
+            runs[ranks]["frames"] = len(f["frames"])
+            runs[ranks]["contacts"] = {k: f[f"frames/{sorted(f['frames'])[-1]}/contacts/{k}"][...] for k in ("fn", "ft")}
+    return runs
+
+
+def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
+    _, dem = tiny
+    run = sheared[1]
+    assert run["axial_strain"][-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
+    assert run["frames"] == round(dem["final_axial_strain"] / dem["output_strain_interval"]) + 1
+    lateral = run["wall_stress"][:, :2].mean(axis=1)[len(run["wall_stress"]) // 2 :]
+    # a 40-body sample is noisy: the servo holds the mean, single intervals stray further
+    assert abs(lateral.mean() / dem["confining_stress_Pa"] - 1) < 0.05
+    assert np.all(np.abs(lateral / dem["confining_stress_Pa"] - 1) < 0.3)
+    axial = run["wall_stress"][:, 2:].mean(axis=1)
+    assert axial[-1] > 1.2 * dem["confining_stress_Pa"]  # the sample carries a deviator
+    ft, fn = np.linalg.norm(run["contacts"]["ft"], axis=1), run["contacts"]["fn"]
+    assert np.all(ft <= dem["friction_shearing"] * fn * (1 + 1e-6) + 1e-9)  # Coulomb's limit holds
+
+
+def test_one_and_two_ranks_agree(sheared):
+    a, b = sheared[1], sheared[2]
+    n = min(len(a["axial_strain"]), len(b["axial_strain"]))
+    early = a["axial_strain"][:n] <= 0.005
+    np.testing.assert_allclose(a["axial_strain"][:n], b["axial_strain"][:n], atol=1e-9)
+    sa, sb = a["wall_stress"][:n, 2:].mean(axis=1), b["wall_stress"][:n, 2:].mean(axis=1)
+    np.testing.assert_allclose(sa[early], sb[early], rtol=0.02)  # round-off grows chaotically after that
+    assert abs(sa[~early].mean() / sb[~early].mean() - 1) < 0.1
+
+
+def test_unstable_timestep_stops_without_output(tiny):
+    tmp, _ = tiny
+    params = json.loads((tmp / "shear.json").read_text())
+    params["timestep_s"] *= 40  # far past the critical timestep
+    (tmp / "bad.json").write_text(json.dumps(params))
+    out = driver("shear", tmp / "pack.h5", tmp / "bad.h5", tmp / "bad.json", tmp / "ckbad")
+    assert out.returncode != 0
+    assert "dem.timestep_factor" in out.stderr
+    assert not (tmp / "bad.h5").exists()
+
+
+def test_killed_run_resumes_from_its_checkpoint(tiny, sheared):
+    tmp, dem = tiny
+    ckpt = tmp / "ckkill"
+    cmd = [str(mpirun()), "-np", "1", sys.executable, "-m", "gsmtools.dem.driver", "shear", str(tmp / "pack.h5"),
+           str(tmp / "killed.h5"), "--params", str(tmp / "shear.json"), "--checkpoint", str(ckpt)]
+    proc = subprocess.Popen(cmd, env=subprocess_env(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)
+    deadline = time.time() + 300
+    while not (ckpt / "shear.ckpt.h5").exists() and time.time() < deadline and proc.poll() is None:
+        time.sleep(0.2)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert (ckpt / "shear.ckpt.h5").exists() and not (tmp / "killed.h5").exists()
+    with h5py.File(ckpt / "shear.ckpt.h5") as f:
+        resumed_from = f["history/axial_strain"][-1]
+    assert 0 < resumed_from < dem["final_axial_strain"]
+    out = driver("shear", tmp / "pack.h5", tmp / "killed.h5", tmp / "shear.json", ckpt)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert "resuming" in out.stderr
+    with h5py.File(tmp / "killed.h5") as f:
+        strain = f["history/axial_strain"][...]
+        frames = len(f["frames"])
+    assert strain[-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
+    assert np.all(np.diff(strain) > 0)  # one continuous history through the restart
+    assert frames == sheared[1]["frames"]
