@@ -10,6 +10,8 @@
     gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
     gsm library stats LIB.h5 [LIB.h5 ...] --png FIG.png --json STATS.json [--bins N]
     gsm shapes measure FILE(.dxf|.csv) --out OUT(.csv|.json) [--config CONFIG]
+    gsm clumps LIB.h5 --out CLUMPS.h5 [--png P.png] [--config CONFIG]
+    gsm sample NAME --coarse CLUMPS.h5 [--sand CLUMPS.h5] --out SAMPLE.h5 [--png P.png] [--config CONFIG]
 
 Every verb that takes ``--config`` validates the whole config before it does any work.
 Errors are printed as one message (no traceback) and give exit status 2.
@@ -68,10 +70,10 @@ def cmd_contours_extract(args: argparse.Namespace) -> int:
 
 
 def cmd_library_build(args: argparse.Namespace) -> int:
-    from gsmtools.pipeline import library_name_for, make_library
+    from gsmtools.pipeline import make_library, material_config
 
     cfg = _config(args)
-    make_library(args.contours, cfg["shapes"], library_name_for(cfg, args.contours), args.out)
+    make_library(args.contours, cfg["shapes"], material_config(cfg, args.contours)["library"], args.out)
     return 0
 
 
@@ -101,6 +103,29 @@ def cmd_shapes_measure(args: argparse.Namespace) -> int:
     shapes = _config(args)["shapes"] if args.config is not None else None
     n = measure_outline_file(args.file, args.out, shapes)
     print(f"measured {n} contours from {args.file} into {args.out}")
+    return 0
+
+
+def cmd_clumps(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import make_clump_templates, material_config
+
+    cfg = _config(args)
+    png = args.png or args.out.with_suffix(".png")
+    make_clump_templates(args.library, cfg["clumps"], material_config(cfg, args.library)["class"], args.out, png)
+    print(f"wrote {args.out} and {png}")
+    return 0
+
+
+def cmd_sample(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import dem_knobs, make_sample
+
+    cfg = _config(args)
+    if args.name not in cfg["samples"]:
+        raise ConfigError(f"sample {args.name!r} is not in {args.config}; choose one of {sorted(cfg['samples'])}")
+    png = args.png or args.out.with_suffix(".png")
+    make_sample(cfg["samples"][args.name], dem_knobs(cfg["dem"], "sample"), derived_seed(cfg, "sample", args.name),
+                args.coarse, args.sand, args.out, png)
+    print(f"wrote {args.out} and {png}")
     return 0
 
 
@@ -156,6 +181,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="CSV or JSON, by suffix")
     p.add_argument("--config", type=Path, default=None, help="take the shape-index settings from this config")
     p.set_defaults(func=cmd_shapes_measure)
+
+    p = verbs.add_parser("clumps", help="multisphere clump templates of a shape library")
+    p.add_argument("library", type=Path)
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--png", type=Path, help="picture of some templates (default: next to --out)")
+    _add_config(p)
+    p.set_defaults(func=cmd_clumps)
+
+    p = verbs.add_parser("sample", help="a DEM sample of the config's Table 1, placed loose in its box")
+    p.add_argument("name", help="sample name in the config, e.g. SC10B")
+    p.add_argument("--coarse", type=Path, required=True, help="clump templates of the coarse material")
+    p.add_argument("--sand", type=Path, help="clump templates of the sand (needed when SC > 0)")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--png", type=Path)
+    _add_config(p)
+    p.set_defaults(func=cmd_sample)
     return parser
 
 

@@ -95,13 +95,13 @@ def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library
     log.info("%s: %d records, mean EI %.3f, AI %.3f, Rg %.4f", library_name, len(lib), lib.EI.mean(), lib.AI.mean(), lib.Rg.mean())
 
 
-def library_name_for(cfg: Mapping[str, Any], contours_path: PathLike) -> str:
-    """The configured library name of the material recorded in a contours file."""
-    with h5py.File(contours_path, "r") as f:
+def material_config(cfg: Mapping[str, Any], path: PathLike) -> Mapping[str, Any]:
+    """Config of the material recorded (root attribute ``material``) in a contours or library file."""
+    with h5py.File(path, "r") as f:
         material = str(f.attrs["material"])
     if material not in cfg["materials"]:
-        raise ValueError(f"{contours_path} holds material {material!r}, which the config does not list")
-    return cfg["materials"][material]["library"]
+        raise ValueError(f"{path} holds material {material!r}, which the config does not list")
+    return cfg["materials"][material]
 
 
 def make_library_sheet(library_path: PathLike, out_png: PathLike) -> None:

@@ -90,3 +90,18 @@ def test_bad_config_fails_before_any_work(tmp_path, repo_root):
     assert out.returncode == 2
     assert "samples.SC10B.sand_content_percent" in out.stderr and "<= 100" in out.stderr
     assert not (tmp_path / "s.h5").exists()
+
+
+def test_clumps_and_sample_verbs(small_study):
+    tmp, config = small_study
+    out = gsm("clumps", tmp / "lib.h5", "--out", tmp / "clumps.h5", "--config", config)
+    assert out.returncode == 0, out.stderr
+    out = gsm("sample", "SC0B", "--coarse", tmp / "clumps.h5", "--out", tmp / "sample.h5", "--config", config)
+    assert out.returncode == 0, out.stderr
+    from gsmtools.dem.sample import read_sample
+
+    sample = read_sample(tmp / "sample.h5")
+    assert sample.n_sand == 0 and sample.n_coarse > 100
+    assert (tmp / "sample.png").stat().st_size > 0
+    out = gsm("sample", "SC10B", "--coarse", tmp / "clumps.h5", "--out", tmp / "s10.h5", "--config", config)
+    assert out.returncode == 2 and "sand" in out.stderr  # SC > 0 needs sand templates
