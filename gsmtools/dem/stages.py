@@ -41,7 +41,8 @@ SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in smallest disc diameters
-LATERAL_INTEGRAL_GAIN = 0.2  # shearing: the lateral walls follow the sample's dilation (PI servo)
+LATERAL_INTEGRAL_GAIN = 0.5  # shearing: the lateral walls follow the sample's dilation (PI servo); on a
+# 754-body sample at 5 /s, lateral stress 1-10 % strain: mean 194 kPa, sd 28 (0.2: sd 86; 0.05: mean 371)
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 

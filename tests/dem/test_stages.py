@@ -31,7 +31,7 @@ def driver(stage, start, out, params, ckpt, ranks=1, timeout=600):
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory, repo_root):
-    """A 4 cm x 8 cm sample of clumps and sand, its stage parameters, and its packing."""
+    """A 6 cm x 12 cm sample of clumps and sand (the demo box), its stage parameters, and its packing."""
     import yaml
 
     tmp = tmp_path_factory.mktemp("dem")
@@ -39,7 +39,7 @@ def tiny(tmp_path_factory, repo_root):
     dem = cfg["dem"]
     dem.update(final_axial_strain=0.02, output_strain_interval=0.005, checkpoint_strain_interval=0.005,
                axial_strain_rate_per_s=1.0)  # quasi-static (I = 8.6e-4)
-    spec = SampleSpec(width_m=0.04, height_m=0.08, sand_content=0.1, seed=3)
+    spec = SampleSpec(width_m=0.06, height_m=0.12, sand_content=0.1, seed=3)
     write_sample(tmp / "sample.h5", generate_sample(spec, ELONGATED, ROUND))
     for stage in ("pack", "shear"):
         params, _ = stage_params(stage, dem_knobs(dem, stage), tmp / "sample.h5")
@@ -83,7 +83,7 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     assert run["axial_strain"][-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
     assert run["frames"] == round(dem["final_axial_strain"] / dem["output_strain_interval"]) + 1
     lateral = run["wall_stress"][:, :2].mean(axis=1)[len(run["wall_stress"]) // 2 :]
-    # a 40-body sample is noisy: the servo holds the mean, single intervals stray further
+    # a small sample is noisy: the servo holds the mean, single intervals stray further
     assert abs(lateral.mean() / dem["confining_stress_Pa"] - 1) < 0.05
     assert np.all(np.abs(lateral / dem["confining_stress_Pa"] - 1) < 0.3)
     axial = run["wall_stress"][:, 2:].mean(axis=1)
