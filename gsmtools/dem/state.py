@@ -17,7 +17,7 @@ Walls: ``walls`` = (xlo, xhi, ylo, yhi) m; ``time`` s.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import h5py
 import numpy as np
@@ -52,9 +52,6 @@ class AssemblyState:
     @property
     def n_atoms(self) -> int:
         return len(self.atoms["atom_id"])
-
-    def with_walls(self, walls: tuple[float, float, float, float]) -> AssemblyState:
-        return replace(self, walls=tuple(float(w) for w in walls))
 
 
 def write_state(group: h5py.Group, state: AssemblyState) -> None:
