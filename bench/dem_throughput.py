@@ -1,0 +1,108 @@
+"""DEM throughput: atom-steps per second, the cost of the Python servo loop, and MPI speed-up.
+
+    python bench/dem_throughput.py --start results/runs/SC20B/pack.h5 --out bench/results
+
+Starts from a packed sample (run ``snakemake --cores 2`` first), sets the shearing contact
+law, and times, side by side in one run of this script, on 1 and 2 MPI ranks:
+
+* ``plain``: N timesteps in one ``run`` command;
+* ``servo``: the same N steps as the stages run them, in servo intervals with the wall
+  forces read and the wall velocities set between intervals.
+
+Writes ``dem_throughput.json`` and ``.md``: atom-steps/s, the servo overhead
+(servo time / plain time - 1) and the 2-rank speed-up of each mode.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+STEPS = 6000
+
+
+def worker(start: Path, steps: int) -> None:
+    """Run under mpirun: time both modes, print one JSON line on rank 0."""
+    import h5py
+    import numpy as np
+
+    from gsmtools.dem import lammps_env
+
+    lammps_env.preload_mpi()
+    from mpi4py import MPI
+
+    from gsmtools.dem.runfile import read_final_state
+    from gsmtools.dem.simulation import Physics, Simulation
+    from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
+
+    comm = MPI.COMM_WORLD
+    state, _ = read_final_state(start)
+    with h5py.File(start) as f:
+        params = json.loads(f.attrs["params"])
+    physics = Physics(params["kn_particle_N_m"], params["kn_wall_N_m"], params["kn_ks_ratio"], 0.5, 0.0, 0.0,
+                      params["timestep_s"], float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, 1.0e4, 1.0e4)
+    workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}")
+    with Simulation(comm, state, physics, workdir) as sim:
+        sim.run(SERVO_INTERVAL_STEPS)  # set-up outside the timing
+        comm.Barrier()
+        t0 = time.perf_counter()
+        sim.run(steps)
+        plain = time.perf_counter() - t0
+        comm.Barrier()
+        t0 = time.perf_counter()
+        for _ in range(steps // SERVO_INTERVAL_STEPS):
+            forces, contacts = sim.wall_forces()
+            sim.set_wall_velocities(np.zeros(4))
+            sim.run(SERVO_INTERVAL_STEPS)
+            sim.walls()
+        servo = time.perf_counter() - t0
+    if comm.Get_rank() == 0:
+        print(json.dumps({"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps,
+                          "plain_s": plain, "servo_s": servo}))
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--start", type=Path, default=Path("results/runs/SC20B/pack.h5"))
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--steps", type=int, default=STEPS)
+    parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.worker:
+        worker(args.start, args.steps)
+        return
+    if not args.start.exists():
+        sys.exit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
+    from gsmtools.dem.lammps_env import mpirun, subprocess_env
+
+    rows = []
+    for ranks in (1, 2):
+        cmd = [str(mpirun()), "-np", str(ranks), sys.executable, __file__, "--worker", "--start", str(args.start),
+               "--steps", str(args.steps)]
+        out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
+        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    for r in rows:
+        r["plain_atom_steps_per_s"] = r["atoms"] * r["steps"] / r["plain_s"]
+        r["servo_atom_steps_per_s"] = r["atoms"] * r["steps"] / r["servo_s"]
+        r["servo_overhead"] = r["servo_s"] / r["plain_s"] - 1.0
+    result = {"start": str(args.start), "rows": rows,
+              "speedup_2_ranks_plain": rows[0]["plain_s"] / rows[1]["plain_s"],
+              "speedup_2_ranks_servo": rows[0]["servo_s"] / rows[1]["servo_s"]}
+    lines = ["# DEM throughput", "", f"Start: `{args.start}` ({rows[0]['atoms']} discs), {args.steps} steps.", "",
+             "| ranks | plain atom-steps/s | servo atom-steps/s | servo overhead |", "|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['plain_atom_steps_per_s']:.3g} | {r['servo_atom_steps_per_s']:.3g} | "
+              f"{100 * r['servo_overhead']:.1f} % |" for r in rows]
+    lines += ["", f"2-rank speed-up: {result['speedup_2_ranks_plain']:.2f} (plain), "
+              f"{result['speedup_2_ranks_servo']:.2f} (servo loop); targets: overhead < 10 %, speed-up >= 1.7.", ""]
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "dem_throughput.json").write_text(json.dumps(result, indent=2))
+    (args.out / "dem_throughput.md").write_text("\n".join(lines))
+    print("\n".join(lines))
+
+
+if __name__ == "__main__":
+    main()
