@@ -33,6 +33,13 @@ def _config(args: argparse.Namespace) -> dict:
     return load_config(args.config)
 
 
+def _entry(cfg: dict, section: str, name: str, config_path: Path) -> dict:
+    """``cfg[section][name]``, or a ConfigError that lists the names the config has."""
+    if name not in cfg[section]:
+        raise ConfigError(f"{section[:-1]} {name!r} is not in {config_path}; choose one of {sorted(cfg[section])}")
+    return cfg[section][name]
+
+
 def _add_config(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="study config (default: %(default)s)")
 
@@ -55,10 +62,9 @@ def cmd_scenes_generate(args: argparse.Namespace) -> int:
     from gsmtools.pipeline import make_scenes
 
     cfg = _config(args)
-    if args.material not in cfg["materials"]:
-        raise ConfigError(f"material {args.material!r} is not in {args.config}; choose one of {sorted(cfg['materials'])}")
+    material = _entry(cfg, "materials", args.material, args.config)
     preview = args.preview or args.out.with_name(args.out.stem + "_preview.png")
-    make_scenes(args.material, cfg["materials"][args.material], derived_seed(cfg, "scenes", args.material), args.out, preview)
+    make_scenes(args.material, material, derived_seed(cfg, "scenes", args.material), args.out, preview)
     return 0
 
 
@@ -120,10 +126,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
     from gsmtools.pipeline import dem_knobs, make_sample
 
     cfg = _config(args)
-    if args.name not in cfg["samples"]:
-        raise ConfigError(f"sample {args.name!r} is not in {args.config}; choose one of {sorted(cfg['samples'])}")
+    sample = _entry(cfg, "samples", args.name, args.config)
     png = args.png or args.out.with_suffix(".png")
-    make_sample(cfg["samples"][args.name], dem_knobs(cfg["dem"], "sample"), derived_seed(cfg, "sample", args.name),
+    make_sample(sample, dem_knobs(cfg["dem"], "sample"), derived_seed(cfg, "sample", args.name),
                 args.coarse, args.sand, args.out, png)
     print(f"wrote {args.out} and {png}")
     return 0
