@@ -138,3 +138,18 @@ def test_killed_run_resumes_from_its_checkpoint(tiny, sheared):
     assert strain[-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
     assert np.all(np.diff(strain) > 0)  # one continuous history through the restart
     assert frames == sheared[1]["frames"]
+
+
+def test_sand_only_sample_packs(tmp_path, tiny):
+    """SC = 100 %: no rigid body at all (DESIGN.md section 8's extreme), still packs to target."""
+    _, dem = tiny
+    write_sample(tmp_path / "sample.h5", generate_sample(SampleSpec(width_m=0.02, height_m=0.04, sand_content=1.0,
+                                                                    seed=1), None, ROUND))
+    params, _ = stage_params("pack", dem_knobs(dem, "pack"), tmp_path / "sample.h5")
+    (tmp_path / "pack.json").write_text(json.dumps(params))
+    out = driver("pack", tmp_path / "sample.h5", tmp_path / "pack.h5", tmp_path / "pack.json", tmp_path / "ck")
+    assert out.returncode == 0, out.stderr[-3000:]
+    with h5py.File(tmp_path / "pack.h5") as f:
+        summary = json.loads(f.attrs["summary"])
+        assert len(f["final_state/bodies/body_id"]) == 0
+    assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
