@@ -223,8 +223,8 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
           checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
     """Compress axially at a constant rate with servo-controlled lateral walls to the final strain."""
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
-    v_max = _max_wall_speed(state, params)
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
+    v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
     active = np.array([True, True, False, False])
     strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0
     next_frame = params.output_strain_interval * recorder.count
