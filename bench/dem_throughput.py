@@ -27,24 +27,19 @@ STEPS = 6000
 
 def worker(start: Path, steps: int) -> None:
     """Run under mpirun: time both modes, print one JSON line on rank 0."""
-    import h5py
     import numpy as np
 
     from gsmtools.dem import lammps_env
 
     lammps_env.preload_mpi()
     from mpi4py import MPI
+    from packed_start import shearing_start
 
-    from gsmtools.dem.runfile import read_final_state
-    from gsmtools.dem.simulation import Physics, Simulation
+    from gsmtools.dem.simulation import Simulation
     from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
 
     comm = MPI.COMM_WORLD
-    state, _ = read_final_state(start)
-    with h5py.File(start) as f:
-        params = json.loads(f.attrs["params"])
-    physics = Physics(params["kn_particle_N_m"], params["kn_wall_N_m"], params["kn_ks_ratio"], 0.5, 0.0, 0.0,
-                      params["timestep_s"], float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, 1.0e4, 1.0e4)
+    state, _, physics = shearing_start(start)
     workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}")
     with Simulation(comm, state, physics, workdir) as sim:
         sim.run(SERVO_INTERVAL_STEPS)  # set-up outside the timing

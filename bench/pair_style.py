@@ -26,26 +26,20 @@ def main() -> None:
     args = parser.parse_args()
     if not args.start.exists():
         sys.exit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
-    import h5py
-
     from gsmtools.dem import lammps_env
 
     lammps_env.preload_mpi()
     from mpi4py import MPI
+    from packed_start import FRICTION, GAMMA_N, shearing_start
 
     from gsmtools.dem.deck import number
-    from gsmtools.dem.runfile import read_final_state
-    from gsmtools.dem.simulation import Physics, Simulation
+    from gsmtools.dem.simulation import Simulation
     from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
 
-    state, _ = read_final_state(args.start)
-    with h5py.File(args.start) as f:
-        params = json.loads(f.attrs["params"])
-    kn, ratio, gamma = params["kn_particle_N_m"], params["kn_ks_ratio"], 1.0e4
-    physics = Physics(kn, params["kn_wall_N_m"], ratio, 0.5, 0.0, 0.0, params["timestep_s"],
-                      float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, gamma, gamma)
-    granular = (f"pair_style granular\npair_coeff * * hooke {number(kn)} {number(gamma)} tangential linear_history "
-                f"{number(kn / ratio)} 0.0 0.5 damping mass_velocity")
+    state, params, physics = shearing_start(args.start)
+    kn, ratio = params["kn_particle_N_m"], params["kn_ks_ratio"]
+    granular = (f"pair_style granular\npair_coeff * * hooke {number(kn)} {number(GAMMA_N)} tangential linear_history "
+                f"{number(kn / ratio)} 0.0 {number(FRICTION)} damping mass_velocity")
     times = {}
     for style in ("gran/hooke/history", "granular"):
         with Simulation(MPI.COMM_SELF, state, physics, Path("/tmp/gsm-bench-pair")) as sim:

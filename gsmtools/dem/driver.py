@@ -71,7 +71,7 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     gamma_n = contact_damping(state, params.kn_particle_N_m, params.contact_damping_ratio)
     physics = Physics(params.kn_particle_N_m, params.kn_wall_N_m, params.kn_ks_ratio, params.friction,
                       params.wall_friction, params.local_damping, params.timestep_s, skin, SERVO_INTERVAL_STEPS,
-                      gamma_n, gamma_n)
+                      gamma_n)
 
     with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps") as sim:
 

@@ -38,8 +38,7 @@ class Physics:
     timestep: float
     skin: float
     servo_steps: int
-    gamma_n: float
-    wall_damping: float
+    gamma_n: float  # viscous normal damping of particle and wall contacts, 1/s (on the effective mass)
 
 
 def ghost_cutoff(state: AssemblyState, skin: float) -> float:
@@ -97,7 +96,6 @@ class Simulation:
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
             "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
-            "wall_damping": physics.wall_damping,
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
         }
         decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]

@@ -1,5 +1,6 @@
 """Decks take only numbers and checked paths; LAMMPS integrates the polygon's mass and inertia."""
 
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -54,11 +55,9 @@ def _clump_state() -> tuple[AssemblyState, float, float]:
     return AssemblyState(atoms, bodies, (0.0, 0.05, 0.0, 0.03)), mass, inertia
 
 
-def test_lammps_integrates_the_polygon_mass_and_inertia(tmp_path):
-    state, mass, inertia = _clump_state()
-    write_data_file(tmp_path / "a.data", state)
-    write_rigid_file(tmp_path / "b.rigid", state)
-    deck = f"""
+def _reading(data: Path) -> str:
+    """A 2D SI deck that reads a data file written by write_data_file."""
+    return f"""
 units si
 dimension 2
 atom_style sphere
@@ -66,7 +65,15 @@ atom_modify map array
 boundary f f p
 comm_modify vel yes cutoff 0.02
 fix mol all property/atom mol ghost yes
-read_data {tmp_path / "a.data"} fix mol NULL Molecules
+read_data {data} fix mol NULL Molecules
+"""
+
+
+def test_lammps_integrates_the_polygon_mass_and_inertia(tmp_path):
+    state, mass, inertia = _clump_state()
+    write_data_file(tmp_path / "a.data", state)
+    write_rigid_file(tmp_path / "b.rigid", state)
+    deck = _reading(tmp_path / "a.data") + f"""
 neigh_modify exclude molecule/intra all
 pair_style gran/hooke/history 1e8 8e7 0 0 0 0
 pair_coeff * *
@@ -90,15 +97,7 @@ run 10
 def test_data_file_masses_are_the_state_masses(tmp_path):
     state, _, _ = _clump_state()
     write_data_file(tmp_path / "a.data", state)
-    deck = f"""
-units si
-dimension 2
-atom_style sphere
-atom_modify map array
-boundary f f p
-fix mol all property/atom mol ghost yes
-read_data {tmp_path / "a.data"} fix mol NULL Molecules
-"""
+    deck = _reading(tmp_path / "a.data")
     with open_lammps() as lmp:
         lmp.commands_string(deck)
         rmass = lmp.numpy.extract_atom("rmass")[: state.n_atoms].copy()
