@@ -72,6 +72,7 @@ dem:                             # paper Tables 1-2, SI units
   packed_solid_fraction: 0.80
   loose_factor: 1.8
   max_stage_steps: 3000000
+  packing_fines_mass_scaling: true  # packing only: fines as heavy as the gravel, 5x larger timestep (README)
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}

@@ -112,7 +112,8 @@ properties:
                kn_ks_ratio, local_damping, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
                confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
                max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
-               checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps]
+               checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps,
+               packing_fines_mass_scaling]
     properties:
       scale: {enum: [demo, paper], description: "which box of `boxes` the samples use"}
       boxes:
@@ -145,6 +146,7 @@ properties:
       mpi_tasks: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each LAMMPS run, count"}
       packed_solid_fraction: {type: number, exclusiveMinimum: 0.3, maximum: 0.95, description: "estimate of the solid area fraction after packing; sets the number of bodies for the box, dimensionless"}
       loose_factor: {type: number, minimum: 1.2, maximum: 10, description: "area of the generation box over W x H: bodies are placed loose, then the walls pack them, dimensionless"}
+      packing_fines_mass_scaling: {type: boolean, description: "packing only: sand bodies take the mass of the lightest coarse body, so that the timestep follows the gravel (the packed equilibrium does not depend on masses; shearing uses the true masses)"}
       max_stage_steps: {type: integer, minimum: 1000, maximum: 1000000000, description: "most timesteps a packing or shearing stage may take before it is stopped as not converging, count"}
 
   samples:

@@ -73,7 +73,8 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
                       params.wall_friction, params.local_damping, params.timestep_s, skin, SERVO_INTERVAL_STEPS,
                       gamma_n)
 
-    with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps") as sim:
+    mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
+    with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps", mass_scale) as sim:
 
         def checkpoint(rec: Recorder) -> None:
             snap = sim.snapshot()

@@ -41,6 +41,14 @@ def wall_stresses(forces: np.ndarray, walls: np.ndarray) -> np.ndarray:
     return np.asarray(forces, dtype=np.float64) / wall_lengths(walls)
 
 
+def axis_stiffness(contacts: np.ndarray, walls: np.ndarray, k_wall: float, modulus_Pa: float) -> tuple[np.ndarray, np.ndarray]:
+    """Geometric-mean stiffness estimate and its upper bound ``k_wall n / L`` per axis (x, y), Pa/m."""
+    lengths = wall_lengths(walls)
+    n = np.array([np.mean(contacts[:2]), np.mean(contacts[2:])], dtype=np.float64)
+    upper = k_wall * n / lengths[[0, 2]]
+    return np.sqrt(upper * modulus_Pa / lengths[[2, 0]]), upper
+
+
 def servo_velocities(
     forces: np.ndarray,
     contacts: np.ndarray,
@@ -52,6 +60,8 @@ def servo_velocities(
     v_max: float,
     alpha: float = 0.5,
     active: np.ndarray | None = None,
+    stiffness: np.ndarray | None = None,
+    approach: np.ndarray | None = None,
 ) -> np.ndarray:
     """Velocities (m/s, along +x or +y) of the walls that ``active`` marks (others 0).
 
@@ -69,15 +79,73 @@ def servo_velocities(
         Wall contact stiffness (N/m) and the sample modulus ``E`` (Pa) of the two estimates.
     tau_s, v_max : float
         Servo interval, s; largest wall speed, m/s.
+    stiffness : (2,) ndarray, Pa/m, optional
+        Stiffness per axis (x, y); the geometric-mean estimate of :func:`axis_stiffness` if not given.
+    approach : (2,) ndarray of bool, optional
+        Axes whose walls close in at ``v_max`` while below ``APPROACH`` of the target (all if not given).
     """
     active = np.ones(4, dtype=bool) if active is None else np.asarray(active, dtype=bool)
-    lengths = wall_lengths(walls)
-    sigma = np.asarray(forces, dtype=np.float64) / lengths
-    n = np.asarray(contacts, dtype=np.float64)
-    sigma, n = np.repeat([sigma[:2].mean(), sigma[2:].mean()], 2), np.repeat([n[:2].mean(), n[2:].mean()], 2)
-    across = lengths[[2, 2, 0, 0]]  # the sample's size normal to each wall
-    stiffness = np.sqrt(k_wall * n / lengths * modulus_Pa / across)
+    sigma = np.asarray(forces, dtype=np.float64) / wall_lengths(walls)
+    sigma = np.repeat([sigma[:2].mean(), sigma[2:].mean()], 2)
+    if stiffness is None:
+        stiffness = axis_stiffness(np.asarray(contacts, dtype=np.float64), walls, k_wall, modulus_Pa)[0]
+    stiffness = np.repeat(stiffness, 2)
     with np.errstate(divide="ignore"):
         speed = np.clip(alpha * (sigma - target_Pa) / (stiffness * tau_s), -v_max, v_max)
-    speed = np.where(sigma < APPROACH * target_Pa, -v_max, speed)  # far below target: close in at full speed
+    approach = np.ones(4, dtype=bool) if approach is None else np.repeat(np.asarray(approach, dtype=bool), 2)
+    speed = np.where(approach & (sigma < APPROACH * target_Pa), -v_max, speed)  # far below target: full speed
     return np.where(active, OUTWARD * speed, 0.0)
+
+
+ADAPT_UP = 2.0  # factor on S after an overshoot
+ADAPT_DOWN = 1.25  # divisor of S after a slow interval
+ADAPT_WINDOW = 3  # intervals over which a one-signed error is judged slow (a response comes late)
+ADAPT_SLOW = 0.5  # ... when it keeps more than this fraction of itself over them
+ADAPT_FLOOR = 1e-4  # lowest S, as a fraction of k_wall n / L
+ADAPT_CEILING = 10.0  # highest S, as a multiple of k_wall n / L (a late response needs a gentler loop)
+
+
+class AdaptiveServo:
+    """The servo of :func:`servo_velocities` with per-axis stiffness learnt from the response.
+
+    Parameters
+    ----------
+    k_wall, modulus_Pa : float
+        As for :func:`servo_velocities` (they give the starting estimate and the bounds).
+    dead_band : float
+        Relative stress errors below this do not adapt the stiffness.
+    stiffness : (2,) ndarray, Pa/m, optional
+        Starting estimate (for instance what an earlier stage learnt).
+    """
+
+    def __init__(self, k_wall: float, modulus_Pa: float, dead_band: float,
+                 stiffness: np.ndarray | None = None) -> None:
+        self.k_wall, self.modulus, self.dead_band = k_wall, modulus_Pa, dead_band
+        self.stiffness = None if stiffness is None else np.asarray(stiffness, dtype=np.float64).copy()
+        self._errors: list[np.ndarray] = []  # the last ADAPT_WINDOW + 1 errors per axis
+        self.engaged = np.zeros(2, dtype=bool)  # axes that have reached APPROACH of the target once
+
+    def velocities(self, forces: np.ndarray, contacts: np.ndarray, walls: np.ndarray, target_Pa: float,
+                   tau_s: float, v_max: float, active: np.ndarray | None = None) -> np.ndarray:
+        """Wall velocities (m/s), as :func:`servo_velocities`, after adapting the stiffness."""
+        sigma = wall_stresses(forces, walls)
+        error = np.array([sigma[:2].mean(), sigma[2:].mean()]) / target_Pa - 1.0
+        start, upper = axis_stiffness(np.asarray(contacts, dtype=np.float64), walls, self.k_wall, self.modulus)
+        if self.stiffness is None:
+            self.stiffness = start
+        s = self.stiffness
+        self.engaged |= error > APPROACH - 1.0
+        self._errors = (self._errors + [error])[-(ADAPT_WINDOW + 1):]
+        past = np.array(self._errors)
+        if len(past) >= 2:
+            outside = self.engaged & (np.abs(past[-2]) > self.dead_band)
+            overshoot = outside & (past[-1] * past[-2] < 0)
+            one_sided = len(past) > ADAPT_WINDOW and np.all(past * past[-1] > 0, axis=0)
+            slow = self.engaged & one_sided & (np.abs(past[-1]) > self.dead_band) & (
+                np.abs(past[-1]) > ADAPT_SLOW * np.abs(past[0]))
+            s = np.where(overshoot, s * ADAPT_UP, np.where(slow, s / ADAPT_DOWN, s))
+        with np.errstate(invalid="ignore"):
+            s = np.where(upper > 0, np.clip(s, ADAPT_FLOOR * upper, ADAPT_CEILING * upper), s)
+        self.stiffness = s
+        return servo_velocities(forces, contacts, walls, target_Pa, self.k_wall, self.modulus, tau_s, v_max,
+                                active=active, stiffness=s, approach=~self.engaged)

@@ -15,7 +15,7 @@ import numpy as np
 
 from gsmtools.dem import lammps_env
 from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
-from gsmtools.dem.state import AssemblyState
+from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
@@ -68,16 +68,21 @@ class Simulation:
     physics : Physics
     workdir : Path
         Folder for the data and rigid-body files (letters, digits, ``/._-`` only).
+    mass_scale : (B,) ndarray, optional
+        Factor on the mass and inertia LAMMPS integrates body ``b`` with (``mass_scale[b - 1]``);
+        the snapshots and frames keep reporting the true masses of ``state``.
     """
 
-    def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path) -> None:
+    def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path,
+                 mass_scale: np.ndarray | None = None) -> None:
         self.comm, self.physics = comm, physics
         self.rank = comm.Get_rank()
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
         if self.rank == 0:
             workdir.mkdir(parents=True, exist_ok=True)
-            write_data_file(data, state)
-            write_rigid_file(rigid, state)
+            inertial = state if mass_scale is None else with_body_mass_scale(state, mass_scale)
+            write_data_file(data, inertial)
+            write_rigid_file(rigid, inertial)
         comm.Barrier()
         self.atom_body = state.atoms["atom_body"].astype(np.int64)
         self.atom_type = state.atoms["atom_type"].astype(np.int64)

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from gsmtools.dem.servo import servo_velocities, wall_stresses
+from gsmtools.dem.servo import OUTWARD, AdaptiveServo, wall_stresses
 from gsmtools.dem.simulation import Simulation, StageError
 from gsmtools.dem.state import AssemblyState
 
@@ -40,9 +40,12 @@ log = logging.getLogger("gsmtools")
 SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
-WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in smallest disc diameters
+WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
+FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
+FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
 LATERAL_INTEGRAL_GAIN = 0.5  # shearing: the lateral walls follow the sample's dilation (PI servo); on a
 # 754-body sample at 5 /s, lateral stress 1-10 % strain: mean 194 kPa, sd 28 (0.2: sd 86; 0.05: mean 371)
+SHEAR_DEAD_BAND = 0.005  # shearing: lateral stress errors below this do not adapt the servo's stiffness
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -68,6 +71,9 @@ class StageParams:
     checkpoint_strain_interval: float
     timestep_s: float
     max_steps: int
+    fines_mass_scale: float = 1.0  # packing: factor on the mass of sand bodies (1 in shearing)
+    solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
+    fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):
@@ -165,9 +171,21 @@ def unbalanced_force_ratio(state: AssemblyState, contacts: dict, wall_contacts: 
     return float(np.linalg.norm(net[present], axis=1).mean() / magnitudes.mean())
 
 
+def smallest_body_radius(state: AssemblyState) -> float:
+    """Radius of the largest disc of the smallest body, m: lone discs and rigid bodies alike.
+
+    The wall speeds are set from it, not from the smallest disc (a clump's small corner
+    discs, down to a tenth of its size, do not make it any easier to overlap).
+    """
+    a = state.atoms
+    largest = np.zeros(int(a["atom_body"].max()) + 1)
+    np.maximum.at(largest, a["atom_body"].astype(np.int64), a["radius"])
+    return float(largest[np.unique(a["atom_body"].astype(np.int64))].min())
+
+
 def _max_wall_speed(state: AssemblyState, params: StageParams) -> float:
     tau = SERVO_INTERVAL_STEPS * params.timestep_s
-    return WALL_TRAVEL_PER_INTERVAL * 2.0 * float(state.atoms["radius"].min()) / tau
+    return WALL_TRAVEL_PER_INTERVAL * 2.0 * smallest_body_radius(state) / tau
 
 
 def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, started: float, extra: str = "") -> None:
@@ -179,15 +197,26 @@ def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, 
 
 def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
          checkpoint: Callable[[Recorder], None]) -> dict[str, float]:
-    """Servo all walls to the confining stress until equilibrium; return the final figures."""
+    """Servo all walls to the confining stress until equilibrium; return the final figures.
+
+    While the solid fraction is below ``params.fast_approach_solid_fraction`` and no wall
+    carries more than ``FAST_APPROACH_STRESS`` of the target, the walls close in
+    ``FAST_APPROACH_SPEEDUP`` times faster than the servo's top speed: in a loose sample
+    they only sweep up sparse bodies (a wall hit at that speed overlaps a disc by about 1 %
+    of the smallest diameter), and the approach is most of the travel.
+    """
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_max = _max_wall_speed(state, params)
     if recorder.count == 0:
         recorder.frame(sim, 0.0, params.friction)
     started, cycle, ratio = time.perf_counter(), 0, float("inf")
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
     while True:
         forces, contacts = sim.wall_forces()
-        stresses = wall_stresses(forces, sim.walls())
+        walls = sim.walls()
+        stresses = wall_stresses(forces, walls)
+        fraction = params.solid_area_m2 / ((walls[1] - walls[0]) * (walls[3] - walls[2]))
+        fast = fraction < params.fast_approach_solid_fraction and stresses.max() < FAST_APPROACH_STRESS * target
         axis_means = np.array([stresses[:2].mean(), stresses[2:].mean()])
         within = bool(np.all(np.abs(axis_means / target - 1.0) <= params.stress_tolerance))
         if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
@@ -197,13 +226,16 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             if ratio <= params.unbalanced_force_ratio:
                 recorder.record(sim, 0.0, forces, contacts)
                 break
-        sim.set_wall_velocities(servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m,
-                                                 params.kn_particle_N_m, tau, v_max))
+        if fast:
+            sim.set_wall_velocities(-OUTWARD * FAST_APPROACH_SPEEDUP * v_max)
+        else:
+            sim.set_wall_velocities(servo.velocities(forces, contacts, walls, target, tau, v_max))
         sim.run(SERVO_INTERVAL_STEPS)
         recorder.record(sim, 0.0, forces, contacts)
         cycle += 1
         if cycle % 50 == 0:
-            _progress("pack", sim, 0.0, stresses, started, f"unbalanced {ratio:.2e} ")
+            mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
+            _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
         if cycle % PACK_CHECKPOINT_INTERVALS == 0:
             checkpoint(recorder)
         if sim.step > params.max_steps:
@@ -233,11 +265,11 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, SHEAR_DEAD_BAND)
     drift = np.zeros(4)  # integral part of the lateral servo: the dilation rate it has learnt
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, params.kn_particle_N_m, tau,
-                             v_max, active=active)
+        v = servo.velocities(forces, contacts, sim.walls(), target, tau, v_max, active=active)
         drift = np.clip(drift + LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)
         v = np.clip(v + drift, -v_max, v_max)
         v[2], v[3] = v_axial, -v_axial

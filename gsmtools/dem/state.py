@@ -71,6 +71,20 @@ def read_state(group: h5py.Group) -> AssemblyState:
     return AssemblyState(atoms, bodies, tuple(float(w) for w in group.attrs["walls"]), float(group.attrs["time"]))
 
 
+def with_body_mass_scale(state: AssemblyState, scale: np.ndarray) -> AssemblyState:
+    """``state`` with the mass (and polar inertia) of body ``b`` multiplied by ``scale[b - 1]``.
+
+    Positions and velocities are kept. Packing uses it to make the fines heavier (see
+    :func:`gsmtools.pipeline.stage_params`); shearing always runs with the true masses.
+    """
+    scale = np.asarray(scale, dtype=np.float64)
+    atoms, bodies = dict(state.atoms), dict(state.bodies)
+    atoms["mass"] = state.atoms["mass"] * scale[state.atoms["atom_body"].astype(np.int64) - 1]
+    factor = scale[state.bodies["body_id"].astype(np.int64) - 1]
+    bodies["mass"], bodies["inertia"] = state.bodies["mass"] * factor, state.bodies["inertia"] * factor
+    return AssemblyState(atoms, bodies, state.walls, state.time)
+
+
 def state_from_sample(sample) -> AssemblyState:
     """The state at rest of a generated :class:`~gsmtools.dem.sample.Sample`.
 

@@ -1,8 +1,9 @@
 """Servo walls: signs, symmetry of a pair, clipping, and the approach at full speed."""
 
 import numpy as np
+import pytest
 
-from gsmtools.dem.servo import servo_velocities, wall_lengths, wall_stresses
+from gsmtools.dem.servo import AdaptiveServo, axis_stiffness, servo_velocities, wall_lengths, wall_stresses
 
 WALLS = np.array([0.0, 0.1, 0.0, 0.2])  # 0.1 m wide, 0.2 m high
 
@@ -38,3 +39,55 @@ def test_inactive_walls_stay():
     v = servo_velocities(np.zeros(4), np.zeros(4), WALLS, 2e5, 1e9, 1e8, 1e-4, 0.5,
                          active=np.array([True, True, False, False]))
     assert v[2] == v[3] == 0.0 and v[0] > 0
+
+
+def _spring_axis_run(servo, true_stiffness: float, intervals: int, lag: int = 1) -> list[float]:
+    """Drive ``servo`` on a model sample whose x-axis stress grows as ``true_stiffness`` (Pa/m) times
+    the closure of its walls, seen ``lag`` intervals late (a wave needs time to cross a sample);
+    return the relative x error after each interval."""
+    target, tau, v_max = 2e5, 1e-4, 1.0
+    walls = WALLS.copy()
+    seen = [walls.copy()] * lag
+    errors = []
+    for _ in range(intervals):
+        closure = (WALLS[1] - WALLS[0]) - (seen[0][1] - seen[0][0])
+        sigma_x = 0.9 * target + true_stiffness * closure
+        forces = np.array([sigma_x, sigma_x, target, target]) * wall_lengths(seen[0])
+        v = servo.velocities(forces, np.full(4, 40.0), walls, target, tau, v_max)
+        walls = walls + v * tau
+        seen = seen[1:] + [walls.copy()]
+        errors.append(sigma_x / target - 1.0)
+    return errors
+
+
+def test_adaptive_servo_learns_a_much_softer_sample():
+    """A response 150x softer than the starting estimate (as a 1,000-body packing showed): the fixed
+    estimate removes about 0.3 % of the error an interval, the adaptive one reaches 1e-3 within 150 intervals."""
+    start = axis_stiffness(np.full(4, 40.0), WALLS, 1e9, 1e8)[0][0]
+    fixed = AdaptiveServo(1e9, 1e8, dead_band=0.0)
+    fixed.velocities = lambda *a, **k: servo_velocities(*a[:4], 1e9, 1e8, *a[4:6], stiffness=np.full(2, start))
+    assert abs(_spring_axis_run(fixed, start / 150, 150)[-1]) > 0.03  # a third of the first error is left
+    errors = _spring_axis_run(AdaptiveServo(1e9, 1e8, dead_band=2.5e-3), start / 150, 150)
+    assert max(abs(e) for e in errors[-10:]) < 1e-3
+
+
+@pytest.mark.parametrize("times, lag", [(3.0, 2), (1.0, 3), (0.1, 3)])
+def test_adaptive_servo_settles_despite_a_late_response(times, lag):
+    """Responses 3x stiffer than the start, or as stiff but seen three intervals late (a wave crossing
+    a large sample), make the fixed loop overshoot; overshoots double the estimate until the loop is
+    stable, and it settles inside the dead band with the stress never above twice the target."""
+    start = axis_stiffness(np.full(4, 40.0), WALLS, 1e9, 1e8)[0][0]
+    errors = np.array(_spring_axis_run(AdaptiveServo(1e9, 1e8, dead_band=2.5e-3), times * start, 200, lag=lag))
+    assert np.abs(errors).max() < 1.0
+    assert np.abs(errors[-20:]).max() < 2.5e-3
+
+
+def test_engaged_axis_is_servoed_not_rammed():
+    """Once an axis has reached half the target, a dip below it does not send its walls in at v_max."""
+    servo = AdaptiveServo(1e9, 1e8, dead_band=0.0)
+    servo.velocities(np.full(4, 2e5) * wall_lengths(WALLS), np.full(4, 10.0), WALLS, 2e5, 1e-4, 10.0)
+    v = servo.velocities(np.full(4, 0.4e5) * wall_lengths(WALLS), np.full(4, 10.0), WALLS, 2e5, 1e-4, 10.0)
+    assert 0 < v[0] < 10.0 and -10.0 < v[1] < 0
+    fresh = AdaptiveServo(1e9, 1e8, dead_band=0.0)
+    v = fresh.velocities(np.full(4, 0.4e5) * wall_lengths(WALLS), np.full(4, 10.0), WALLS, 2e5, 1e-4, 10.0)
+    np.testing.assert_allclose(v, [10.0, -10.0, 10.0, -10.0])
