@@ -248,12 +248,19 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     recorder.frame(sim, 0.0, params.friction)
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
     return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
-            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step}
+            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step,
+            "servo_stiffness_Pa_m": [float(v) for v in servo.stiffness]}
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
-          checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
-    """Compress axially at a constant rate with servo-controlled lateral walls to the final strain."""
+          checkpoint: Callable[[Recorder], None], height0: float,
+          stiffness: list[float] | None = None) -> dict[str, float]:
+    """Compress axially at a constant rate with servo-controlled lateral walls to the final strain.
+
+    ``stiffness`` (Pa/m per axis) starts the lateral servo where packing's left off: the
+    geometric-mean estimate can be 150 times too stiff for a large sample, and at 5 /s the
+    lateral stress then rose to 20 times the target before the servo had adapted.
+    """
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
@@ -265,7 +272,8 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
-    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, SHEAR_DEAD_BAND)
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, SHEAR_DEAD_BAND,
+                          None if stiffness is None else np.asarray(stiffness))
     drift = np.zeros(4)  # integral part of the lateral servo: the dilation rate it has learnt
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
