@@ -1,0 +1,69 @@
+"""The analysis of a real (tiny) run file: stress agreement, series file, table, and bad input."""
+
+import csv
+import shutil
+
+import h5py
+import numpy as np
+import pytest
+
+from gsmtools.analysis.frames import RunFileError, read_run
+from gsmtools.analysis.run import FRAME_UNITS, AnalysisSettings, analyse_frame, analyse_run
+from gsmtools.analysis.series import read_series, write_series
+from gsmtools.analysis.table import COLUMNS, write_table
+
+
+def test_contact_and_wall_stress_agree_on_the_packed_frame(tiny_run):
+    """Within 3 % on a quasi-static frame. The tiny run shears at 5 /s (inertial number 4e-3),
+    whose frames are not quasi-static (unbalanced-force ratio 0.03-0.08); the packed frame that
+    starts it is in equilibrium (ratio below 1e-3), so the agreement is tested there."""
+    run = read_run(tiny_run)
+    frame = run.frame(0)
+    out = analyse_frame(frame, run.params["friction"], 0.9999)
+    assert out["unbalanced_force_ratio"] < 1e-3
+    assert abs(out["stress_difference_xx"]) < 0.03 and abs(out["stress_difference_yy"]) < 0.03
+    # and the walls' stress is the run file's own record of it
+    assert out["wall_sigma_xx"] == pytest.approx(200e3, rel=0.05)
+
+
+def test_analysis_of_a_run_writes_every_series_with_units(tiny_run, tmp_path):
+    result = analyse_run(tiny_run, AnalysisSettings(residual_window=0.5))
+    path = tmp_path / "T10C.h5"
+    write_series(path, "T10C", {"coarse": "cobble", "sand_content_percent": 10}, result, {"residual_window": 0.5})
+    series = read_series(path)
+    assert set(series.frames) >= set(FRAME_UNITS) - {"volumetric_strain"} | {"axial_strain"}
+    with h5py.File(path) as f:
+        assert f["frames/sigma_xx"].attrs["unit"] == "Pa" and f["frames/friction_angle"].attrs["unit"] == "deg"
+    s = series.summary
+    assert 0 < s["phi_c"] <= s["phi_p"] < 60
+    assert s["Z_nr_cs"] > s["Z_cs"] > 0  # the sand grains between coarse bodies are rattlers
+    assert np.isfinite(s["a_c_cs"]) and s["q_over_p_cs"] > 0
+    write_table([series], tmp_path / "t.csv", tmp_path / "t.md")
+    with open(tmp_path / "t.csv", newline="") as fh:
+        row = next(csv.DictReader(fh))
+    assert float(row["phi_c_deg"]) == s["phi_c"]
+    assert len(row) == 3 + len(COLUMNS)
+    assert "| T10C | cobble | 10 |" in (tmp_path / "t.md").read_text()
+
+
+def test_missing_file_names_the_file(tmp_path):
+    with pytest.raises(RunFileError, match="nowhere.h5"):
+        read_run(tmp_path / "nowhere.h5")
+
+
+def test_run_file_without_contacts_names_the_file(tiny_run, tmp_path):
+    broken = tmp_path / "broken.h5"
+    shutil.copy(tiny_run, broken)
+    with h5py.File(broken, "a") as f:
+        del f["frames/0001/contacts"]
+    with pytest.raises(RunFileError, match=r"broken\.h5.*no contacts table"):
+        analyse_run(broken, AnalysisSettings())
+
+
+def test_run_file_without_frames_names_the_file(tiny_run, tmp_path):
+    broken = tmp_path / "noframes.h5"
+    shutil.copy(tiny_run, broken)
+    with h5py.File(broken, "a") as f:
+        del f["frames"]
+    with pytest.raises(RunFileError, match=r"noframes\.h5.*no frames"):
+        read_run(broken)
