@@ -24,6 +24,7 @@ include: "workflow/rules/contours.smk"
 include: "workflow/rules/library.smk"
 include: "workflow/rules/clumps.smk"
 include: "workflow/rules/dem.smk"
+include: "workflow/rules/analysis.smk"
 
 
 rule all:

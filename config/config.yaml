@@ -86,3 +86,4 @@ samples:                         # paper Table 1
 analysis:
   residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)
   sliding_threshold: 0.9999      # paper Eq. 22
+  dilatancy_window: 0.01         # fit d eps_v / d eps_1 over 1 % of axial strain (the servo jitters over shorter spans)

@@ -164,7 +164,8 @@ properties:
     type: object
     description: Macro- and micro-mechanical analysis (DESIGN.md section 7).
     additionalProperties: false
-    required: [residual_window, sliding_threshold]
+    required: [residual_window, sliding_threshold, dilatancy_window]
     properties:
       residual_window: {type: number, exclusiveMinimum: 0, maximum: 1, description: "last fraction of the axial-strain range averaged for the residual friction angle, dimensionless"}
       sliding_threshold: {type: number, exclusiveMinimum: 0, maximum: 1, description: "a contact slides when |f_t| / (mu f_n) exceeds this, dimensionless (paper Eq. 22: 0.9999)"}
+      dilatancy_window: {type: number, exclusiveMinimum: 0, maximum: 0.5, description: "width in axial strain of the least-squares line that gives d eps_v / d eps_1 for the dilatancy angle (Eq. 19), dimensionless"}

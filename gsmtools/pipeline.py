@@ -225,3 +225,63 @@ def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLik
     with atomic_path(out_json) as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True))
     log.info("%s: timestep %.3e s, inertial number of the loading rate %.2e", stage, params["timestep_s"], inertial)
+
+
+# ---- analysis and report -------------------------------------------------------------------
+
+
+def make_analysis(shear_path: PathLike, pack_path: PathLike, sample: str, sample_cfg: Mapping[str, Any],
+                  analysis_cfg: Mapping[str, Any], out_h5: PathLike) -> None:
+    """Rule ``analysis``: every macro and micro quantity of one sample over axial strain."""
+    from gsmtools.analysis.frames import read_run
+    from gsmtools.analysis.run import AnalysisSettings, analyse_run
+    from gsmtools.analysis.series import write_series
+
+    _progress()
+    settings = AnalysisSettings(**analysis_cfg)
+    result = analyse_run(shear_path, settings, pack_summary=read_run(pack_path).summary)
+    write_series(out_h5, sample, dict(sample_cfg), result, dict(analysis_cfg))
+    s = result.summary
+    log.info("%s: phi_p %.1f deg, phi_c %.1f deg, Z %.2f at the critical state, Eq. 28 residual %.1f %%, "
+             "contact vs wall stress within %.2f %% (packed frame) / %.2f %% (all frames)", sample, s["phi_p"],
+             s["phi_c"], s["Z_cs"], 100 * s["eq28_relative_residual_cs"], 100 * s["packed_stress_difference"],
+             100 * s["max_stress_difference"])
+
+
+def make_analysis_table(analysis_paths: Sequence[PathLike], out_csv: PathLike, out_md: PathLike) -> None:
+    """Rule ``analysis_table``: the study table (CSV and Markdown) of every analysed sample."""
+    from gsmtools.analysis.series import read_series
+    from gsmtools.analysis.table import write_table
+
+    _progress()
+    write_table([read_series(p) for p in analysis_paths], out_csv, out_md)
+    log.info("wrote %s and %s", out_csv, out_md)
+
+
+def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[str, PathLike]) -> None:
+    """Rule ``study_figures``: the analogues of paper Figs. 13-22 (stems in ``report.figures.STUDY_FIGURES``)."""
+    from gsmtools.analysis.series import read_series
+    from gsmtools.report.figures import study_figures
+
+    _progress()
+    study_figures([read_series(p) for p in analysis_paths], dict(out_paths))
+    log.info("wrote %d figures", len(out_paths))
+
+
+def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, out_chains: PathLike) -> None:
+    """Rule ``sample_figures``: rose diagrams and force chains of one sample, start and end of shearing."""
+    from gsmtools.report.figures import sample_figures
+
+    _progress()
+    sample_figures(shear_path, sample, out_rose, out_chains)
+    log.info("wrote %s and %s", out_rose, out_chains)
+
+
+def make_report(cfg: Mapping[str, Any], analysis_paths: Sequence[PathLike], clump_paths: Sequence[PathLike],
+                figure_paths: Sequence[PathLike], table_csv: PathLike, out_html: PathLike) -> None:
+    """Rule ``report``: ``results/report/index.html``, the study read top to bottom."""
+    from gsmtools.report.page import write_report
+
+    _progress()
+    write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html)
+    log.info("wrote %s", out_html)

@@ -7,6 +7,7 @@ import sys
 from gsmtools.config import ConfigError, derived_seed, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.pipeline import dem_knobs
+from gsmtools.report.figures import STUDY_FIGURES
 
 try:
     validate_config(config)
@@ -84,7 +85,7 @@ def get_libraries(wildcards):
 
 
 def get_final_outputs():
-    """What `snakemake` builds by default: libraries, Fig. 11, clumps, and every sample sheared."""
+    """What `snakemake` builds by default: libraries, Fig. 11, clumps, every sample sheared, and the report."""
     return [
         *expand("results/figures/run_{sample}.png", sample=SAMPLES),
         *expand("results/runs/{sample}/sample.png", sample=SAMPLES),
@@ -94,4 +95,38 @@ def get_final_outputs():
         *expand("results/scenes/{material}_preview.png", material=MATERIALS),
         "results/figures/fig11_shape_indexes.png",
         "results/library/stats.json",
+        "results/report/index.html",
+    ]
+
+
+def get_analysis_settings(wildcards):
+    """The analysis knobs (residual window, sliding threshold, dilatancy window)."""
+    return config["analysis"]
+
+
+def get_analysis_files(wildcards):
+    """The analysis file of every sample."""
+    return expand("results/analysis/{sample}.h5", sample=SAMPLES)
+
+
+def get_clump_files(wildcards):
+    """The clump templates of every material (the report lists their disc counts)."""
+    return expand("results/clumps/{material}.h5", material=MATERIALS)
+
+
+def get_study_figure_outputs():
+    """Named outputs of the study figures: stem -> results/figures/{stem}.png."""
+    return {stem: f"results/figures/{stem}.png" for stem in STUDY_FIGURES}
+
+
+def get_report_figures(wildcards):
+    """Every figure the report shows: libraries, clumps, runs, the study figures, roses and force chains."""
+    return [
+        "results/figures/fig11_shape_indexes.png",
+        *expand("results/figures/library_{material}.png", material=MATERIALS),
+        *expand("results/figures/clumps_{material}.png", material=MATERIALS),
+        *expand("results/figures/run_{sample}.png", sample=SAMPLES),
+        *get_study_figure_outputs().values(),
+        *expand("results/figures/rose_{sample}.png", sample=SAMPLES),
+        *expand("results/figures/force_chains_{sample}.png", sample=SAMPLES),
     ]

@@ -1,0 +1,1 @@
+"""Figures and the study report, drawn from the analysis files (:mod:`gsmtools.analysis`)."""

@@ -1,0 +1,271 @@
+"""The study report: ``results/report/index.html``, one page read top to bottom.
+
+Sections: the study and its settings; the shape libraries (Fig. 11, library sheets,
+clumps); the speed-for-accuracy choices of the run (clump tolerance, timestep factor,
+loading rate and inertial number, box); the check of the contact stress against the wall
+stress; the study table; the figures 13-22; the Eq. 28 check per sample, saying where and
+why it fails when it does; rose diagrams and force chains of every sample. Figures are
+linked relative to the page (``../figures/*.png``); the page needs no server.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import html
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+from gsmtools import __version__
+from gsmtools.analysis.series import SampleSeries, read_series
+from gsmtools.analysis.table import COLUMNS
+from gsmtools.clumps.templates import read_templates
+from gsmtools.config import load_schema
+from gsmtools.dem.timestep import inertial_number
+from gsmtools.io.atomic import atomic_path
+from gsmtools.report.figures import STUDY_FIGURES
+
+EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
+STRESS_TOLERANCE = 0.03  # contact and wall stress must agree within 3 % on quasi-static frames
+QUASI_STATIC_INERTIAL_NUMBER = 1e-3
+
+CAPTIONS = {
+    "fig13_friction_angle": "Mobilised friction angle sin(phi) = q/p from the contact stress (Eq. 13) against axial strain.",
+    "fig14_peak_residual": "Peak and residual friction angle against sand content, per coarse material.",
+    "fig15_volumetric_strain": "Volumetric strain from the wall positions (compression positive) against axial strain.",
+    "fig16_normal_force": "Mean normal contact force of GG, GS and SS contacts at the critical state.",
+    "fig17_coordination": "Coordination number Z = 2 N_c / N_p (Eq. 20, rattlers included) against axial strain.",
+    "fig18_coordination_parts": "Z_GG, Z_GS, Z_SS (Eq. 21) and their strong / weak parts at the critical state.",
+    "fig19_sliding": "Percentage of sliding contacts (Eq. 22) against axial strain.",
+    "fig20_eq28": "q/p against (a_c + a_n + a_t + a_dn + a_dt) / 2 (Eq. 28), and the three main terms.",
+    "fig21_anisotropy": "Anisotropy of contact normals, normal force and tangential force against axial strain.",
+    "fig22_anisotropy_sc": "a_c, a_n, a_t at the critical state against sand content.",
+}
+
+
+def _e(value: Any) -> str:
+    return html.escape(str(value))
+
+
+def _num(value: float, fmt: str = ".3g") -> str:
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else format(value, fmt)
+
+
+def _table(header: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    head = "".join(f"<th>{_e(h)}</th>" for h in header)
+    body = "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in row) + "</tr>" for row in rows)
+    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+
+
+class _Page:
+    """Sections of HTML, figures linked relative to the page's folder."""
+
+    def __init__(self, out_dir: Path, figures: Mapping[str, Path]) -> None:
+        self.out_dir, self.figures, self.parts = out_dir, figures, []
+
+    def h(self, level: int, text: str) -> None:
+        self.parts.append(f"<h{level}>{_e(text)}</h{level}>")
+
+    def p(self, text: str) -> None:
+        self.parts.append(f"<p>{_e(text)}</p>")
+
+    def items(self, lines: Sequence[str]) -> None:
+        self.parts.append("<ul>" + "".join(f"<li>{_e(line)}</li>" for line in lines) + "</ul>")
+
+    def raw(self, markup: str) -> None:
+        self.parts.append(markup)
+
+    def figure(self, stem: str, caption: str) -> None:
+        path = self.figures.get(stem)
+        if path is None:
+            self.p(f"(figure {stem} was not made)")
+            return
+        src = os.path.relpath(path, self.out_dir)
+        self.parts.append(f'<figure><img src="{_e(src)}" alt="{_e(stem)}"><figcaption>{_e(caption)}</figcaption></figure>')
+
+
+STYLE_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45;color:#222}
+table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
+th{background:#f2f2f2}img{max-width:100%}figure{margin:1em 0}figcaption{font-size:0.9em;color:#555}
+.fail{color:#a00}.ok{color:#070}"""
+
+
+def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathLike],
+                 clump_paths: Sequence[str | os.PathLike], figure_paths: Sequence[str | os.PathLike],
+                 table_csv: str | os.PathLike, out_html: str | os.PathLike) -> None:
+    """Write the study report (see the module docstring).
+
+    Parameters
+    ----------
+    cfg : mapping
+        The validated study config.
+    analysis_paths : analysis files of the samples (:mod:`gsmtools.analysis.series`)
+    clump_paths : clump template files of the materials
+    figure_paths : every PNG the page shows, found by file stem
+    table_csv : the study table (linked; the page shows the same values)
+    """
+    out_dir = Path(out_html).parent
+    samples = sorted((read_series(p) for p in analysis_paths), key=lambda s: (s.coarse, s.sand_content_percent))
+    page = _Page(out_dir, {Path(p).stem: Path(p) for p in figure_paths})
+    _study(page, cfg, samples)
+    _libraries(page, cfg, clump_paths)
+    _choices(page, cfg, samples)
+    _stress_check(page, cfg, samples)
+    _results(page, samples, Path(table_csv), out_dir)
+    _eq28(page, cfg, samples)
+    _per_sample(page, samples)
+    body = "\n".join(page.parts)
+    text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>gsmtools study {_e(cfg['study']['name'])}</title>"
+            f"<style>{STYLE_CSS}</style></head><body>\n{body}\n</body></html>\n")
+    with atomic_path(out_html) as tmp:
+        tmp.write_text(text)
+
+
+def _study(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
+    dem = cfg["dem"]
+    box = dem["boxes"][dem["scale"]]
+    page.h(1, f"Gravel-sand mixture study '{cfg['study']['name']}'")
+    page.p(f"Made by gsmtools {__version__} on {_dt.date.today().isoformat()} from the study config (seed "
+           f"{cfg['study']['seed']}). Biaxial DEM tests of {len(samples)} samples after Li et al., section 4: "
+           "contact stress (Eq. 13), strains (Eqs. 17-19), coordination (Eqs. 20-21), sliding (Eq. 22) and "
+           "anisotropy (Eqs. 23-28). Every number below is in the analysis files results/analysis/{sample}.h5.")
+    page.h(2, "1. Settings")
+    page.raw(_table(["sample", "coarse material", "sand content (%)"],
+                    [(name, s["coarse"], s["sand_content_percent"]) for name, s in cfg["samples"].items()]))
+    schema = load_schema()["properties"]
+    rows = [(f"dem.{k}", dem[k], schema["dem"]["properties"][k]["description"])
+            for k in ("coarse_size_m", "fine_size_m", "density_kg_m3", "kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio",
+                      "contact_damping_ratio", "local_damping", "friction_packing", "friction_shearing",
+                      "wall_friction_shearing", "confining_stress_Pa", "axial_strain_rate_per_s", "final_axial_strain",
+                      "timestep_factor", "output_strain_interval")]
+    rows.insert(0, ("dem.scale / box", f"{dem['scale']}: {box['width_m']} m x {box['height_m']} m", "W x H of the sample box"))
+    rows += [(f"analysis.{k}", v, schema["analysis"]["properties"][k]["description"]) for k, v in cfg["analysis"].items()]
+    page.raw(_table(["setting", "value", "meaning"], rows))
+
+
+def _libraries(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.PathLike]) -> None:
+    page.h(2, "2. Shape libraries and clumps")
+    page.figure("fig11_shape_indexes", "Fig. 11: probability densities of EI, AI and Rg with normal and Lorentz fits.")
+    for material, m in cfg["materials"].items():
+        page.figure(f"library_{material}", f"Library {m['library']} ({material}): every contour with its indexes.")
+    rows = []
+    for path in clump_paths:
+        t = read_templates(path)
+        rows.append((t.material, t.library_name, len(t.number), f"{t.min_area_iou:.2f}", f"{t.n_discs.mean():.2f}",
+                     int(t.n_discs.max()), f"{t.area_iou.mean():.3f}", f"{t.area_iou.min():.3f}"))
+    page.h(3, "Clump templates")
+    page.raw(_table(["material", "library", "templates", "least IoU asked", "discs per body (mean)", "max discs",
+                     "area IoU (mean)", "area IoU (min)"], rows))
+    for material in cfg["materials"]:
+        page.figure(f"clumps_{material}", f"Multisphere templates of {material}.")
+
+
+def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
+    dem = cfg["dem"]
+    rate, d, rho, p0 = dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"], dem["confining_stress_Pa"]
+    inertial = inertial_number(rate, d, rho, p0)
+    box = dem["boxes"][dem["scale"]]
+    page.h(2, "3. Speed bought with accuracy")
+    page.items([
+        f"Clump tolerance: coarse bodies meet an area IoU of {cfg['clumps']['min_area_iou_coarse']} with at most "
+        f"{cfg['clumps']['max_discs']} discs, sand {cfg['clumps']['min_area_iou_sand']} (table above: the discs it took).",
+        f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact.",
+        f"Loading rate: {rate} /s, inertial number I = rate d sqrt(rho/p) = {inertial:.2e} "
+        + ("(quasi-static: below 1e-3)." if inertial <= QUASI_STATIC_INERTIAL_NUMBER else
+           "(faster than quasi-static, 1e-3: the shearing frames carry inertia, see section 4)."),
+        f"Box: {box['width_m']} m x {box['height_m']} m ({dem['scale']} scale; the paper's is 0.60 m x 1.20 m), "
+        f"{dem['coarse_size_m'] * 1e3:g} mm coarse and {dem['fine_size_m'] * 1e3:g} mm sand bodies.",
+    ])
+    rows = []
+    for s in samples:
+        params, summary, pack = s.run["params"], s.run["summary"], s.run.get("pack_summary", {})
+        rows.append((s.sample, summary.get("bodies", "-"), summary.get("atoms", "-"), _num(params["timestep_s"]),
+                     summary.get("steps", "-"), _num(pack.get("unbalanced_force_ratio", float("nan"))),
+                     _num(100 * summary.get("worst_lateral_deviation_after_1pct", float("nan")), ".1f")))
+    page.raw(_table(["sample", "bodies", "discs", "timestep (s)", "shearing steps", "packing unbalanced-force ratio",
+                     "worst lateral wall deviation after 1 % strain (%)"], rows))
+    for s in samples:
+        page.figure(f"run_{s.sample}", f"{s.sample}: wall stresses and volumetric strain of the run.")
+
+
+def _stress_check(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
+    page.h(2, "4. Contact stress against wall stress")
+    page.p("Eq. 13 is summed over the body contacts and the disc-wall contacts (branch from the contact point to "
+           "the body centre) with V the area inside the walls; for bodies in equilibrium it must equal the stress the "
+           "walls report. The packed frame that starts shearing is in equilibrium; the shearing frames differ by the "
+           "bodies' inertia, which grows with the loading rate. Difference = contact / wall stress - 1, the larger "
+           "of the two axes.")
+    rows = []
+    for s in samples:
+        f, m = s.frames, s.summary
+        packed_ok = m["packed_stress_difference"] <= STRESS_TOLERANCE
+        rows.append((s.sample, _num(100 * m["packed_stress_difference"], ".2f"), _num(m["packed_unbalanced_force_ratio"]),
+                     "yes" if packed_ok else "NO", _num(100 * m["max_stress_difference"], ".2f"),
+                     _num(float(f["unbalanced_force_ratio"][1:].max()))))
+    page.raw(_table(["sample", "packed frame (%)", "its unbalanced-force ratio", "within 3 %",
+                     "largest over shearing frames (%)", "largest unbalanced-force ratio while shearing"], rows))
+
+
+def _results(page: _Page, samples: Sequence[SampleSeries], table_csv: Path, out_dir: Path) -> None:
+    page.h(2, "5. Results")
+    link = os.path.relpath(table_csv, out_dir)
+    page.raw(f"<p>The study table (<a href='{_e(link)}'>CSV</a>, <a href='{_e(link[:-4])}.md'>Markdown</a>); "
+             "<code>_cs</code> = mean over the critical state (the last analysis.residual_window of the strain range).</p>")
+    rows = [(s.sample, s.coarse, f"{s.sand_content_percent:g}",
+             *(_num(s.summary[key] * factor, fmt) for _, key, factor, fmt, _ in COLUMNS)) for s in samples]
+    page.raw(_table(["sample", "coarse", "SC (%)", *(c[0] for c in COLUMNS)], rows))
+    page.items([f"{name}: {meaning}" for name, _, _, _, meaning in COLUMNS])
+    for stem in STUDY_FIGURES:
+        page.figure(stem, CAPTIONS[stem])
+
+
+def _eq28(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
+    dem = cfg["dem"]
+    inertial = inertial_number(dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"],
+                               dem["confining_stress_Pa"])
+    page.h(2, "6. Eq. 28 at the critical state")
+    page.p("q/p from the contact stress against (a_c + a_n + a_t + a_dn + a_dt) / 2, means over the critical state; "
+           f"Eq. 28 is taken to hold when they agree within {EQ28_TOLERANCE:.0%} of q/p.")
+    rows, notes = [], []
+    for s in samples:
+        m = s.summary
+        residual = m["eq28_relative_residual_cs"]
+        holds = abs(residual) <= EQ28_TOLERANCE
+        rows.append((s.sample, _num(m["q_over_p_cs"]), _num(m["eq28_half_sum_cs"]), _num(m["eq27_weighted_half_sum_cs"]),
+                     _num(100 * residual, "+.1f"), "holds" if holds else "FAILS"))
+        if not holds:
+            notes.append(_why_eq28_fails(s, inertial))
+    page.raw(_table(["sample", "q/p", "Eq. 28 half sum", "Eq. 27 (subsets weighted)", "residual (% of q/p)",
+                     "verdict"], rows))
+    if notes:
+        page.h(3, "Where and why it fails")
+        page.items(notes)
+
+
+def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
+    m, f = s.summary, s.frames
+    contacts = float(f["n_contacts"][-1])
+    cross = 0.5 * m["a_c_cs"] * (m["a_n_cs"] + m["a_t_cs"])
+    reasons = [f"cross products the relation drops, of order a_c (a_n + a_t) / 2 = {cross:.3f} against q/p = "
+               f"{m['q_over_p_cs']:.3f}"]
+    if contacts < 1000:
+        reasons.append(f"only {contacts:.0f} contacts: second-order fits of so few directions scatter by about "
+                       f"sqrt(2/N) = {math.sqrt(2 / contacts):.2f} per coefficient")
+    if abs(m["a_dn_cs"]) + abs(m["a_dt_cs"]) > 0.1:
+        reasons.append(f"branch-vector terms a_dn + a_dt = {m['a_dn_cs'] + m['a_dt_cs']:.3f} are not negligible "
+                       "(elongated clumps: branch length depends on direction)")
+    if inertial > QUASI_STATIC_INERTIAL_NUMBER:
+        reasons.append(f"the loading is not quasi-static (I = {inertial:.1e})")
+    return (f"{s.sample}: residual {100 * m['eq28_relative_residual_cs']:+.1f} % over "
+            f"{int(m['critical_state_frames'])} frames from {100 * m['critical_state_from']:.1f} % strain; likely causes: "
+            + "; ".join(reasons) + ".")
+
+
+def _per_sample(page: _Page, samples: Sequence[SampleSeries]) -> None:
+    page.h(2, "7. Fabric and force chains of each sample")
+    for s in samples:
+        page.h(3, s.sample)
+        page.figure(f"rose_{s.sample}", "Contact normals and mean normal force by direction, start and end of shearing.")
+        page.figure(f"force_chains_{s.sample}", "Bodies and force chains (lines between body centres, width by normal force).")

@@ -1,0 +1,88 @@
+# Macro- and micro-mechanical analysis (DESIGN.md section 7), figures and the study report.
+# One analysis job per sample; the table, the study figures and the report depend on all.
+
+
+rule analysis:
+    input:
+        shear="results/runs/{sample}/shear.h5",
+        pack="results/runs/{sample}/pack.h5",
+    output:
+        "results/analysis/{sample}.h5",
+    log:
+        "logs/analysis/{sample}.log",
+    benchmark:
+        "benchmarks/analysis/{sample}.tsv"
+    params:
+        sample=get_sample,
+        settings=get_analysis_settings,
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/analysis.py"
+
+
+rule analysis_table:
+    input:
+        get_analysis_files,
+    output:
+        csv="results/analysis/table.csv",
+        md="results/analysis/table.md",
+    log:
+        "logs/analysis_table.log",
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/analysis_table.py"
+
+
+rule study_figures:
+    input:
+        get_analysis_files,
+    output:
+        **get_study_figure_outputs(),
+    log:
+        "logs/study_figures.log",
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/study_figures.py"
+
+
+rule sample_figures:
+    input:
+        "results/runs/{sample}/shear.h5",
+    output:
+        rose="results/figures/rose_{sample}.png",
+        chains="results/figures/force_chains_{sample}.png",
+    log:
+        "logs/sample_figures/{sample}.log",
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/sample_figures.py"
+
+
+rule report:
+    input:
+        analysis=get_analysis_files,
+        clumps=get_clump_files,
+        figures=get_report_figures,
+        table="results/analysis/table.csv",
+        table_md="results/analysis/table.md",
+    output:
+        "results/report/index.html",
+    log:
+        "logs/report.log",
+    params:
+        config=config,
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/report.py"
