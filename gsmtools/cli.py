@@ -12,6 +12,7 @@
     gsm shapes measure FILE(.dxf|.csv) --out OUT(.csv|.json) [--config CONFIG]
     gsm clumps LIB.h5 --out CLUMPS.h5 [--png P.png] [--config CONFIG]
     gsm sample NAME --coarse CLUMPS.h5 [--sand CLUMPS.h5] --out SAMPLE.h5 [--png P.png] [--config CONFIG]
+    gsm analyse NAME SHEAR.h5 [--pack PACK.h5] --out ANALYSIS.h5 [--config CONFIG]
 
 Every verb that takes ``--config`` validates the whole config before it does any work.
 Errors are printed as one message (no traceback) and give exit status 2.
@@ -134,6 +135,16 @@ def cmd_sample(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_analyse(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import make_analysis
+
+    cfg = _config(args)
+    make_analysis(args.shear, args.pack, args.name, _entry(cfg, "samples", args.name, args.config), cfg["analysis"],
+                  args.out)
+    print(f"wrote {args.out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gsm", description="gsmtools: gravel-sand mixtures from photographs to DEM.")
     verbs = parser.add_subparsers(dest="verb", required=True)
@@ -202,6 +213,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", type=Path)
     _add_config(p)
     p.set_defaults(func=cmd_sample)
+
+    p = verbs.add_parser("analyse", help="macro and micro analysis of a shearing run file (paper Eqs. 13-28)")
+    p.add_argument("name", help="sample name in the config, e.g. SC10B")
+    p.add_argument("shear", type=Path, help="the sample's shearing run file")
+    p.add_argument("--pack", type=Path, help="its packing run file (its summary is kept with the analysis)")
+    p.add_argument("--out", type=Path, required=True, help="analysis HDF5 file")
+    _add_config(p)
+    p.set_defaults(func=cmd_analyse)
     return parser
 
 

@@ -230,16 +230,20 @@ def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLik
 # ---- analysis and report -------------------------------------------------------------------
 
 
-def make_analysis(shear_path: PathLike, pack_path: PathLike, sample: str, sample_cfg: Mapping[str, Any],
+def make_analysis(shear_path: PathLike, pack_path: PathLike | None, sample: str, sample_cfg: Mapping[str, Any],
                   analysis_cfg: Mapping[str, Any], out_h5: PathLike) -> None:
-    """Rule ``analysis``: every macro and micro quantity of one sample over axial strain."""
+    """Rule ``analysis``: every macro and micro quantity of one sample over axial strain.
+
+    The packing run file (optional) gives the packing's summary (unbalanced-force ratio) to the report.
+    """
     from gsmtools.analysis.frames import read_run
     from gsmtools.analysis.run import AnalysisSettings, analyse_run
     from gsmtools.analysis.series import write_series
 
     _progress()
     settings = AnalysisSettings(**analysis_cfg)
-    result = analyse_run(shear_path, settings, pack_summary=read_run(pack_path).summary)
+    pack_summary = read_run(pack_path).summary if pack_path is not None else None
+    result = analyse_run(shear_path, settings, pack_summary=pack_summary)
     write_series(out_h5, sample, dict(sample_cfg), result, dict(analysis_cfg))
     s = result.summary
     log.info("%s: phi_p %.1f deg, phi_c %.1f deg, Z %.2f at the critical state, Eq. 28 residual %.1f %%, "

@@ -97,7 +97,8 @@ def dilatancy_angle_deg(axial: np.ndarray, volumetric: np.ndarray, window: float
     within ``window`` / 2 of it in axial strain (the servo's jitter makes a two-point
     difference meaningless); sin(psi) = -s / (2 - s), positive when the sample dilates.
     Points closer than ``window`` / 2 to either end of the series, where the window would
-    be one-sided, are NaN.
+    be one-sided, are NaN; so are points where |sin psi| would exceed 1 (slope above 2: the
+    lateral walls closing faster than the axial ones, as in the servo's first transient).
 
     Parameters
     ----------
@@ -117,7 +118,9 @@ def dilatancy_angle_deg(axial: np.ndarray, volumetric: np.ndarray, window: float
     good = inside & (n >= 3) & (denominator > 1e-12 * n * sxx)
     slope = np.full(len(x), np.nan)
     slope[good] = (n * sxy - sx * sy)[good] / denominator[good]
-    return np.degrees(np.arcsin(np.clip(-slope / (2.0 - slope), -1.0, 1.0)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = -slope / (2.0 - slope)
+    return np.degrees(np.arcsin(np.where(np.abs(ratio) <= 1.0, ratio, np.nan)))
 
 
 def residual_mask(axial: np.ndarray, window: float) -> np.ndarray:

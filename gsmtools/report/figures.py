@@ -81,7 +81,8 @@ def _against_sc(samples: Sequence[SampleSeries], keys: Sequence[tuple[str, str]]
         for k, (key, label) in enumerate(keys):
             if per_material:
                 sc = [s.sand_content_percent for s in group]
-                ax.plot(sc, [scale * s.summary[key] for s in group], "o-", label=label,
+                marker = "^--" if "strong" in label else "v:" if "weak" in label else "o-"
+                ax.plot(sc, [scale * s.summary[key] for s in group], marker, label=label,
                         color=TYPE_COLOURS.get(label.split()[0], f"C{k}"))
             else:
                 for j, (mat, g) in enumerate(groups.items()):

@@ -6,11 +6,13 @@ import shutil
 import h5py
 import numpy as np
 import pytest
+import yaml
 
 from gsmtools.analysis.frames import RunFileError, read_run
 from gsmtools.analysis.run import FRAME_UNITS, AnalysisSettings, analyse_frame, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import COLUMNS, write_table
+from gsmtools.cli import main
 
 
 def test_contact_and_wall_stress_agree_on_the_packed_frame(tiny_run):
@@ -67,3 +69,15 @@ def test_run_file_without_frames_names_the_file(tiny_run, tmp_path):
         del f["frames"]
     with pytest.raises(RunFileError, match=r"noframes\.h5.*no frames"):
         read_run(broken)
+
+
+def test_gsm_analyse_writes_the_analysis_file(tiny_run, tmp_path, repo_root, capsys):
+    cfg = yaml.safe_load((repo_root / "config" / "config.yaml").read_text())
+    cfg["samples"] = {"T10C": {"coarse": "cobble", "sand_content_percent": 10}}
+    (tmp_path / "study.yaml").write_text(yaml.safe_dump(cfg))
+    out = tmp_path / "T10C.h5"
+    assert main(["analyse", "T10C", str(tiny_run), "--out", str(out), "--config", str(tmp_path / "study.yaml")]) == 0
+    assert read_series(out).sample == "T10C"
+    assert main(["analyse", "T10C", str(tmp_path / "none.h5"), "--out", str(out),
+                 "--config", str(tmp_path / "study.yaml")]) == 2
+    assert "none.h5" in capsys.readouterr().err

@@ -64,3 +64,9 @@ def test_residual_window_is_the_last_fraction_of_the_strain_range():
     assert axial[mask].min() == pytest.approx(0.24) and mask.sum() == 7
     peak, residual = peak_and_residual(axial, np.where(mask, 20.0, 40.0), 0.2)
     assert (peak, residual) == (40.0, 20.0)
+
+
+def test_dilatancy_is_undefined_where_the_lateral_walls_close_faster_than_the_axial_ones():
+    axial = np.linspace(0, 0.1, 201)
+    psi = dilatancy_angle_deg(axial, 3.0 * axial, window=0.01)  # slope 3: sin psi = 3 would be > 1
+    assert np.isnan(psi).all()

@@ -59,6 +59,10 @@ def test_study_builds_every_library_and_figure(study):
     assert (study / "results" / "runs" / "T10C" / "shear.h5").stat().st_size > 0
     assert (study / "results" / "figures" / "run_T10C.png").stat().st_size > 0
     assert "shear finished" in (study / "logs" / "shear" / "T10C.log").read_text()
+    assert (study / "results" / "analysis" / "T10C.h5").stat().st_size > 0
+    assert "T10C" in (study / "results" / "analysis" / "table.csv").read_text()
+    assert (study / "results" / "figures" / "force_chains_T10C.png").stat().st_size > 0
+    assert "Eq. 28" in (study / "results" / "report" / "index.html").read_text()
 
 
 def test_nothing_to_do_after_a_complete_run(study, repo_root):
@@ -89,7 +93,16 @@ def test_shape_knob_reruns_the_library_and_nothing_upstream(study, repo_root):
 
 def test_shearing_knob_reruns_only_shearing(study, repo_root):
     jobs = plan_after_change(study, repo_root, "shear_knob", lambda c: c["dem"].__setitem__("friction_shearing", 0.4))
-    assert set(jobs) == {"shear_params", "shear", "run_figure", "all"}
+    assert set(jobs) == {"shear_params", "shear", "run_figure", "all", *ANALYSIS_RULES, "sample_figures"}
+
+
+ANALYSIS_RULES = {"analysis", "analysis_table", "study_figures", "report"}
+
+
+def test_residual_window_reruns_only_the_analysis_and_report(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "residual_window",
+                             lambda c: c["analysis"].__setitem__("residual_window", 0.5))
+    assert set(jobs) == {*ANALYSIS_RULES, "all"}
 
 
 def test_bad_config_stops_before_any_work(tmp_path, repo_root):
