@@ -251,8 +251,9 @@ def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
     reasons = [f"cross products the relation drops, of order a_c (a_n + a_t) / 2 = {cross:.3f} against q/p = "
                f"{m['q_over_p_cs']:.3f}"]
     if contacts < 1000:
-        reasons.append(f"only {contacts:.0f} contacts: second-order fits of so few directions scatter by about "
-                       f"sqrt(2/N) = {math.sqrt(2 / contacts):.2f} per coefficient")
+        reasons.append(f"only {contacts:.0f} contacts: each coefficient of so few directions scatters by about "
+                       f"sqrt(2/N) = {math.sqrt(2 / contacts):.2f} and, being a magnitude, is biased upwards (one that "
+                       "is truly zero reads about that much), which inflates the half sum of five")
     if abs(m["a_dn_cs"]) + abs(m["a_dt_cs"]) > 0.1:
         reasons.append(f"branch-vector terms a_dn + a_dt = {m['a_dn_cs'] + m['a_dt_cs']:.3f} are not negligible "
                        "(elongated clumps: branch length depends on direction)")

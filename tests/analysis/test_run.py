@@ -53,22 +53,15 @@ def test_missing_file_names_the_file(tmp_path):
         read_run(tmp_path / "nowhere.h5")
 
 
-def test_run_file_without_contacts_names_the_file(tiny_run, tmp_path):
+@pytest.mark.parametrize("remove, message", [("frames/0001/contacts", r"broken\.h5.*frame /frames/0001 has no contacts"),
+                                             ("frames", r"broken\.h5.*no frames")])
+def test_run_file_lacking_a_part_names_the_file(tiny_run, tmp_path, remove, message):
     broken = tmp_path / "broken.h5"
     shutil.copy(tiny_run, broken)
     with h5py.File(broken, "a") as f:
-        del f["frames/0001/contacts"]
-    with pytest.raises(RunFileError, match=r"broken\.h5.*no contacts table"):
+        del f[remove]
+    with pytest.raises(RunFileError, match=message):
         analyse_run(broken, AnalysisSettings())
-
-
-def test_run_file_without_frames_names_the_file(tiny_run, tmp_path):
-    broken = tmp_path / "noframes.h5"
-    shutil.copy(tiny_run, broken)
-    with h5py.File(broken, "a") as f:
-        del f["frames"]
-    with pytest.raises(RunFileError, match=r"noframes\.h5.*no frames"):
-        read_run(broken)
 
 
 def test_gsm_analyse_writes_the_analysis_file(tiny_run, tmp_path, repo_root, capsys):
