@@ -19,6 +19,10 @@ from typing import Any
 import h5py
 import numpy as np
 
+from gsmtools.analysis.frames import read_run
+from gsmtools.analysis.run import AnalysisSettings, analyse_run
+from gsmtools.analysis.series import read_series, write_series
+from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
 from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
@@ -30,6 +34,8 @@ from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
 from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
+from gsmtools.report.figures import sample_figures, study_figures
+from gsmtools.report.page import write_report
 from gsmtools.scenes.shape_model import ShapeModel
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_preview, write_scenes
 from gsmtools.shapes.indexes import ShapeIndexSettings
@@ -236,10 +242,6 @@ def make_analysis(shear_path: PathLike, pack_path: PathLike | None, sample: str,
 
     The packing run file (optional) gives the packing's summary (unbalanced-force ratio) to the report.
     """
-    from gsmtools.analysis.frames import read_run
-    from gsmtools.analysis.run import AnalysisSettings, analyse_run
-    from gsmtools.analysis.series import write_series
-
     _progress()
     settings = AnalysisSettings(**analysis_cfg)
     pack_summary = read_run(pack_path).summary if pack_path is not None else None
@@ -254,9 +256,6 @@ def make_analysis(shear_path: PathLike, pack_path: PathLike | None, sample: str,
 
 def make_analysis_table(analysis_paths: Sequence[PathLike], out_csv: PathLike, out_md: PathLike) -> None:
     """Rule ``analysis_table``: the study table (CSV and Markdown) of every analysed sample."""
-    from gsmtools.analysis.series import read_series
-    from gsmtools.analysis.table import write_table
-
     _progress()
     write_table([read_series(p) for p in analysis_paths], out_csv, out_md)
     log.info("wrote %s and %s", out_csv, out_md)
@@ -264,9 +263,6 @@ def make_analysis_table(analysis_paths: Sequence[PathLike], out_csv: PathLike, o
 
 def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[str, PathLike]) -> None:
     """Rule ``study_figures``: the analogues of paper Figs. 13-22 (stems in ``report.figures.STUDY_FIGURES``)."""
-    from gsmtools.analysis.series import read_series
-    from gsmtools.report.figures import study_figures
-
     _progress()
     study_figures([read_series(p) for p in analysis_paths], dict(out_paths))
     log.info("wrote %d figures", len(out_paths))
@@ -274,8 +270,6 @@ def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[st
 
 def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, out_chains: PathLike) -> None:
     """Rule ``sample_figures``: rose diagrams and force chains of one sample, start and end of shearing."""
-    from gsmtools.report.figures import sample_figures
-
     _progress()
     sample_figures(shear_path, sample, out_rose, out_chains)
     log.info("wrote %s and %s", out_rose, out_chains)
@@ -284,8 +278,6 @@ def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, o
 def make_report(cfg: Mapping[str, Any], analysis_paths: Sequence[PathLike], clump_paths: Sequence[PathLike],
                 figure_paths: Sequence[PathLike], table_csv: PathLike, out_html: PathLike) -> None:
     """Rule ``report``: ``results/report/index.html``, the study read top to bottom."""
-    from gsmtools.report.page import write_report
-
     _progress()
     write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html)
     log.info("wrote %s", out_html)
