@@ -111,7 +111,7 @@ def _eq28(samples: Sequence[SampleSeries]) -> Figure:
         ax.set(xlabel="axial strain $\\varepsilon_1$ (%)", ylabel="stress ratio (1)", title=s.sample)
     for ax in axes[n:]:
         ax.set_visible(False)
-    axes[0].legend(fontsize=7)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=5)
     fig.suptitle("Fig. 20: stress ratio against the sources of anisotropy")
     return fig
 
