@@ -28,7 +28,7 @@ from gsmtools.dem import lammps_env
 from gsmtools.dem.runfile import read_checkpoint, read_final_state, write_checkpoint, write_run
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Simulation, StageError
-from gsmtools.dem.stages import SERVO_INTERVAL_STEPS, Recorder, StageParams, pack, shear
+from gsmtools.dem.stages import Recorder, StageParams, pack, servo_interval_steps, shear
 from gsmtools.dem.state import state_from_sample
 
 log = logging.getLogger("gsmtools")
@@ -76,7 +76,7 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     skin = float(state.atoms["radius"].min())
     gamma_n = contact_damping(state, params.kn_particle_N_m, params.contact_damping_ratio)
     physics = Physics(params.kn_particle_N_m, params.kn_wall_N_m, params.kn_ks_ratio, params.friction,
-                      params.wall_friction, params.local_damping, params.timestep_s, skin, SERVO_INTERVAL_STEPS,
+                      params.wall_friction, params.local_damping, params.timestep_s, skin, servo_interval_steps(params),
                       gamma_n)
 
     mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)

@@ -113,6 +113,9 @@ class Simulation:
         self._commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
                        "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
         self._started = False  # the next run sets up again, with the new fix
+        # one interval at rest, so that the first wall forces read are a mean and not the unset
+        # value (0): a shearing servo that read it drove the lateral walls in to 20 times the target
+        self.run(physics.servo_steps)
 
     # ---- running ------------------------------------------------------------------------
     def _commands(self, text: str) -> None:

@@ -37,7 +37,11 @@ from gsmtools.dem.state import AssemblyState
 
 log = logging.getLogger("gsmtools")
 
-SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
+SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates (packing; the most in shearing)
+MIN_SERVO_INTERVAL_STEPS = 10  # fewest timesteps between two servo updates in shearing
+STRAIN_PER_INTERVAL = 2e-4  # shearing: most axial strain between two servo updates (at 5 /s and the
+# gravel's timestep, 100 steps were 0.2 % strain, and the lateral stress swung to 7 times the target)
+AXIAL_RAMP_STRAIN = 0.005  # shearing: the axial walls reach their speed over this strain (no start shock)
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
@@ -183,8 +187,18 @@ def smallest_body_radius(state: AssemblyState) -> float:
     return float(largest[np.unique(a["atom_body"].astype(np.int64))].min())
 
 
+def servo_interval_steps(params: StageParams) -> int:
+    """Timesteps between two servo updates: 100 in packing; in shearing as many as keep the axial
+    strain between updates within ``STRAIN_PER_INTERVAL``: a multiple of 10, from 10 to 100."""
+    if params.stage == "pack" or params.axial_strain_rate_per_s == 0:
+        return SERVO_INTERVAL_STEPS
+    steps = STRAIN_PER_INTERVAL / (params.axial_strain_rate_per_s * params.timestep_s)
+    tens = np.floor(steps / MIN_SERVO_INTERVAL_STEPS) * MIN_SERVO_INTERVAL_STEPS  # the wall-force mean samples every tenth
+    return int(np.clip(tens, MIN_SERVO_INTERVAL_STEPS, SERVO_INTERVAL_STEPS))
+
+
 def _max_wall_speed(state: AssemblyState, params: StageParams) -> float:
-    tau = SERVO_INTERVAL_STEPS * params.timestep_s
+    tau = servo_interval_steps(params) * params.timestep_s
     return WALL_TRAVEL_PER_INTERVAL * 2.0 * smallest_body_radius(state) / tau
 
 
@@ -261,7 +275,8 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     geometric-mean estimate can be 150 times too stiff for a large sample, and at 5 /s the
     lateral stress then rose to 20 times the target before the servo had adapted.
     """
-    target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
+    interval = servo_interval_steps(params)
+    target, tau = params.confining_stress_Pa, interval * params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
     active = np.array([True, True, False, False])
@@ -280,10 +295,11 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         v = servo.velocities(forces, contacts, sim.walls(), target, tau, v_max, active=active)
         drift = np.clip(drift + LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)
         v = np.clip(v + drift, -v_max, v_max)
-        v[2], v[3] = v_axial, -v_axial
+        ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
+        v[2], v[3] = ramp * v_axial, -ramp * v_axial
         sim.set_wall_velocities(v)
-        remaining = (params.final_axial_strain - strain) * height0 / (2 * v_axial * params.timestep_s)
-        sim.run(int(min(SERVO_INTERVAL_STEPS, max(1, np.ceil(remaining)))))
+        remaining = (params.final_axial_strain - strain) * height0 / (2 * ramp * v_axial * params.timestep_s)
+        sim.run(int(min(interval, max(1, np.ceil(remaining)))))
         walls = sim.walls()
         strain = (height0 - (walls[3] - walls[2])) / height0
         forces, contacts = sim.wall_forces()
@@ -295,7 +311,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if strain >= next_ckpt:
             checkpoint(recorder)
             next_ckpt += params.checkpoint_strain_interval
-        if cycle % 50 == 0:
+        if cycle % (50 * SERVO_INTERVAL_STEPS // interval) == 0:
             _progress("shear", sim, strain, wall_stresses(forces, walls), started)
         if sim.step > params.max_steps:
             raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "
