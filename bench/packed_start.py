@@ -21,10 +21,18 @@ GAMMA_N = 1.0e4  # viscous normal contact damping, 1/s: the same in every benchm
 
 
 def shearing_start(pack_path: Path) -> tuple[AssemblyState, dict, Physics]:
-    """Final state of a packing run file, its stage parameters, and the physics of shearing."""
+    """Final state of a packing run file, its stage parameters, and the physics of shearing.
+
+    The timestep is shearing's, from ``shear.json`` beside the run file (packing may run
+    with heavier fines and a larger timestep).
+    """
     state, _ = read_final_state(pack_path)
     with h5py.File(pack_path) as f:
         params = json.loads(f.attrs["params"])
+    shear_json = pack_path.with_name("shear.json")
+    if not shear_json.exists():
+        raise SystemExit(f"{shear_json} is missing: run the demo's shear_params rule for this sample first")
+    timestep = json.loads(shear_json.read_text())["timestep_s"]
     physics = Physics(params["kn_particle_N_m"], params["kn_wall_N_m"], params["kn_ks_ratio"], FRICTION, 0.0, 0.0,
-                      params["timestep_s"], float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, GAMMA_N)
+                      timestep, float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, GAMMA_N)
     return state, params, physics

@@ -46,7 +46,7 @@ clumps:                          # multisphere bodies; bench/results/clump_fidel
 dem:                             # paper Tables 1-2, SI units
   scale: demo
   boxes:
-    demo: {width_m: 0.06, height_m: 0.12}    # 130 coarse bodies at SC = 0, ~1,070 bodies at SC = 30 %
+    demo: {width_m: 0.17, height_m: 0.34}    # >= 1,000 bodies in every sample: 1,047 coarse at SC = 0, ~8,600 bodies at SC = 30 %
     paper: {width_m: 0.60, height_m: 1.20}
   coarse_size_m: 7.5e-3
   fine_size_m: 1.5e-3
@@ -68,7 +68,7 @@ dem:                             # paper Tables 1-2, SI units
   timestep_factor: 0.2
   output_strain_interval: 0.01
   checkpoint_strain_interval: 0.05
-  mpi_tasks: 2
+  mpi_tasks: 1                   # laptop: two samples at once on two cores beat one sample on two ranks (bench/results/dem_throughput.md)
   packed_solid_fraction: 0.80
   loose_factor: 1.8
   max_stage_steps: 3000000

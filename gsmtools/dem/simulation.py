@@ -93,11 +93,13 @@ class Simulation:
         self.time0 = state.time
         self.n_atoms = state.n_atoms
         self._started = False
+        self._wall_speeds = np.zeros(4)
         self.lmp = lammps_env.open_lammps(comm=comm)
         xlo, xhi, ylo, yhi = state.walls
         values = {
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
             "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
+            "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
             "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
@@ -128,6 +130,7 @@ class Simulation:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
         flags = "" if not self._started else " pre no post no"
         try:
+            self._select_near_walls(steps)
             self.lmp.command(f"run {int(steps)}{flags}")
         except Exception as exc:
             raise StageError(
@@ -141,6 +144,19 @@ class Simulation:
         vmax = self.max_speed()
         if not math.isfinite(vmax):
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+
+    def _select_near_walls(self, steps: int) -> None:
+        """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.
+
+        A disc can if it is within the largest disc diameter, the skin, and what it and the wall
+        can travel meanwhile (both at their present speeds, doubled) of the wall.
+        """
+        travel = 2.0 * steps * self.physics.timestep * (self.max_speed() + float(np.abs(self._wall_speeds).max()))
+        walls = self.walls()
+        half = 0.49 * min(walls[1] - walls[0], walls[3] - walls[2])  # all discs, as a region LAMMPS accepts
+        reach = min(2.0 * float(self.radius.max()) + self.physics.skin + travel, half)
+        self.lmp.set_internal_variable("reach", reach)
+        self.lmp.commands_string("group nearwall clear\ngroup nearwall region inner")
 
     @property
     def step(self) -> int:
@@ -168,6 +184,7 @@ class Simulation:
     def set_wall_velocities(self, velocities: np.ndarray) -> None:
         """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y."""
         now, t = self.walls(), self.elapsed
+        self._wall_speeds = np.asarray(velocities, dtype=np.float64).copy()
         lmp = self.lmp
         lmp.set_internal_variable("t0", t)
         for name, pos, vel in zip(WALLS, now, velocities):

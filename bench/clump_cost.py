@@ -1,0 +1,147 @@
+"""Cost of rigid clumps: LAMMPS atom-steps per second against clump tolerance and plain discs.
+
+    python bench/clump_cost.py --library results/library/ballast.h5 results/library/cobble.h5 \
+        results/library/sand.h5 --out bench/results
+
+For each library and area-IoU tolerance, a sample of coarse bodies drawn from that
+library's templates (box 0.08 m x 0.16 m, 7.5 mm bodies, seeded) is compacted by the four
+walls to a mean wall stress of 100 kPa, then timed for ``--steps`` steps of the shearing
+contact law (friction 0.5) with the walls at rest. Beside each, in the same run, a sample of
+plain discs (one disc per body, ``fix nve/sphere``) with as many atoms, in the same box, is
+compacted and timed the same way. All on one core, one MPI rank.
+
+Writes ``clump_cost.json`` and ``.md``: per row the disc count, the union's shape error
+(from ``clump_fidelity``'s measures), atom-steps/s and body-steps/s of the clumps, the
+plain-disc atom-steps/s at the same atom count, and their ratio (target: at least 0.7).
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gsmtools.clumps.discs import fit_discs
+from gsmtools.dem import lammps_env
+from gsmtools.dem.driver import contact_damping
+from gsmtools.dem.sample import DISC_POLAR_MOMENT, BodyTemplates, SampleSpec, generate_sample
+from gsmtools.dem.servo import OUTWARD, wall_stresses
+from gsmtools.dem.simulation import Physics
+from gsmtools.dem.stages import SERVO_INTERVAL_STEPS, smallest_body_radius
+from gsmtools.dem.state import state_from_sample
+from gsmtools.dem.timestep import stable_timestep
+from gsmtools.library.store import read_library
+
+TOLERANCES = (0.80, 0.85, 0.90, 0.93, 0.95)
+BOX_M = (0.08, 0.16)
+COARSE_M = 7.5e-3
+COMPACT_STRESS_PA = 1e5  # walls stop closing in once their mean stress reaches this
+KN, KN_WALL, KS_RATIO, FRICTION, DAMPING_RATIO, TIMESTEP_FACTOR = 1e8, 1e9, 1.25, 0.5, 0.3, 0.2
+
+
+def templates_at(path: Path, tolerance: float, max_discs: int) -> BodyTemplates:
+    """Disc templates of every contour of a library at one tolerance."""
+    lib = read_library(path)
+    fits = [fit_discs(c, tolerance, max_discs) for c in lib.contours]
+    return BodyTemplates(xyr=[f.xyr for f in fits], polar_moment=np.array([f.polar_moment for f in fits]),
+                         number=np.asarray(lib.number))
+
+
+def plain_discs(n_atoms: int) -> tuple[BodyTemplates, float]:
+    """One-disc templates and the diameter (m) that puts ``n_atoms`` discs at the clumps' solid area."""
+    spec = SampleSpec(width_m=BOX_M[0], height_m=BOX_M[1], coarse_size_m=COARSE_M)
+    area = spec.packed_solid_fraction * BOX_M[0] * BOX_M[1]
+    one = BodyTemplates(xyr=[np.array([[0.0, 0.0, 0.5]])], polar_moment=np.array([DISC_POLAR_MOMENT]),
+                        number=np.array([0]))
+    return one, math.sqrt(4.0 * area / (math.pi * n_atoms))
+
+
+def timed(templates: BodyTemplates, size_m: float, steps: int, seed: int) -> dict:
+    """Compact a sample of ``templates`` at ``size_m`` and time ``steps`` steps; one row."""
+    from mpi4py import MPI
+
+    from gsmtools.dem.simulation import Simulation
+
+    sample = generate_sample(SampleSpec(width_m=BOX_M[0], height_m=BOX_M[1], coarse_size_m=size_m, seed=seed),
+                             templates, None)
+    state = state_from_sample(sample)
+    dt = stable_timestep(float(np.min(sample.mass)), max(KN, KN_WALL), TIMESTEP_FACTOR)
+    physics = Physics(KN, KN_WALL, KS_RATIO, FRICTION, 0.0, 0.0, dt, float(state.atoms["radius"].min()),
+                      SERVO_INTERVAL_STEPS, contact_damping(state, KN, DAMPING_RATIO))
+    speed = 0.5 * 2.0 * smallest_body_radius(state) / (SERVO_INTERVAL_STEPS * dt)  # half a body per interval
+    with Simulation(MPI.COMM_SELF, state, physics, Path(f"/tmp/gsm-bench-clumps-{os.getpid()}")) as sim:
+        while True:
+            forces, _ = sim.wall_forces()
+            if wall_stresses(forces, sim.walls()).mean() >= COMPACT_STRESS_PA:
+                break
+            sim.set_wall_velocities(-OUTWARD * speed)
+            sim.run(SERVO_INTERVAL_STEPS)
+        sim.set_wall_velocities(np.zeros(4))
+        sim.run(SERVO_INTERVAL_STEPS)
+        t0 = time.perf_counter()
+        sim.run(steps)
+        seconds = time.perf_counter() - t0
+    return {"bodies": sample.n_bodies, "atoms": sample.n_atoms, "rigid_bodies": int(np.sum(sample.n_discs > 1)),
+            "seconds": seconds, "atom_steps_per_s": sample.n_atoms * steps / seconds,
+            "body_steps_per_s": sample.n_bodies * steps / seconds}
+
+
+def run(libraries: list[Path], tolerances: tuple[float, ...], max_discs: int, steps: int) -> dict:
+    rows = []
+    for path in libraries:
+        for k, tol in enumerate(tolerances):
+            clumps = timed(templates_at(path, tol, max_discs), COARSE_M, steps, seed=k)
+            one, size = plain_discs(clumps["atoms"])
+            plain = timed(one, size, steps, seed=k)
+            rows.append({"library": path.stem, "tolerance": tol, "mean_discs": clumps["atoms"] / clumps["bodies"],
+                         "clumps": clumps, "plain": plain,
+                         "ratio": clumps["atom_steps_per_s"] / plain["atom_steps_per_s"]})
+            print(f"{path.stem} {tol:.2f}: {clumps['atoms']} atoms, clumps {clumps['atom_steps_per_s']:.3g}, "
+                  f"plain {plain['atom_steps_per_s']:.3g} atom-steps/s, ratio {rows[-1]['ratio']:.2f}", flush=True)
+    return {"box_m": BOX_M, "steps": steps, "compact_stress_Pa": COMPACT_STRESS_PA, "rows": rows}
+
+
+def markdown(result: dict) -> str:
+    lines = ["# Cost of rigid clumps (one core, one rank)", "",
+             f"Coarse-only samples in a {result['box_m'][0]} m x {result['box_m'][1]} m box, compacted to "
+             f"{result['compact_stress_Pa'] / 1e3:.0f} kPa, {result['steps']} steps of the shearing law timed; plain "
+             "discs: as many single discs in the same box, timed the same way in the same run.", "",
+             "| library | tol | bodies | mean discs | atoms | clump atom-steps/s | clump body-steps/s "
+             "| plain atom-steps/s | clumps / plain |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in result["rows"]:
+        c, p = r["clumps"], r["plain"]
+        lines.append(f"| {r['library']} | {r['tolerance']:.2f} | {c['bodies']} | {r['mean_discs']:.2f} | {c['atoms']} "
+                     f"| {c['atom_steps_per_s']:.3g} | {c['body_steps_per_s']:.3g} | {p['atom_steps_per_s']:.3g} "
+                     f"| {r['ratio']:.2f} |")
+    lines += ["", "Target: clumps at least 0.7 of the plain-disc rate. Shape error against tolerance: "
+              "`clump_fidelity.md`.", ""]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--library", type=Path, nargs="+", required=True)
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--tolerances", type=float, nargs="+", default=list(TOLERANCES))
+    parser.add_argument("--max-discs", type=int, default=24)
+    parser.add_argument("--steps", type=int, default=2000)
+    args = parser.parse_args()
+    lammps_env.preload_mpi()
+    result = run(args.library, tuple(args.tolerances), args.max_discs, args.steps)
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "clump_cost.json").write_text(json.dumps(result, indent=2))
+    (args.out / "clump_cost.md").write_text(markdown(result))
+    print(markdown(result))
+
+
+if __name__ == "__main__":
+    main()
