@@ -5,8 +5,8 @@
 For each library and each area-IoU tolerance, every contour is fitted with
 :func:`gsmtools.clumps.discs.fit_discs` (one core) and the union outline is measured with
 the library's shape-index settings. Writes ``clump_fidelity.json`` and
-``clump_fidelity.md``. The column ``atom_steps_per_second`` is a hook left null: it is to
-be filled from a LAMMPS measurement of the same templates.
+``clump_fidelity.md``. What each tolerance costs in LAMMPS (atom-steps per second, against
+plain discs) is ``bench/clump_cost.py``'s measurement.
 """
 
 from __future__ import annotations
@@ -57,7 +57,6 @@ def run(libraries: list[Path], tolerances: tuple[float, ...], max_discs: int) ->
                 "median_abs_dAI": float(np.median(np.abs(union["AI"] - lib.AI))),
                 "median_abs_dRg": float(np.median(np.abs(union["Rg"] - lib.Rg))),
                 "fit_s": fit_s, "templates_per_s": len(fits) / fit_s,
-                "atom_steps_per_second": None,
             })
     return {"machine": platform.processor() or platform.machine(), "python": platform.python_version(),
             "max_discs": max_discs, "libraries": [os.fspath(p) for p in libraries], "rows": rows}
@@ -66,17 +65,17 @@ def run(libraries: list[Path], tolerances: tuple[float, ...], max_discs: int) ->
 def markdown(result: dict) -> str:
     lines = [f"# Clump fidelity against area-IoU tolerance (max_discs = {result['max_discs']}, one core)", "",
              "| library | tol | N | mean discs | max discs | 1-disc % | mean IoU | unmet (limit/floor) "
-             "| med abs dEI | med abs dAI | med abs dRg | fit s | templates/s | atom_steps_per_second |",
-             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| med abs dEI | med abs dAI | med abs dRg | fit s | templates/s |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         lines.append(
             f"| {r['library']} ({r['material']}) | {r['tolerance']:.2f} | {r['templates']} | {r['mean_discs']:.2f} "
             f"| {r['max_discs']} | {100 * r['one_disc_fraction']:.0f} | {r['mean_area_iou']:.4f} "
             f"| {r['unmet_at_limit']}/{r['unmet_at_floor']} | {r['median_abs_dEI']:.4f} | {r['median_abs_dAI']:.3f} "
-            f"| {r['median_abs_dRg']:.4f} | {r['fit_s']:.2f} | {r['templates_per_s']:.0f} | - |")
+            f"| {r['median_abs_dRg']:.4f} | {r['fit_s']:.2f} | {r['templates_per_s']:.0f} |")
     lines += ["", "dEI, dAI, dRg: disc-union outline minus original contour. unmet: templates below the tolerance, "
               "stopped by max_discs (limit) or by the smallest allowed disc radius 0.025 d_eq (floor). "
-              "atom_steps_per_second: hook, to be filled from a LAMMPS run.",
+              "LAMMPS cost of each tolerance: clump_cost.md.",
               f"Machine {result['machine']}, Python {result['python']}.", ""]
     return "\n".join(lines)
 

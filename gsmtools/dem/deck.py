@@ -12,7 +12,6 @@ import math
 import re
 import string
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 
 import numpy as np
@@ -25,11 +24,9 @@ _Z_HALF = 0.5  # half thickness of the periodic z slab, m (only sets the box; 2D
 
 
 def template_dir() -> Path:
-    """The ``templates/`` folder: beside the package in a source tree, or packaged data."""
-    local = Path(__file__).resolve().parents[2] / "templates"
-    if local.is_dir():
-        return local
-    return Path(str(resources.files("gsmtools") / "templates"))
+    """The deck templates, package data of ``gsmtools`` (``templates/`` at the top of the source
+    tree links to them)."""
+    return Path(__file__).resolve().parents[1] / "templates"
 
 
 def number(value: float | int) -> str:

@@ -102,3 +102,15 @@ def test_data_file_masses_are_the_state_masses(tmp_path):
         lmp.commands_string(deck)
         rmass = lmp.numpy.extract_atom("rmass")[: state.n_atoms].copy()
     np.testing.assert_allclose(rmass, state.atoms["mass"], rtol=1e-12)
+
+
+def test_templates_and_schema_ship_as_package_data(repo_root):
+    """A non-editable install has no source tree: the decks and the schema must be package data."""
+    import tomllib
+
+    from gsmtools.dem.deck import template_dir
+
+    data = tomllib.loads((repo_root / "pyproject.toml").read_text())["tool"]["setuptools"]["package-data"]["gsmtools"]
+    assert "templates/*.lmp" in data and "config_schema.yaml" in data
+    assert template_dir().parent.name == "gsmtools" and {"system.lmp", "contacts.lmp", "walls.lmp"} <= {
+        p.name for p in template_dir().glob("*.lmp")}
