@@ -23,17 +23,22 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
-import json
 import math
 import time
 from pathlib import Path
 
 import numpy as np
+from bench_io import save
 
 from gsmtools.clumps.discs import fit_discs
 from gsmtools.dem import lammps_env
 from gsmtools.dem.driver import contact_damping
-from gsmtools.dem.sample import DISC_POLAR_MOMENT, BodyTemplates, SampleSpec, generate_sample
+from gsmtools.dem.sample import (
+    DISC_POLAR_MOMENT,
+    BodyTemplates,
+    SampleSpec,
+    generate_sample,
+)
 from gsmtools.dem.servo import OUTWARD, wall_stresses
 from gsmtools.dem.simulation import Physics
 from gsmtools.dem.stages import SERVO_INTERVAL_STEPS, smallest_body_radius
@@ -137,10 +142,7 @@ def main() -> None:
     args = parser.parse_args()
     lammps_env.preload_mpi()
     result = run(args.library, tuple(args.tolerances), args.max_discs, args.steps)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "clump_cost.json").write_text(json.dumps(result, indent=2))
-    (args.out / "clump_cost.md").write_text(markdown(result))
-    print(markdown(result))
+    save(args.out, "clump_cost", result, markdown(result))
 
 
 if __name__ == "__main__":

@@ -24,6 +24,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from bench_io import save
 
 from gsmtools.clumps.discs import fit_discs, union_outline
 from gsmtools.library.store import read_library
@@ -88,10 +89,7 @@ def main() -> None:
     parser.add_argument("--max-discs", type=int, default=64)
     args = parser.parse_args()
     result = run(args.library, tuple(args.tolerances), args.max_discs)
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "clump_fidelity.json").write_text(json.dumps(result, indent=2))
-    (args.out / "clump_fidelity.md").write_text(markdown(result))
-    print(markdown(result))
+    save(args.out, "clump_fidelity", result, markdown(result))
 
 
 if __name__ == "__main__":

@@ -29,6 +29,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
+from bench_io import save
 
 from gsmtools.config import derived_seed, load_config
 from gsmtools.dem import lammps_env
@@ -128,10 +129,7 @@ def main() -> None:
     logging.basicConfig(level=logging.WARNING)
     with tempfile.TemporaryDirectory(prefix="gsm-bench-rate-") as work:
         result = run(load_config(args.config), args.clumps, tuple(args.box), tuple(args.rates), Path(work))
-    args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "loading_rate.json").write_text(json.dumps(result, indent=2))
-    (args.out / "loading_rate.md").write_text(markdown(result))
-    print(markdown(result))
+    save(args.out, "loading_rate", result, markdown(result))
 
 
 if __name__ == "__main__":
