@@ -316,11 +316,27 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if sim.step > params.max_steps:
             raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "
                              f"dem.max_stage_steps or dem.axial_strain_rate_per_s")
-    lateral = np.array(recorder.history["wall_stress"])[:, :2] / target - 1.0
-    strains = np.array(recorder.history["axial_strain"])
-    settled = strains >= min(0.01, params.final_axial_strain / 2)
+    return {**lateral_deviations(np.array(recorder.history["wall_stress"]), np.array(recorder.history["axial_strain"]),
+                                 target, params.final_axial_strain), "servo_interval_steps": interval, "steps": sim.step}
+
+
+def lateral_deviations(wall_stress: np.ndarray, strain: np.ndarray, target: float, final: float) -> dict[str, float]:
+    """How far the lateral walls' stress (``wall_stress[:, :2]``, Pa, per servo interval) strayed from ``target``.
+
+    Relative figures: the worst single wall and interval, overall and after the first 1 % of
+    strain; the mean absolute deviation of the pair's mean after 1 %; and the worst deviation of
+    that mean averaged over each 1 % of strain (what the sample felt, not one interval's noise).
+    """
+    lateral = wall_stress[:, :2] / target - 1.0
+    settled = strain >= min(0.01, final / 2)
+    mean = lateral.mean(axis=1)
+    last = np.floor(max(float(strain.max()) - 1e-9, 0.0) / 0.01)  # the final strain closes the last window
+    bins = np.minimum(np.floor(strain[settled] / 0.01), last).astype(np.int64)
+    windows = [abs(float(mean[settled][bins == b].mean())) for b in np.unique(bins)]
+    nan = float("nan")
     return {
         "worst_lateral_deviation": float(np.abs(lateral).max()),
-        "worst_lateral_deviation_after_1pct": float(np.abs(lateral[settled]).max()) if settled.any() else float("nan"),
-        "steps": sim.step,
+        "worst_lateral_deviation_after_1pct": float(np.abs(lateral[settled]).max()) if settled.any() else nan,
+        "mean_abs_lateral_deviation_after_1pct": float(np.abs(mean[settled]).mean()) if settled.any() else nan,
+        "worst_lateral_deviation_per_1pct_strain": max(windows) if windows else nan,
     }

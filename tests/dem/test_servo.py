@@ -91,3 +91,16 @@ def test_engaged_axis_is_servoed_not_rammed():
     fresh = AdaptiveServo(1e9, 1e8, dead_band=0.0)
     v = fresh.velocities(np.full(4, 0.4e5) * wall_lengths(WALLS), np.full(4, 10.0), WALLS, 2e5, 1e-4, 10.0)
     np.testing.assert_allclose(v, [10.0, -10.0, 10.0, -10.0])
+
+
+def test_lateral_deviation_figures():
+    """A lateral stress alternating +-10 % interval by interval about 1 % too high: the worst interval
+    reads 11 %, the mean over each 1 % of strain reads 1 %."""
+    from gsmtools.dem.stages import lateral_deviations
+
+    strain = np.linspace(0.0, 0.05, 501)
+    lateral = 2e5 * (1.01 + 0.1 * np.where(np.arange(501) % 2 == 0, 1.0, -1.0))
+    stress = np.column_stack([lateral, lateral, np.full(501, 6e5), np.full(501, 6e5)])
+    d = lateral_deviations(stress, strain, 2e5, 0.05)
+    assert abs(d["worst_lateral_deviation_after_1pct"] - 0.11) < 1e-9
+    assert abs(d["worst_lateral_deviation_per_1pct_strain"] - 0.01) < 2e-3
