@@ -1,11 +1,11 @@
 """The two loading stages of a biaxial test, driven from Python between short LAMMPS runs.
 
 **Packing** (friction 0): all four walls are servo-controlled (:mod:`gsmtools.dem.servo`)
-until the mean stress of each pair of opposite walls is within ``stress_tolerance`` of
-the confining stress and the sample is in equilibrium: the unbalanced-force ratio (mean
-over bodies of the magnitude of the net contact force, over the mean contact force) is
-below ``unbalanced_force_ratio``. The worst single-wall deviation is reported: opposite
-walls were seen to settle up to ~1.3 % apart (198.5 and 201.7 kPa) in a 750-body packing.
+until the stress on every wall is within ``stress_tolerance`` of the confining stress and
+the sample is in equilibrium: the unbalanced-force ratio (mean over bodies of the magnitude
+of the net contact force, over the mean contact force) is below ``unbalanced_force_ratio``.
+Opposite walls move together on their mean stress; they settle apart only while the sample
+is out of equilibrium (a net force on it), so checking each wall costs little more time.
 
 **Shearing** (friction ``mu``): the bottom and top walls approach each other at a constant
 speed ``strain_rate * H0 / 2`` each (``H0`` the height at the start of shearing), the two
@@ -231,8 +231,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         stresses = wall_stresses(forces, walls)
         fraction = params.solid_area_m2 / ((walls[1] - walls[0]) * (walls[3] - walls[2]))
         fast = fraction < params.fast_approach_solid_fraction and stresses.max() < FAST_APPROACH_STRESS * target
-        axis_means = np.array([stresses[:2].mean(), stresses[2:].mean()])
-        within = bool(np.all(np.abs(axis_means / target - 1.0) <= params.stress_tolerance))
+        within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))  # every wall
         if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
             snap, pairs, wall_pairs = sim.snapshot(), sim.contacts(), sim.wall_contacts()
             ratio = unbalanced_force_ratio(snap, pairs, wall_pairs) if sim.rank == 0 else None

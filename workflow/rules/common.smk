@@ -55,6 +55,16 @@ def get_sample_seed(wildcards):
     return derived_seed(config, "sample", wildcards.sample)
 
 
+def get_dem_priority(wildcards):
+    """Scheduling priority of a sample's DEM jobs: its sand content in percent.
+
+    Sand sets the timestep and most of the bodies, so it ranks the samples by cost; the
+    longest chains start first and the cores finish together (in the demo, SC30B left to
+    run last held one core alone for 8 minutes).
+    """
+    return int(round(config["samples"][wildcards.sample]["sand_content_percent"]))
+
+
 def get_sample_clumps(wildcards):
     """Clump templates a sample draws from: its coarse material, and sand if it has any."""
     sample = config["samples"][wildcards.sample]

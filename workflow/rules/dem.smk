@@ -15,6 +15,7 @@ rule sample:
         sample=get_sample,
         knobs=get_sample_knobs,
         seed=get_sample_seed,
+    priority: get_dem_priority
     threads: 1
     resources:
         mem_mb=2000,
@@ -32,6 +33,7 @@ rule pack_params:
         "logs/pack_params/{sample}.log",
     params:
         knobs=get_pack_knobs,
+    priority: get_dem_priority
     threads: 1
     resources:
         runtime=5,
@@ -48,6 +50,7 @@ rule shear_params:
         "logs/shear_params/{sample}.log",
     params:
         knobs=get_shear_knobs,
+    priority: get_dem_priority
     threads: 1
     resources:
         runtime=5,
@@ -68,6 +71,7 @@ rule pack:
     params:
         python=PYTHON,
         checkpoints="results/runs/{sample}/checkpoints",
+    priority: get_dem_priority
     threads: config["dem"]["mpi_tasks"]
     resources:
         tasks=config["dem"]["mpi_tasks"],
@@ -92,6 +96,7 @@ rule shear:
     params:
         python=PYTHON,
         checkpoints="results/runs/{sample}/checkpoints",
+    priority: get_dem_priority
     threads: config["dem"]["mpi_tasks"]
     resources:
         tasks=config["dem"]["mpi_tasks"],
