@@ -47,8 +47,8 @@ PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoin
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
 FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
 FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
-LATERAL_INTEGRAL_GAIN = 0.5  # shearing: the lateral walls follow the sample's dilation (PI servo); on a
-# 754-body sample at 5 /s, lateral stress 1-10 % strain: mean 194 kPa, sd 28 (0.2: sd 86; 0.05: mean 371)
+LATERAL_INTEGRAL_GAIN = 2.0  # shearing: the lateral walls follow the sample's dilation (PI servo); on the
+# 1,047-body SC0B at 5 /s, mean |lateral error| after 1 % strain: 0.067 (0.5), 0.050 (1), 0.038 (2), 0.037 (4)
 SHEAR_DEAD_BAND = 0.005  # shearing: lateral stress errors below this do not adapt the servo's stiffness
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
