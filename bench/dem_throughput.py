@@ -25,8 +25,8 @@ from pathlib import Path
 STEPS = 6000
 
 
-def worker(start: Path, steps: int) -> None:
-    """Run under mpirun: time both modes, print one JSON line on rank 0."""
+def worker(start: Path, steps: int, tiles: int = 1) -> None:
+    """Run under mpirun: time both modes on ``start`` (tiled ``tiles`` x ``tiles``), print one JSON line on rank 0."""
     import numpy as np
 
     from gsmtools.dem import lammps_env
@@ -39,8 +39,8 @@ def worker(start: Path, steps: int) -> None:
     from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
 
     comm = MPI.COMM_WORLD
-    state, _, physics = shearing_start(start)
-    workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}")
+    state, _, physics = shearing_start(start, tiles)
+    workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}-{tiles}")
     with Simulation(comm, state, physics, workdir) as sim:
         sim.run(SERVO_INTERVAL_STEPS)  # set-up outside the timing
         comm.Barrier()
@@ -60,30 +60,34 @@ def worker(start: Path, steps: int) -> None:
                           "plain_s": plain, "servo_s": servo}))
 
 
+def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
+    """One worker run on ``ranks`` ranks through the environment's mpirun: its row, rates added."""
+    from gsmtools.dem.lammps_env import mpirun, subprocess_env
+
+    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, __file__, "--worker", "--start", str(start),
+           "--steps", str(steps), "--tiles", str(tiles)]
+    out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
+    row = json.loads(out.stdout.strip().splitlines()[-1])
+    row["plain_atom_steps_per_s"] = row["atoms"] * row["steps"] / row["plain_s"]
+    row["servo_atom_steps_per_s"] = row["atoms"] * row["steps"] / row["servo_s"]
+    row["servo_overhead"] = row["servo_s"] / row["plain_s"] - 1.0
+    return row
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--start", type=Path, default=Path("results/runs/SC20B/pack.h5"))
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--steps", type=int, default=STEPS)
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--tiles", type=int, default=1, help=argparse.SUPPRESS)  # bench/cluster_scaling.py
     args = parser.parse_args()
     if args.worker:
-        worker(args.start, args.steps)
+        worker(args.start, args.steps, args.tiles)
         return
     if not args.start.exists():
         sys.exit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
-    from gsmtools.dem.lammps_env import mpirun, subprocess_env
-
-    rows = []
-    for ranks in (1, 2):
-        cmd = [str(mpirun()), "-np", str(ranks), sys.executable, __file__, "--worker", "--start", str(args.start),
-               "--steps", str(args.steps)]
-        out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
-        rows.append(json.loads(out.stdout.strip().splitlines()[-1]))
-    for r in rows:
-        r["plain_atom_steps_per_s"] = r["atoms"] * r["steps"] / r["plain_s"]
-        r["servo_atom_steps_per_s"] = r["atoms"] * r["steps"] / r["servo_s"]
-        r["servo_overhead"] = r["servo_s"] / r["plain_s"] - 1.0
+    rows = [measure(args.start, ranks, args.steps) for ranks in (1, 2)]
     result = {"start": str(args.start), "rows": rows,
               "speedup_2_ranks_plain": rows[0]["plain_s"] / rows[1]["plain_s"],
               "speedup_2_ranks_servo": rows[0]["servo_s"] / rows[1]["servo_s"]}

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -94,6 +95,19 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     return summary
 
 
+def singleton_launch(comm, environ=os.environ) -> str | None:
+    """Why this rank should not run, when ``srun`` started N 1-rank MPI worlds instead of one.
+
+    That happens with plain ``srun`` where the cluster's ``MpiDefault`` is ``none``: the MPICH
+    of the wheel finds no PMI and every task runs the whole stage alone, all writing one file.
+    """
+    step_tasks = int(environ.get("SLURM_STEP_NUM_TASKS", "1"))
+    if comm.Get_size() == 1 and step_tasks > 1:
+        return (f"srun started {step_tasks} tasks but MPI sees a world of 1: launch with 'srun --mpi=pmi2' "
+                "(resources.mpi in profiles/slurm) or the environment's mpirun")
+    return None
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m gsmtools.dem.driver", description=__doc__.splitlines()[0])
     parser.add_argument("stage", choices=("pack", "shear"))
@@ -106,6 +120,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
+    refusal = singleton_launch(comm)
+    if refusal is not None:
+        print(f"gsmtools DEM {args.stage} of {args.start} refused: {refusal}", file=sys.stderr)
+        return 1
     if comm.Get_rank() == 0:
         handler = logging.StreamHandler(sys.stderr)
         handler.setFormatter(logging.Formatter("%(asctime)s %(message)s", "%H:%M:%S"))

@@ -10,18 +10,30 @@ loader does not search. Two ways to make it visible, both provided here:
   :func:`subprocess_env` returns an environment with ``LD_LIBRARY_PATH`` extended.
 
 :func:`mpirun` returns the ``mpirun`` of the same environment: a system MPI earlier on
-``PATH`` would not match the wheel, so callers use this absolute path.
+``PATH`` would not match the wheel, so callers use this absolute path. :func:`mpi_launcher`
+splits and checks a launcher command from a profile (``srun --mpi=pmi2`` on SLURM) for
+:mod:`gsmtools.dem.launch`.
+
+Under SLURM no environment is needed beyond this module: the driver preloads the library
+itself, and both ``srun --mpi=pmi2`` and the wheel's ``mpirun`` (whose Hydra starts its
+proxies through ``srun`` inside an allocation) gave a 2-rank ``MPI.COMM_WORLD`` on the test
+cluster. Plain ``srun`` where the cluster's ``MpiDefault`` is ``none`` starts every rank as
+a 1-rank singleton instead.
 """
 
 from __future__ import annotations
 
 import ctypes
 import os
+import re
+import shlex
 import sys
 from functools import cache
 from pathlib import Path
 
 MPI_LIBRARY = "libmpi.so.12"
+LAUNCHERS = ("srun", "mpirun", "mpiexec")
+LAUNCHER_OPTION = re.compile(r"--?[A-Za-z][A-Za-z0-9_-]*(=[A-Za-z0-9_.,:/+-]+)?")
 
 
 def environment_prefixes() -> list[Path]:
@@ -81,6 +93,29 @@ def environment_bin(name: str) -> Path:
 def mpirun() -> Path:
     """The ``mpirun`` of the mpich wheel in this environment."""
     return environment_bin("mpirun")
+
+
+def mpi_launcher(command: str) -> list[str]:
+    """The words of ``command`` (a launcher and its options, e.g. ``srun --mpi=pmi2``), checked.
+
+    The program must be ``srun``, ``mpirun`` or ``mpiexec`` (a bare name or an absolute
+    path); every further word a plain option (``-x``, ``--name`` or ``--name=value``).
+
+    Raises
+    ------
+    ValueError
+        Naming the offending word, for anything else (a second command, a redirection, ...).
+    """
+    words = shlex.split(command)
+    if not words:
+        raise ValueError("the MPI launcher is empty; use e.g. 'srun --mpi=pmi2' or the environment's mpirun")
+    program, options = words[0], words[1:]
+    if Path(program).name not in LAUNCHERS or (os.sep in program and not Path(program).is_absolute()):
+        raise ValueError(f"MPI launcher {program!r} is not one of {', '.join(LAUNCHERS)} (a name or an absolute path)")
+    for word in options:
+        if not LAUNCHER_OPTION.fullmatch(word):
+            raise ValueError(f"MPI launcher option {word!r} of {command!r} is not a plain -x, --name or --name=value")
+    return words
 
 
 def open_lammps(cmdargs: list[str] | None = None, comm=None):

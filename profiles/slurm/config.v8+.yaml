@@ -1,26 +1,70 @@
 # Snakemake profile for a SLURM cluster: `snakemake --profile profiles/slurm`.
 # Needs the executor plugin: python -m pip install -e ".[cluster]".
+# Run it from a login node, inside tmux/screen: Snakemake submits and watches the jobs.
 #
-# Set your cluster's partition and account ONCE, in default-resources below
-# (slurm_partition, slurm_account); everything else is chosen for this workflow.
+# ---- YOUR CLUSTER: set these two, nothing else is site-specific --------------------------------
+# Uncomment and set slurm_partition / slurm_account under default-resources below. Left unset,
+# SLURM uses its default partition and the plugin guesses your account (or pass --slurm-no-account).
+# --------------------------------------------------------------------------------------------------
+#
+# Tested on a one-node cluster (tests/cluster/test_slurm.py) with snakemake-executor-plugin-slurm
+# 2.8; clusters without an accounting database also need --slurm-status-command squeue.
 
-executor: slurm              # snakemake-executor-plugin-slurm submits each job with sbatch
-jobs: 50                     # jobs queued at once: enough for 8 samples x stages, polite to the scheduler
+executor: slurm              # snakemake-executor-plugin-slurm submits each job (or group) with sbatch
+jobs: 50                     # jobs queued at once: eight samples x two MPI stages, polite to the scheduler
+cores: 2                     # CPUs of one group job (below): its members run two at a time
 latency-wait: 60             # seconds to wait for outputs on shared file systems that lag (NFS, Lustre)
-printshellcmds: true         # the sbatch'd command appears in the log of each job
+printshellcmds: true         # the command of each job appears in its log
 show-failed-logs: true       # print the log of a failed job
 rerun-incomplete: true       # a job killed by the scheduler (time limit) is rerun cleanly
-restart-times: 1             # one retry for transient node failures; a real error fails twice and stops
-rerun-triggers: [mtime, params, input, software-env, code]
+restart-times: 1             # one retry for a transient node failure; a real error fails twice and stops
+rerun-triggers: [mtime, params, input, software-env, code]  # as profiles/local: a knob reruns what it feeds
+slurm-logdir: logs/slurm     # sbatch output of every job, next to the rule logs (failed jobs' kept)
 
 default-resources:
-  slurm_partition: ""        # <- your partition, e.g. "compute"; "" lets SLURM use its default
-  slurm_account: ""          # <- your account, if your cluster requires one
-  mem_mb: 2000               # light per-material jobs (scenes, contours, libraries) fit in 2 GB
-  runtime: 20                # minutes; the light jobs take seconds to a few minutes
-  tasks: 1                   # one process unless a rule asks for MPI ranks
-  mpi: "srun"                # MPI rules launch LAMMPS with srun inside their allocation
+  # slurm_partition: "compute"   # <- YOUR partition (SLURM's default partition when unset)
+  # slurm_account: "myproject"   # <- YOUR account, if your cluster charges one
+  mem_mb: 2000               # the light per-material and per-sample jobs fit in 2 GB
+  runtime: 20                # minutes; light jobs take seconds to a few minutes
+  cpus_per_task: 1           # every rule but the MPI ones is single-threaded
 
 set-resources:
-  library_stats:
-    runtime: 10              # one small plotting job over all libraries
+  # The two LAMMPS stages are MPI jobs: `tasks` ranks of one CPU each (the rank count is the
+  # study's dem.mpi_tasks; config/paper.yaml asks for 16). The `mpi` resource makes the plugin
+  # submit with --ntasks and leave the launch to the rule's own command:
+  #   srun --mpi=pmi2 -n TASKS python -m gsmtools.dem.driver ...
+  # srun, not the mpich wheel's mpirun: srun places the ranks on the CPUs SLURM gave the job
+  # (on every node of a multi-node job) and SLURM cleans them up; --mpi=pmi2 because the wheel's
+  # MPICH speaks PMI-2 (with plain srun on a cluster whose MpiDefault is none, every rank would
+  # be a separate 1-rank run: the driver refuses that). Where a cluster lacks the pmi2 plugin,
+  # set mpi to the absolute path of the environment's mpirun, which launches through srun itself.
+  pack:
+    mpi: "srun --mpi=pmi2"
+    cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
+    mem_mb: 4000             # 1e5 bodies need well under 1 GB per rank; head room for the run file
+    runtime: 360             # minutes: a paper-scale packing on 16 ranks (README "Cluster")
+  shear:
+    mpi: "srun --mpi=pmi2"
+    cpus_per_task: 1
+    mem_mb: 4000
+    runtime: 1440            # minutes: a paper-scale shearing to 30 % strain on 16 ranks (README "Cluster")
+
+# Small jobs travel together: each group is one sbatch job, so the cluster sees a handful of
+# jobs, not one per rule and material. group-components puts that many connected pieces of a
+# group (one per material, one per sample) into one job.
+# ---- A NEW SHORT RULE: add one line `- RULE=GROUP` here (heavy rules stay out) --------------------
+groups:
+  - scenes=materials         # per material: scenes -> contours -> library -> sheet, clumps
+  - contours=materials
+  - library=materials
+  - library_sheet=materials
+  - library_stats=materials  # Fig. 11 over all libraries: joins the three materials into one job
+  - clumps=materials
+  - sample=samples           # per sample: generation and the two stage-parameter files
+  - pack_params=samples
+  - shear_params=samples
+  - run_figure=figures       # after shearing: the per-sample figures
+group-components:
+  - materials=3              # the three materials in one job
+  - samples=8                # every sample of Table 1 generated in one job
+  - figures=8                # every sample's figure in one job

@@ -16,7 +16,7 @@ except ConfigError as exc:
 MATERIALS = list(config["materials"])
 SAMPLES = list(config["samples"])
 PYTHON = sys.executable  # the environment's Python: the one that has gsmtools and the MPI wheel
-MPIRUN = str(mpirun())  # the mpich wheel's launcher; profiles/slurm sets resources mpi=srun
+MPIRUN = str(mpirun())  # the mpich wheel's launcher; profiles/slurm sets resources mpi="srun --mpi=pmi2"
 
 
 wildcard_constraints:

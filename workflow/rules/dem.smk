@@ -1,6 +1,7 @@
 # Biaxial tests in LAMMPS (DESIGN.md section 6): sample -> packing -> shearing per sample.
-# MPI rules launch through `{resources.mpi} -n {resources.tasks}`; profiles/slurm swaps
-# the launcher for srun.
+# MPI rules start the driver through gsmtools.dem.launch with the launcher `resources.mpi`
+# (checked there, never given to a shell) on `resources.tasks` ranks; profiles/slurm swaps the
+# environment's mpirun for `srun --mpi=pmi2`.
 
 
 rule sample:
@@ -75,7 +76,7 @@ rule pack:
         mem_mb=4000,
         runtime=120,
     shell:
-        "{resources.mpi} -n {resources.tasks} {params.python} -m gsmtools.dem.driver pack "
+        "{params.python} -m gsmtools.dem.launch --mpi {resources.mpi:q} --tasks {resources.tasks} pack "
         "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
 
 
@@ -99,7 +100,7 @@ rule shear:
         mem_mb=4000,
         runtime=240,
     shell:
-        "{resources.mpi} -n {resources.tasks} {params.python} -m gsmtools.dem.driver shear "
+        "{params.python} -m gsmtools.dem.launch --mpi {resources.mpi:q} --tasks {resources.tasks} shear "
         "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
 
 
