@@ -33,7 +33,7 @@ from pathlib import Path
 
 MPI_LIBRARY = "libmpi.so.12"
 LAUNCHERS = ("srun", "mpirun", "mpiexec")
-LAUNCHER_OPTION = re.compile(r"--?[A-Za-z][A-Za-z0-9_-]*(=[A-Za-z0-9_.,:/+-]+)?")
+LAUNCHER_WORD = re.compile(r"[A-Za-z0-9_.,:/+=@%-]+")  # options and their values; no shell syntax
 
 
 def environment_prefixes() -> list[Path]:
@@ -99,7 +99,8 @@ def mpi_launcher(command: str) -> list[str]:
     """The words of ``command`` (a launcher and its options, e.g. ``srun --mpi=pmi2``), checked.
 
     The program must be ``srun``, ``mpirun`` or ``mpiexec`` (a bare name or an absolute
-    path); every further word a plain option (``-x``, ``--name`` or ``--name=value``).
+    path); every further word an option or its value (``--mpi=pmi2``, ``-bind-to core``):
+    letters, digits and ``_.,:/+=@%-``, nothing a shell would read as syntax.
 
     Raises
     ------
@@ -113,8 +114,8 @@ def mpi_launcher(command: str) -> list[str]:
     if Path(program).name not in LAUNCHERS or (os.sep in program and not Path(program).is_absolute()):
         raise ValueError(f"MPI launcher {program!r} is not one of {', '.join(LAUNCHERS)} (a name or an absolute path)")
     for word in options:
-        if not LAUNCHER_OPTION.fullmatch(word):
-            raise ValueError(f"MPI launcher option {word!r} of {command!r} is not a plain -x, --name or --name=value")
+        if not LAUNCHER_WORD.fullmatch(word):
+            raise ValueError(f"MPI launcher word {word!r} of {command!r} is not a plain option or value")
     return words
 
 

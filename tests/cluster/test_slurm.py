@@ -97,9 +97,15 @@ def datasets(path: Path) -> dict[str, np.ndarray]:
     return found
 
 
-def executed_rules(log: str) -> list[str]:
-    """Rule of every job a Snakemake log reports finished (`Finished jobid: N (Rule: NAME)`)."""
+def finished_rules(log: str) -> list[str]:
+    """Rule of every job a local Snakemake log reports finished (`Finished jobid: N (Rule: NAME)`)."""
     return re.findall(r"Finished jobid: \d+ \(Rule: (\w+)\)", log)
+
+
+def rules_run_in(slurm_log: str) -> list[str]:
+    """Rule of every job that ran inside one SLURM job: the innermost Snakemake of the job's
+    step (`srun ... snakemake`) reports each as `localrule NAME:` where it executes it."""
+    return re.findall(r"^localrule (\w+):$", slurm_log, flags=re.MULTILINE)
 
 
 def test_every_job_ran_in_a_slurm_job(slurm_study, local_study):
@@ -111,9 +117,9 @@ def test_every_job_ran_in_a_slurm_job(slurm_study, local_study):
     in_slurm = []
     for job_id, slurm_log in submitted:
         assert Path(slurm_log).name == f"{job_id}.log"
-        in_slurm += executed_rules(Path(slurm_log).read_text())
+        in_slurm += rules_run_in(Path(slurm_log).read_text())
     # every job of the local run, `all` (the target, run by Snakemake itself) aside, ran inside one of them
-    local = sorted(rule for rule in executed_rules(local_study[1]) if rule != "all")
+    local = sorted(rule for rule in finished_rules(local_study[1]) if rule != "all")
     assert sorted(in_slurm) == local
     # short jobs went in groups: materials, samples, pack, shear, figures
     assert len(ids) == 5 < len(in_slurm)

@@ -1,0 +1,126 @@
+"""Shearing throughput at 1 and 2 ranks and growing sample sizes, and the paper-scale plan from it.
+
+    python bench/cluster_scaling.py --start results/runs/SC20B/pack.h5 --out bench/results
+
+Tiles a packed sample k x k (``packed_start.tiled``: k^2 times the discs at the same density)
+for each ``--tiles`` k and times shearing steps with the servo loop of the stages on 1 and 2
+MPI ranks (``dem_throughput.measure``: the same worker as bench/dem_throughput.py). From the
+largest size measured it estimates the wall time of one paper-scale sample (``--paper-atoms``
+discs; the demo box's disc count times the area ratio of the paper box) on N ranks:
+
+    time(N) = steps * atoms / (rate_1 * N * efficiency(N)),
+
+with rate_1 the 1-rank servo throughput at the largest size, efficiency(2) measured, and for
+N > 2 the assumption stated in the output (parallel efficiency e2 per doubling of N, which
+holds while each rank keeps well over ~1e4 discs: a paper-scale sample on 16 ranks has ~8e3).
+Steps: shearing to ``dem.final_axial_strain`` at ``dem.axial_strain_rate_per_s`` with the
+start's timestep; packing, the steps the demo packing took (``--pack-steps``) times the
+ratio of box widths (a packing front must cross the wider box), stated as an estimate.
+
+Writes ``cluster_scaling.json`` and ``.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+from pathlib import Path
+
+import h5py
+import yaml
+from dem_throughput import measure
+
+from gsmtools.dem.runfile import read_final_state
+
+STEPS = 3000
+RANKS_PLANNED = (8, 16, 32, 64)
+
+
+def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float) -> dict:
+    """Estimated hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks."""
+    largest = max(r["atoms"] for r in rows)
+    one = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 1)
+    two = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 2)
+    rate_1 = one["servo_atom_steps_per_s"]
+    efficiency_2 = two["servo_atom_steps_per_s"] / (2 * rate_1)
+    dem = cfg["dem"]
+    shear_steps = dem["final_axial_strain"] / (dem["axial_strain_rate_per_s"] * timestep)
+    demo, paper = dem["boxes"]["demo"], dem["boxes"]["paper"]
+    pack_steps_paper = pack_steps * paper["width_m"] / demo["width_m"]
+    plan = []
+    for n in RANKS_PLANNED:
+        efficiency = efficiency_2 ** math.log2(n)
+        rate = rate_1 * n * efficiency
+        plan.append({"ranks": n, "efficiency": efficiency, "atoms_per_rank": paper_atoms / n,
+                     "shear_h": shear_steps * paper_atoms / rate / 3600,
+                     "pack_h": pack_steps_paper * paper_atoms / rate / 3600})
+    return {"rate_1_rank": rate_1, "efficiency_2_ranks": efficiency_2, "largest_atoms": largest,
+            "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
+            "pack_steps_demo": pack_steps, "pack_steps_paper": pack_steps_paper, "ranks": plan}
+
+
+def markdown(result: dict) -> str:
+    p = result["plan"]
+    lines = ["# Shearing throughput and the paper-scale plan", "",
+             f"Start: `{result['start']}` tiled k x k; {result['steps']} servo-loop steps per run; "
+             f"load average {result['load_average']:.2f} on {result['cpus']} CPUs while measuring.", "",
+             "| tiles | discs | ranks | atom-steps/s (servo loop) | 2-rank speed-up |", "|---:|---:|---:|---:|---:|"]
+    for r in result["rows"]:
+        base = next(o for o in result["rows"] if o["atoms"] == r["atoms"] and o["ranks"] == 1)
+        lines.append(f"| {r['tiles']} | {r['atoms']} | {r['ranks']} | {r['servo_atom_steps_per_s']:.3g} | "
+                     f"{base['servo_s'] / r['servo_s']:.2f} |")
+    lines += ["", f"Paper scale: {p['paper_atoms']:.3g} discs, timestep {p['timestep_s']:.3g} s; shearing "
+              f"{p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} at {result['rate']:g} /s); packing "
+              f"~{p['pack_steps_paper']:.3g} steps (the demo's {p['pack_steps_demo']:.3g} times the box-width ratio, "
+              "an estimate).", "",
+              f"From the largest size measured ({p['largest_atoms']} discs): {p['rate_1_rank']:.3g} atom-steps/s on one "
+              f"rank, 2-rank parallel efficiency {p['efficiency_2_ranks']:.2f}, assumed to repeat per doubling of ranks "
+              "(a lower bound on clusters whose ranks own their cores; here two ranks shared two busy cores).", "",
+              "| ranks | efficiency (assumed) | discs per rank | packing, h | shearing, h |", "|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['efficiency']:.2f} | {r['atoms_per_rank']:.3g} | {r['pack_h']:.1f} | "
+              f"{r['shear_h']:.1f} |" for r in p["ranks"]]
+    return "\n".join(lines) + "\n"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--start", type=Path, default=Path("results/runs/SC20B/pack.h5"))
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--config", type=Path, default=Path("config/paper.yaml"))
+    parser.add_argument("--tiles", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--steps", type=int, default=STEPS)
+    parser.add_argument("--paper-atoms", type=float, help="discs of a paper-scale sample (default: the start's "
+                        "disc count times the paper-to-demo box area ratio)")
+    parser.add_argument("--pack-steps", type=float, help="steps the demo packing took (default: the start's)")
+    args = parser.parse_args()
+    if not args.start.exists():
+        raise SystemExit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
+    cfg = yaml.safe_load(args.config.read_text())
+    with h5py.File(args.start) as f:
+        timestep = json.loads(f.attrs["params"])["timestep_s"]
+        pack_steps = args.pack_steps or json.loads(f.attrs["summary"])["steps"]
+    state, _ = read_final_state(args.start)
+    demo, paper = cfg["dem"]["boxes"]["demo"], cfg["dem"]["boxes"]["paper"]
+    area_ratio = paper["width_m"] * paper["height_m"] / (demo["width_m"] * demo["height_m"])
+    paper_atoms = args.paper_atoms or state.n_atoms * area_ratio
+    rows = []
+    for tiles in args.tiles:
+        for ranks in (1, 2):
+            row = measure(args.start, ranks, args.steps, tiles)
+            row["tiles"] = tiles
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    result = {"start": str(args.start), "steps": args.steps, "rows": rows, "cpus": os.cpu_count(),
+              "load_average": os.getloadavg()[0], "final_axial_strain": cfg["dem"]["final_axial_strain"],
+              "rate": cfg["dem"]["axial_strain_rate_per_s"],
+              "plan": paper_plan(rows, cfg, timestep, paper_atoms, pack_steps)}
+    args.out.mkdir(parents=True, exist_ok=True)
+    (args.out / "cluster_scaling.json").write_text(json.dumps(result, indent=2))
+    (args.out / "cluster_scaling.md").write_text(markdown(result))
+    print(markdown(result))
+
+
+if __name__ == "__main__":
+    main()

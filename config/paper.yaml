@@ -1,0 +1,90 @@
+# The paper-scale study (Li et al., Tables 1-2): the demo study of config/config.yaml in the
+# paper's 0.60 m x 1.20 m box (about 1e5 bodies per sample at SC = 30 %), sheared quasi-statically.
+# Meant for a cluster:  snakemake --profile profiles/slurm --configfile config/paper.yaml
+# README "Cluster" gives the measured cost and what the profile requests for it.
+# Every key is described, with its unit and allowed range, in config/schema.yaml.
+
+study:
+  name: paper
+  seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
+
+materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
+  ballast:                       # angular crushed rock, elongated
+    library: L_B
+    class: coarse
+    scenes: {count: 40, image_size_px: 512, mm_per_px: 0.5, particles_per_scene: 30}
+    shape: {size_mm_mean: 40.0, size_mm_sd: 8.0, elongation_mean: 0.70, elongation_sd: 0.10, angularity: 0.92, roughness: 0.015}
+  cobble:                        # rounded river gravel (paper: mean EI 0.8807)
+    library: L_C
+    class: coarse
+    scenes: {count: 40, image_size_px: 512, mm_per_px: 0.4, particles_per_scene: 30}
+    shape: {size_mm_mean: 30.0, size_mm_sd: 7.0, elongation_mean: 0.88, elongation_sd: 0.07, angularity: 0.35, roughness: 0.006}
+  sand:                          # fines (paper: mean EI 0.9183)
+    library: L_F
+    class: sand
+    scenes: {count: 40, image_size_px: 512, mm_per_px: 0.02, particles_per_scene: 40}
+    shape: {size_mm_mean: 1.0, size_mm_sd: 0.25, elongation_mean: 0.92, elongation_sd: 0.05, angularity: 0.25, roughness: 0.008}
+
+contours:
+  source: ground_truth           # masks of the fully visible particles (the recognition stage will replace this)
+  resample_points: 256
+  min_area_px: 20
+  smooth_px: 0.7                 # Gaussian smoothing of the mask before the 0.5 iso-line, pixels
+
+shapes:                          # shape indexes, paper Eqs. 3-12
+  resample_points: 256
+  ai_harmonics: 10               # N for AI; why 10: gsmtools.shapes.indexes.ShapeIndexSettings
+  ai_increments: 640             # w for AI: 64 samples per period of the 10th harmonic
+  rg_harmonics: 16               # the paper's N for the smooth contour
+
+library:
+  stats_bins: 20
+
+clumps:                          # multisphere bodies; bench/results/clump_fidelity.md measures the trade
+  min_area_iou_coarse: 0.90      # ballast ~7 discs, cobble ~3 (a third are single discs)
+  min_area_iou_sand: 0.85        # every demo sand grain is one disc
+  max_discs: 24
+
+dem:                             # paper Tables 1-2, SI units
+  scale: paper                   # the 0.60 m x 1.20 m box below
+  boxes:
+    demo: {width_m: 0.06, height_m: 0.12}    # 130 coarse bodies at SC = 0, ~1,070 bodies at SC = 30 %
+    paper: {width_m: 0.60, height_m: 1.20}
+  coarse_size_m: 7.5e-3
+  fine_size_m: 1.5e-3
+  density_kg_m3: 2600.0
+  kn_particle_N_m: 1.0e+8
+  kn_wall_N_m: 1.0e+9
+  kn_ks_ratio: 1.25
+  local_damping: 0.0             # Cundall local damping of lone discs; PFC's 0.7 keeps packings from equilibrium here (README)
+  contact_damping_ratio: 0.3     # viscous contact damping, the damping that reaches equilibrium (unbalanced ratio 3e-5)
+  friction_packing: 0.0
+  friction_shearing: 0.5
+  wall_friction_shearing: 0.0
+  confining_stress_Pa: 2.0e+5
+  stress_tolerance: 0.01
+  unbalanced_force_ratio: 1.0e-3
+  axial_strain_rate_per_s: 1.0   # quasi-static: I = 8.6e-4
+  max_inertial_number: 1.0e-3    # the quasi-static limit
+  final_axial_strain: 0.30
+  timestep_factor: 0.2
+  output_strain_interval: 0.01
+  checkpoint_strain_interval: 0.02   # a restart file every ~25 min of a 16-rank shearing run
+  mpi_tasks: 16                  # ranks per LAMMPS run: README "Cluster" (2-rank scaling measured here)
+  packed_solid_fraction: 0.80
+  loose_factor: 1.8
+  max_stage_steps: 30000000      # shearing takes ~3.5e5 steps at 1/s; packing a 10x wider box, a few 1e6
+
+samples:                         # paper Table 1
+  SC0B:  {coarse: ballast, sand_content_percent: 0}
+  SC10B: {coarse: ballast, sand_content_percent: 10}
+  SC20B: {coarse: ballast, sand_content_percent: 20}
+  SC30B: {coarse: ballast, sand_content_percent: 30}
+  SC0C:  {coarse: cobble, sand_content_percent: 0}
+  SC10C: {coarse: cobble, sand_content_percent: 10}
+  SC20C: {coarse: cobble, sand_content_percent: 20}
+  SC30C: {coarse: cobble, sand_content_percent: 30}
+
+analysis:
+  residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)
+  sliding_threshold: 0.9999      # paper Eq. 22
