@@ -10,9 +10,9 @@ discs; the demo box's disc count times the area ratio of the paper box) on N ran
 
     time(N) = steps * atoms / (rate_1 * N * efficiency(N)),
 
-with rate_1 the 1-rank servo throughput at the largest size, efficiency(2) measured, and for
-N > 2 the assumption stated in the output (parallel efficiency e2 per doubling of N, which
-holds while each rank keeps well over ~1e4 discs: a paper-scale sample on 16 ranks has ~8e3).
+with rate_1 the 1-rank servo throughput at the largest size and the parallel efficiency
+bracketed by ``EFFICIENCIES`` (the 2-rank efficiency measured on this shared 2-core machine is
+reported, not extrapolated).
 Steps: shearing to ``dem.final_axial_strain`` at ``dem.axial_strain_rate_per_s`` with the
 start's timestep; packing, the steps the demo packing took (``--pack-steps``) times the
 ratio of box widths (a packing front must cross the wider box), stated as an estimate.
@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import os
 from pathlib import Path
 
@@ -36,28 +35,26 @@ from gsmtools.dem.runfile import read_final_state
 
 STEPS = 3000
 RANKS_PLANNED = (8, 16, 32, 64)
+EFFICIENCIES = (0.5, 0.9)  # parallel efficiencies bracketing a cluster's (LAMMPS granular, >1e3 discs per rank)
 
 
 def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float) -> dict:
-    """Estimated hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks."""
+    """Estimated hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks,
+    at each parallel efficiency of ``EFFICIENCIES``."""
     largest = max(r["atoms"] for r in rows)
     one = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 1)
     two = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 2)
     rate_1 = one["servo_atom_steps_per_s"]
-    efficiency_2 = two["servo_atom_steps_per_s"] / (2 * rate_1)
     dem = cfg["dem"]
     shear_steps = dem["final_axial_strain"] / (dem["axial_strain_rate_per_s"] * timestep)
     demo, paper = dem["boxes"]["demo"], dem["boxes"]["paper"]
     pack_steps_paper = pack_steps * paper["width_m"] / demo["width_m"]
-    plan = []
-    for n in RANKS_PLANNED:
-        efficiency = efficiency_2 ** math.log2(n)
-        rate = rate_1 * n * efficiency
-        plan.append({"ranks": n, "efficiency": efficiency, "atoms_per_rank": paper_atoms / n,
-                     "shear_h": shear_steps * paper_atoms / rate / 3600,
-                     "pack_h": pack_steps_paper * paper_atoms / rate / 3600})
-    return {"rate_1_rank": rate_1, "efficiency_2_ranks": efficiency_2, "largest_atoms": largest,
-            "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
+    plan = [{"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": e,
+             "shear_h": shear_steps * paper_atoms / (rate_1 * n * e) / 3600,
+             "pack_h": pack_steps_paper * paper_atoms / (rate_1 * n * e) / 3600}
+            for n in RANKS_PLANNED for e in EFFICIENCIES]
+    return {"rate_1_rank": rate_1, "efficiency_2_ranks": two["servo_atom_steps_per_s"] / (2 * rate_1),
+            "largest_atoms": largest, "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
             "pack_steps_demo": pack_steps, "pack_steps_paper": pack_steps_paper, "ranks": plan}
 
 
@@ -66,20 +63,21 @@ def markdown(result: dict) -> str:
     lines = ["# Shearing throughput and the paper-scale plan", "",
              f"Start: `{result['start']}` tiled k x k; {result['steps']} servo-loop steps per run; "
              f"load average {result['load_average']:.2f} on {result['cpus']} CPUs while measuring.", "",
-             "| tiles | discs | ranks | atom-steps/s (servo loop) | 2-rank speed-up |", "|---:|---:|---:|---:|---:|"]
+             "| tiles | discs | ranks | atom-steps/s (servo loop) | parallel efficiency |", "|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         base = next(o for o in result["rows"] if o["atoms"] == r["atoms"] and o["ranks"] == 1)
         lines.append(f"| {r['tiles']} | {r['atoms']} | {r['ranks']} | {r['servo_atom_steps_per_s']:.3g} | "
-                     f"{base['servo_s'] / r['servo_s']:.2f} |")
+                     f"{base['servo_s'] / r['servo_s'] / r['ranks']:.2f} |")
     lines += ["", f"Paper scale: {p['paper_atoms']:.3g} discs, timestep {p['timestep_s']:.3g} s; shearing "
               f"{p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} at {result['rate']:g} /s); packing "
               f"~{p['pack_steps_paper']:.3g} steps (the demo's {p['pack_steps_demo']:.3g} times the box-width ratio, "
               "an estimate).", "",
-              f"From the largest size measured ({p['largest_atoms']} discs): {p['rate_1_rank']:.3g} atom-steps/s on one "
-              f"rank, 2-rank parallel efficiency {p['efficiency_2_ranks']:.2f}, assumed to repeat per doubling of ranks "
-              "(a lower bound on clusters whose ranks own their cores; here two ranks shared two busy cores).", "",
-              "| ranks | efficiency (assumed) | discs per rank | packing, h | shearing, h |", "|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['efficiency']:.2f} | {r['atoms_per_rank']:.3g} | {r['pack_h']:.1f} | "
+              f"Cost from the 1-rank rate at the largest size ({p['largest_atoms']} discs, "
+              f"{p['rate_1_rank']:.3g} atom-steps/s) at parallel efficiencies "
+              f"{' and '.join(f'{e:g}' for e in EFFICIENCIES)} (assumed: the 2-rank efficiency measured here, "
+              f"{p['efficiency_2_ranks']:.2f}, is that of two ranks on two shared, busy cores).", "",
+              "| ranks | discs per rank | efficiency | packing, h | shearing, h |", "|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['atoms_per_rank']:.3g} | {r['efficiency']:g} | {r['pack_h']:.1f} | "
               f"{r['shear_h']:.1f} |" for r in p["ranks"]]
     return "\n".join(lines) + "\n"
 

@@ -69,11 +69,11 @@ dem:                             # paper Tables 1-2, SI units
   final_axial_strain: 0.30
   timestep_factor: 0.2
   output_strain_interval: 0.01
-  checkpoint_strain_interval: 0.02   # a restart file every ~25 min of a 16-rank shearing run
-  mpi_tasks: 16                  # ranks per LAMMPS run: README "Cluster" (2-rank scaling measured here)
+  checkpoint_strain_interval: 0.05
+  mpi_tasks: 16                  # ranks per LAMMPS run, ~8e3 discs each: README "Cluster" (bench/cluster_scaling.py)
   packed_solid_fraction: 0.80
   loose_factor: 1.8
-  max_stage_steps: 30000000      # shearing takes ~3.5e5 steps at 1/s; packing a 10x wider box, a few 1e6
+  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s; packing the 10x wider box ~8e5 (estimated)
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}

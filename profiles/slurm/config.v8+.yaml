@@ -12,7 +12,8 @@
 
 executor: slurm              # snakemake-executor-plugin-slurm submits each job (or group) with sbatch
 jobs: 50                     # jobs queued at once: eight samples x two MPI stages, polite to the scheduler
-cores: 2                     # CPUs of one group job (below): its members run two at a time
+cores: 2                     # CPUs of one group job (below): its members run two at a time; also caps
+                             # `threads` (MPI rules set cpus_per_task, threaded rules should too)
 latency-wait: 60             # seconds to wait for outputs on shared file systems that lag (NFS, Lustre)
 printshellcmds: true         # the command of each job appears in its log
 show-failed-logs: true       # print the log of a failed job
@@ -30,7 +31,8 @@ default-resources:
 
 set-resources:
   # The two LAMMPS stages are MPI jobs: `tasks` ranks of one CPU each (the rank count is the
-  # study's dem.mpi_tasks; config/paper.yaml asks for 16). The `mpi` resource makes the plugin
+  # study's dem.mpi_tasks; config/paper.yaml asks for 16: 8e3 discs per rank, where the measured
+  # cost is about 1 h per stage, and fewer discs per rank would spend more of it communicating). The `mpi` resource makes the plugin
   # submit with --ntasks and leave the launch to the rule's own command:
   #   srun --mpi=pmi2 -n TASKS python -m gsmtools.dem.driver ...
   # srun, not the mpich wheel's mpirun: srun places the ranks on the CPUs SLURM gave the job
@@ -41,13 +43,17 @@ set-resources:
   pack:
     mpi: "srun --mpi=pmi2"
     cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
-    mem_mb: 4000             # 1e5 bodies need well under 1 GB per rank; head room for the run file
-    runtime: 360             # minutes: a paper-scale packing on 16 ranks (README "Cluster")
+    mem_mb: 4000             # a paper-scale sample (1.4e5 discs) needs well under 1 GB; head room for the run file
+    runtime: 240             # minutes: paper-scale packing on 16 ranks estimated at 0.6-1.1 h (README "Cluster",
+                             # bench/results/cluster_scaling.md); the step count is an estimate, hence 4x.
+                             # A job cut off at its limit resumes from its checkpoint (restart-times above)
   shear:
     mpi: "srun --mpi=pmi2"
     cpus_per_task: 1
     mem_mb: 4000
-    runtime: 1440            # minutes: a paper-scale shearing to 30 % strain on 16 ranks (README "Cluster")
+    runtime: 180             # minutes: paper-scale shearing to 30 % at 1 /s on 16 ranks estimated at 0.3-0.5 h
+  # A threaded rule (recognition training, when it lands) gets its CPUs here, e.g.
+  #   train_detector: {cpus_per_task: 8, mem_mb: 16000, runtime: 240}
 
 # Small jobs travel together: each group is one sbatch job, so the cluster sees a handful of
 # jobs, not one per rule and material. group-components puts that many connected pieces of a
