@@ -35,7 +35,7 @@ from gsmtools.dem.runfile import read_final_state
 
 STEPS = 3000
 RANKS_PLANNED = (8, 16, 32, 64)
-EFFICIENCIES = (0.5, 0.9)  # parallel efficiencies bracketing a cluster's (LAMMPS granular, >1e3 discs per rank)
+EFFICIENCIES = (0.5, 0.9)  # parallel efficiencies assumed for N ranks (2 cores here cannot measure beyond 2)
 
 
 def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float) -> dict:

@@ -19,6 +19,10 @@ from typing import Any
 import h5py
 import numpy as np
 
+from gsmtools.analysis.frames import read_run
+from gsmtools.analysis.run import AnalysisSettings, analyse_run
+from gsmtools.analysis.series import read_series, write_series
+from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
 from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
@@ -30,6 +34,8 @@ from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
 from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
+from gsmtools.report.figures import sample_figures, study_figures
+from gsmtools.report.page import write_report
 from gsmtools.scenes.shape_model import ShapeModel
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_preview, write_scenes
 from gsmtools.shapes.indexes import ShapeIndexSettings
@@ -166,7 +172,8 @@ _COMMON_KNOBS = ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping
                  "confining_stress_Pa",
                  "timestep_factor", "max_stage_steps")
 STAGE_KNOBS = {
-    "pack": (*_COMMON_KNOBS, "friction_packing", "stress_tolerance", "unbalanced_force_ratio"),
+    "pack": (*_COMMON_KNOBS, "friction_packing", "stress_tolerance", "unbalanced_force_ratio",
+             "packing_fines_mass_scaling", "packed_solid_fraction"),
     "shear": (*_COMMON_KNOBS, "friction_shearing", "wall_friction_shearing", "axial_strain_rate_per_s",
               "final_axial_strain", "output_strain_interval", "checkpoint_strain_interval", "max_inertial_number",
               "coarse_size_m", "density_kg_m3"),
@@ -181,6 +188,25 @@ def dem_knobs(dem_cfg: Mapping[str, Any], step: str) -> dict[str, Any]:
     return {k: dem_cfg[k] for k in keys}
 
 
+FAST_APPROACH_MARGIN = 0.05
+"""Packing: the walls close in fast until the solid fraction is this far below
+``dem.packed_solid_fraction`` (frictionless packings of these bodies jam above it)."""
+
+
+def fines_mass_scale(sample) -> float:
+    """Factor that makes the heaviest sand body as heavy as the lightest coarse body (>= 1).
+
+    Packing multiplies the mass and inertia of the sand bodies by it: the packed state is a
+    static equilibrium, which masses do not enter, and the timestep, set by the lightest
+    body, grows by its square root (5x for sand of 1.5 mm among gravel of 7.5 mm). Shearing,
+    whose inertia matters, always runs with the true masses. 1 for a sample of one class.
+    """
+    coarse, sand = sample.mass[sample.body_class == "coarse"], sample.mass[sample.body_class == "sand"]
+    if len(coarse) == 0 or len(sand) == 0:
+        return 1.0
+    return max(1.0, float(coarse.min() / sand.max()))
+
+
 def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike) -> tuple[dict[str, Any], float]:
     """Parameters of a DEM stage from its knobs (:func:`dem_knobs`): timestep and quasi-static check.
 
@@ -193,7 +219,9 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike) ->
     """
     sample = read_sample(sample_path)
     k_max = max(knobs["kn_particle_N_m"], knobs["kn_wall_N_m"])
-    dt = stable_timestep(float(np.min(sample.mass)), k_max, knobs["timestep_factor"])
+    scale = fines_mass_scale(sample) if stage == "pack" and knobs["packing_fines_mass_scaling"] else 1.0
+    masses = np.where(sample.body_class == "sand", scale, 1.0) * sample.mass
+    dt = stable_timestep(float(np.min(masses)), k_max, knobs["timestep_factor"])
     params = {"stage": stage, "timestep_s": dt, "max_steps": knobs["max_stage_steps"],
               **{k: knobs[k] for k in ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping",
                                        "contact_damping_ratio", "confining_stress_Pa")}}
@@ -201,7 +229,9 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike) ->
         params.update(friction=knobs["friction_packing"], wall_friction=knobs["friction_packing"],
                       stress_tolerance=knobs["stress_tolerance"], unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
                       axial_strain_rate_per_s=0.0, final_axial_strain=0.0, output_strain_interval=0.0,
-                      checkpoint_strain_interval=0.0)
+                      checkpoint_strain_interval=0.0, fines_mass_scale=scale,
+                      solid_area_m2=float(sample.body_area.sum()),
+                      fast_approach_solid_fraction=max(0.0, knobs["packed_solid_fraction"] - FAST_APPROACH_MARGIN))
         return params, 0.0
     rate = knobs["axial_strain_rate_per_s"]
     inertial = inertial_number(rate, knobs["coarse_size_m"], knobs["density_kg_m3"], knobs["confining_stress_Pa"])
@@ -225,3 +255,53 @@ def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLik
     with atomic_path(out_json) as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True))
     log.info("%s: timestep %.3e s, inertial number of the loading rate %.2e", stage, params["timestep_s"], inertial)
+
+
+# ---- analysis and report -------------------------------------------------------------------
+
+
+def make_analysis(shear_path: PathLike, pack_path: PathLike | None, sample: str, sample_cfg: Mapping[str, Any],
+                  analysis_cfg: Mapping[str, Any], out_h5: PathLike) -> None:
+    """Rule ``analysis``: every macro and micro quantity of one sample over axial strain.
+
+    The packing run file (optional) gives the packing's summary (unbalanced-force ratio) to the report.
+    """
+    _progress()
+    settings = AnalysisSettings(**analysis_cfg)
+    pack_summary = read_run(pack_path).summary if pack_path is not None else None
+    result = analyse_run(shear_path, settings, pack_summary=pack_summary)
+    write_series(out_h5, sample, dict(sample_cfg), result, dict(analysis_cfg))
+    s = result.summary
+    log.info("%s: phi_p %.1f deg, phi_c %.1f deg, Z %.2f at the critical state, Eq. 28 residual %.1f %%, "
+             "contact vs wall stress within %.2f %% (packed frame) / %.2f %% (all frames)", sample, s["phi_p"],
+             s["phi_c"], s["Z_cs"], 100 * s["eq28_relative_residual_cs"], 100 * s["packed_stress_difference"],
+             100 * s["max_stress_difference"])
+
+
+def make_analysis_table(analysis_paths: Sequence[PathLike], out_csv: PathLike, out_md: PathLike) -> None:
+    """Rule ``analysis_table``: the study table (CSV and Markdown) of every analysed sample."""
+    _progress()
+    write_table([read_series(p) for p in analysis_paths], out_csv, out_md)
+    log.info("wrote %s and %s", out_csv, out_md)
+
+
+def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[str, PathLike]) -> None:
+    """Rule ``study_figures``: the analogues of paper Figs. 13-22 (stems in ``report.figures.STUDY_FIGURES``)."""
+    _progress()
+    study_figures([read_series(p) for p in analysis_paths], dict(out_paths))
+    log.info("wrote %d figures", len(out_paths))
+
+
+def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, out_chains: PathLike) -> None:
+    """Rule ``sample_figures``: rose diagrams and force chains of one sample, start and end of shearing."""
+    _progress()
+    sample_figures(shear_path, sample, out_rose, out_chains)
+    log.info("wrote %s and %s", out_rose, out_chains)
+
+
+def make_report(cfg: Mapping[str, Any], analysis_paths: Sequence[PathLike], clump_paths: Sequence[PathLike],
+                figure_paths: Sequence[PathLike], table_csv: PathLike, out_html: PathLike) -> None:
+    """Rule ``report``: ``results/report/index.html``, the study read top to bottom."""
+    _progress()
+    write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html)
+    log.info("wrote %s", out_html)

@@ -15,29 +15,35 @@ end, atomically: a crashed or unstable run leaves no run file, only its checkpoi
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+import h5py
 import numpy as np
 
 from gsmtools.dem import lammps_env
 from gsmtools.dem.runfile import read_checkpoint, read_final_state, write_checkpoint, write_run
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Simulation, StageError
-from gsmtools.dem.stages import SERVO_INTERVAL_STEPS, Recorder, StageParams, pack, shear
+from gsmtools.dem.stages import Recorder, StageParams, pack, servo_interval_steps, shear
 from gsmtools.dem.state import state_from_sample
 
 log = logging.getLogger("gsmtools")
 
 
 def _start(stage: str, path: Path) -> tuple:
+    """State, body classes and what the stage carries over (packing's learnt servo stiffness)."""
     if stage == "pack":
         sample = read_sample(path)
-        return state_from_sample(sample), np.asarray(sample.body_class)
-    return read_final_state(path)
+        return state_from_sample(sample), np.asarray(sample.body_class), {}
+    state, body_class = read_final_state(path)
+    with h5py.File(path, "r") as f:
+        learnt = json.loads(f.attrs["summary"]).get("servo_stiffness_Pa_m")
+    return state, body_class, {} if learnt is None else {"servo_stiffness_Pa_m": learnt}
 
 
 def contact_damping(state, kn: float, ratio: float) -> float:
@@ -56,11 +62,11 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     params = StageParams.from_json(params_json)
     if params.stage != stage:
         raise StageError(f"{params_path} holds parameters of stage {params.stage!r}, not {stage!r}")
-    state, body_class = _start(stage, start)
+    state, body_class, carried = _start(stage, start)
     ckpt = checkpoint_dir / f"{stage}.ckpt.h5"
     resumed = read_checkpoint(ckpt, params.digest(), body_class) if comm.Get_rank() == 0 and ckpt.exists() else None
     shared = comm.bcast(None if resumed is None else (resumed[0], resumed[1].history, resumed[1].count, resumed[2]))
-    extra = {"height0": state.walls[3] - state.walls[2]}
+    extra = {"height0": state.walls[3] - state.walls[2], **carried}
     if shared is not None:
         state, history, count, extra = shared
         recorder = resumed[1] if resumed is not None else Recorder(body_class, history, [], count)
@@ -71,10 +77,11 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     skin = float(state.atoms["radius"].min())
     gamma_n = contact_damping(state, params.kn_particle_N_m, params.contact_damping_ratio)
     physics = Physics(params.kn_particle_N_m, params.kn_wall_N_m, params.kn_ks_ratio, params.friction,
-                      params.wall_friction, params.local_damping, params.timestep_s, skin, SERVO_INTERVAL_STEPS,
+                      params.wall_friction, params.local_damping, params.timestep_s, skin, servo_interval_steps(params),
                       gamma_n)
 
-    with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps") as sim:
+    mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
+    with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps", mass_scale) as sim:
 
         def checkpoint(rec: Recorder) -> None:
             snap = sim.snapshot()
@@ -84,7 +91,8 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
         if stage == "pack":
             summary = pack(sim, state, params, recorder, checkpoint)
         else:
-            summary = shear(sim, state, params, recorder, checkpoint, extra["height0"])
+            summary = shear(sim, state, params, recorder, checkpoint, extra["height0"],
+                            extra.get("servo_stiffness_Pa_m"))
         final = sim.snapshot()
     summary.update(timestep_s=params.timestep_s, atoms=state.n_atoms, bodies=int(len(body_class)),
                    ranks=comm.Get_size())

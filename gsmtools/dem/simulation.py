@@ -15,7 +15,7 @@ import numpy as np
 
 from gsmtools.dem import lammps_env
 from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
-from gsmtools.dem.state import AssemblyState
+from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
@@ -68,16 +68,21 @@ class Simulation:
     physics : Physics
     workdir : Path
         Folder for the data and rigid-body files (letters, digits, ``/._-`` only).
+    mass_scale : (B,) ndarray, optional
+        Factor on the mass and inertia LAMMPS integrates body ``b`` with (``mass_scale[b - 1]``);
+        the snapshots and frames keep reporting the true masses of ``state``.
     """
 
-    def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path) -> None:
+    def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path,
+                 mass_scale: np.ndarray | None = None) -> None:
         self.comm, self.physics = comm, physics
         self.rank = comm.Get_rank()
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
         if self.rank == 0:
             workdir.mkdir(parents=True, exist_ok=True)
-            write_data_file(data, state)
-            write_rigid_file(rigid, state)
+            inertial = state if mass_scale is None else with_body_mass_scale(state, mass_scale)
+            write_data_file(data, inertial)
+            write_rigid_file(rigid, inertial)
         comm.Barrier()
         self.atom_body = state.atoms["atom_body"].astype(np.int64)
         self.atom_type = state.atoms["atom_type"].astype(np.int64)
@@ -88,11 +93,13 @@ class Simulation:
         self.time0 = state.time
         self.n_atoms = state.n_atoms
         self._started = False
+        self._wall_speeds = np.zeros(4)
         self.lmp = lammps_env.open_lammps(comm=comm)
         xlo, xhi, ylo, yhi = state.walls
         values = {
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
             "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
+            "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
             "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
@@ -108,6 +115,9 @@ class Simulation:
         self._commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
                        "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
         self._started = False  # the next run sets up again, with the new fix
+        # one interval at rest, so that the first wall forces read are a mean and not the unset
+        # value (0): a shearing servo that read it drove the lateral walls in to 20 times the target
+        self.run(physics.servo_steps)
 
     # ---- running ------------------------------------------------------------------------
     def _commands(self, text: str) -> None:
@@ -120,6 +130,7 @@ class Simulation:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
         flags = "" if not self._started else " pre no post no"
         try:
+            self._select_near_walls(steps)
             self.lmp.command(f"run {int(steps)}{flags}")
         except Exception as exc:
             raise StageError(
@@ -133,6 +144,19 @@ class Simulation:
         vmax = self.max_speed()
         if not math.isfinite(vmax):
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+
+    def _select_near_walls(self, steps: int) -> None:
+        """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.
+
+        A disc can if it is within the largest disc diameter, the skin, and what it and the wall
+        can travel meanwhile (both at their present speeds, doubled) of the wall.
+        """
+        travel = 2.0 * steps * self.physics.timestep * (self.max_speed() + float(np.abs(self._wall_speeds).max()))
+        walls = self.walls()
+        half = 0.49 * min(walls[1] - walls[0], walls[3] - walls[2])  # all discs, as a region LAMMPS accepts
+        reach = min(2.0 * float(self.radius.max()) + self.physics.skin + travel, half)
+        self.lmp.set_internal_variable("reach", reach)
+        self.lmp.commands_string("group nearwall clear\ngroup nearwall region inner")
 
     @property
     def step(self) -> int:
@@ -160,6 +184,7 @@ class Simulation:
     def set_wall_velocities(self, velocities: np.ndarray) -> None:
         """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y."""
         now, t = self.walls(), self.elapsed
+        self._wall_speeds = np.asarray(velocities, dtype=np.float64).copy()
         lmp = self.lmp
         lmp.set_internal_variable("t0", t)
         for name, pos, vel in zip(WALLS, now, velocities):

@@ -31,18 +31,25 @@ from typing import Any
 
 import numpy as np
 
-from gsmtools.dem.servo import servo_velocities, wall_stresses
+from gsmtools.dem.servo import OUTWARD, AdaptiveServo, wall_stresses
 from gsmtools.dem.simulation import Simulation, StageError
 from gsmtools.dem.state import AssemblyState
 
 log = logging.getLogger("gsmtools")
 
-SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates
+SERVO_INTERVAL_STEPS = 100  # timesteps between two servo updates (packing; the most in shearing)
+MIN_SERVO_INTERVAL_STEPS = 10  # fewest timesteps between two servo updates in shearing
+STRAIN_PER_INTERVAL = 2e-4  # shearing: most axial strain between two servo updates (at 5 /s and the
+# gravel's timestep, 100 steps were 0.2 % strain, and the lateral stress swung to 7 times the target)
+AXIAL_RAMP_STRAIN = 0.005  # shearing: the axial walls reach their speed over this strain (no start shock)
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
-WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in smallest disc diameters
+WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
+FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
+FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
 LATERAL_INTEGRAL_GAIN = 0.5  # shearing: the lateral walls follow the sample's dilation (PI servo); on a
 # 754-body sample at 5 /s, lateral stress 1-10 % strain: mean 194 kPa, sd 28 (0.2: sd 86; 0.05: mean 371)
+SHEAR_DEAD_BAND = 0.005  # shearing: lateral stress errors below this do not adapt the servo's stiffness
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -68,6 +75,9 @@ class StageParams:
     checkpoint_strain_interval: float
     timestep_s: float
     max_steps: int
+    fines_mass_scale: float = 1.0  # packing: factor on the mass of sand bodies (1 in shearing)
+    solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
+    fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):
@@ -165,9 +175,31 @@ def unbalanced_force_ratio(state: AssemblyState, contacts: dict, wall_contacts: 
     return float(np.linalg.norm(net[present], axis=1).mean() / magnitudes.mean())
 
 
+def smallest_body_radius(state: AssemblyState) -> float:
+    """Radius of the largest disc of the smallest body, m: lone discs and rigid bodies alike.
+
+    The wall speeds are set from it, not from the smallest disc (a clump's small corner
+    discs, down to a tenth of its size, do not make it any easier to overlap).
+    """
+    a = state.atoms
+    largest = np.zeros(int(a["atom_body"].max()) + 1)
+    np.maximum.at(largest, a["atom_body"].astype(np.int64), a["radius"])
+    return float(largest[np.unique(a["atom_body"].astype(np.int64))].min())
+
+
+def servo_interval_steps(params: StageParams) -> int:
+    """Timesteps between two servo updates: 100 in packing; in shearing as many as keep the axial
+    strain between updates within ``STRAIN_PER_INTERVAL``: a multiple of 10, from 10 to 100."""
+    if params.stage == "pack" or params.axial_strain_rate_per_s == 0:
+        return SERVO_INTERVAL_STEPS
+    steps = STRAIN_PER_INTERVAL / (params.axial_strain_rate_per_s * params.timestep_s)
+    tens = np.floor(steps / MIN_SERVO_INTERVAL_STEPS) * MIN_SERVO_INTERVAL_STEPS  # the wall-force mean samples every tenth
+    return int(np.clip(tens, MIN_SERVO_INTERVAL_STEPS, SERVO_INTERVAL_STEPS))
+
+
 def _max_wall_speed(state: AssemblyState, params: StageParams) -> float:
-    tau = SERVO_INTERVAL_STEPS * params.timestep_s
-    return WALL_TRAVEL_PER_INTERVAL * 2.0 * float(state.atoms["radius"].min()) / tau
+    tau = servo_interval_steps(params) * params.timestep_s
+    return WALL_TRAVEL_PER_INTERVAL * 2.0 * smallest_body_radius(state) / tau
 
 
 def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, started: float, extra: str = "") -> None:
@@ -179,15 +211,26 @@ def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, 
 
 def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
          checkpoint: Callable[[Recorder], None]) -> dict[str, float]:
-    """Servo all walls to the confining stress until equilibrium; return the final figures."""
+    """Servo all walls to the confining stress until equilibrium; return the final figures.
+
+    While the solid fraction is below ``params.fast_approach_solid_fraction`` and no wall
+    carries more than ``FAST_APPROACH_STRESS`` of the target, the walls close in
+    ``FAST_APPROACH_SPEEDUP`` times faster than the servo's top speed: in a loose sample
+    they only sweep up sparse bodies (a wall hit at that speed overlaps a disc by about 1 %
+    of the smallest diameter), and the approach is most of the travel.
+    """
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_max = _max_wall_speed(state, params)
     if recorder.count == 0:
         recorder.frame(sim, 0.0, params.friction)
     started, cycle, ratio = time.perf_counter(), 0, float("inf")
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
     while True:
         forces, contacts = sim.wall_forces()
-        stresses = wall_stresses(forces, sim.walls())
+        walls = sim.walls()
+        stresses = wall_stresses(forces, walls)
+        fraction = params.solid_area_m2 / ((walls[1] - walls[0]) * (walls[3] - walls[2]))
+        fast = fraction < params.fast_approach_solid_fraction and stresses.max() < FAST_APPROACH_STRESS * target
         axis_means = np.array([stresses[:2].mean(), stresses[2:].mean()])
         within = bool(np.all(np.abs(axis_means / target - 1.0) <= params.stress_tolerance))
         if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
@@ -197,13 +240,16 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             if ratio <= params.unbalanced_force_ratio:
                 recorder.record(sim, 0.0, forces, contacts)
                 break
-        sim.set_wall_velocities(servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m,
-                                                 params.kn_particle_N_m, tau, v_max))
+        if fast:
+            sim.set_wall_velocities(-OUTWARD * FAST_APPROACH_SPEEDUP * v_max)
+        else:
+            sim.set_wall_velocities(servo.velocities(forces, contacts, walls, target, tau, v_max))
         sim.run(SERVO_INTERVAL_STEPS)
         recorder.record(sim, 0.0, forces, contacts)
         cycle += 1
         if cycle % 50 == 0:
-            _progress("pack", sim, 0.0, stresses, started, f"unbalanced {ratio:.2e} ")
+            mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
+            _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
         if cycle % PACK_CHECKPOINT_INTERVALS == 0:
             checkpoint(recorder)
         if sim.step > params.max_steps:
@@ -216,13 +262,21 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     recorder.frame(sim, 0.0, params.friction)
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
     return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
-            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step}
+            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step,
+            "servo_stiffness_Pa_m": [float(v) for v in servo.stiffness]}
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
-          checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
-    """Compress axially at a constant rate with servo-controlled lateral walls to the final strain."""
-    target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
+          checkpoint: Callable[[Recorder], None], height0: float,
+          stiffness: list[float] | None = None) -> dict[str, float]:
+    """Compress axially at a constant rate with servo-controlled lateral walls to the final strain.
+
+    ``stiffness`` (Pa/m per axis) starts the lateral servo where packing's left off: the
+    geometric-mean estimate can be 150 times too stiff for a large sample, and at 5 /s the
+    lateral stress then rose to 20 times the target before the servo had adapted.
+    """
+    interval = servo_interval_steps(params)
+    target, tau = params.confining_stress_Pa, interval * params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
     active = np.array([True, True, False, False])
@@ -233,17 +287,19 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, SHEAR_DEAD_BAND,
+                          None if stiffness is None else np.asarray(stiffness))
     drift = np.zeros(4)  # integral part of the lateral servo: the dilation rate it has learnt
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        v = servo_velocities(forces, contacts, sim.walls(), target, params.kn_wall_N_m, params.kn_particle_N_m, tau,
-                             v_max, active=active)
+        v = servo.velocities(forces, contacts, sim.walls(), target, tau, v_max, active=active)
         drift = np.clip(drift + LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)
         v = np.clip(v + drift, -v_max, v_max)
-        v[2], v[3] = v_axial, -v_axial
+        ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
+        v[2], v[3] = ramp * v_axial, -ramp * v_axial
         sim.set_wall_velocities(v)
-        remaining = (params.final_axial_strain - strain) * height0 / (2 * v_axial * params.timestep_s)
-        sim.run(int(min(SERVO_INTERVAL_STEPS, max(1, np.ceil(remaining)))))
+        remaining = (params.final_axial_strain - strain) * height0 / (2 * ramp * v_axial * params.timestep_s)
+        sim.run(int(min(interval, max(1, np.ceil(remaining)))))
         walls = sim.walls()
         strain = (height0 - (walls[3] - walls[2])) / height0
         forces, contacts = sim.wall_forces()
@@ -255,7 +311,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if strain >= next_ckpt:
             checkpoint(recorder)
             next_ckpt += params.checkpoint_strain_interval
-        if cycle % 50 == 0:
+        if cycle % (50 * SERVO_INTERVAL_STEPS // interval) == 0:
             _progress("shear", sim, strain, wall_stresses(forces, walls), started)
         if sim.step > params.max_steps:
             raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "

@@ -69,8 +69,13 @@ groups:
   - sample=samples           # per sample: generation and the two stage-parameter files
   - pack_params=samples
   - shear_params=samples
-  - run_figure=figures       # after shearing: the per-sample figures
+  - run_figure=post          # after shearing: figures, analysis, table, report
+  - sample_figures=post
+  - analysis=post
+  - analysis_table=post      # the table, study figures and report join every sample into one job
+  - study_figures=post
+  - report=post
 group-components:
   - materials=3              # the three materials in one job
   - samples=8                # every sample of Table 1 generated in one job
-  - figures=8                # every sample's figure in one job
+  - post=8                   # every sample's post-processing in one job
