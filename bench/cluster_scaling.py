@@ -6,7 +6,8 @@ Tiles a packed sample k x k (``packed_start.tiled``: k^2 times the discs at the 
 for each ``--tiles`` k and times shearing steps with the servo loop of the stages on 1 and 2
 MPI ranks (``dem_throughput.measure``: the same worker as bench/dem_throughput.py). From the
 largest size measured it estimates the wall time of one paper-scale sample (``--paper-atoms``
-discs; the demo box's disc count times the area ratio of the paper box) on N ranks:
+discs; by default the start's disc count times the paper box's area over the start's) on N
+ranks:
 
     time(N) = steps * atoms / (rate_1 * N * efficiency(N)),
 
@@ -14,8 +15,8 @@ with rate_1 the 1-rank servo throughput at the largest size and the parallel eff
 bracketed by ``EFFICIENCIES`` (the 2-rank efficiency measured on this shared 2-core machine is
 reported, not extrapolated).
 Steps: shearing to ``dem.final_axial_strain`` at ``dem.axial_strain_rate_per_s`` with the
-start's timestep; packing, the steps the demo packing took (``--pack-steps``) times the
-ratio of box widths (a packing front must cross the wider box), stated as an estimate.
+shearing timestep of the start; packing, the steps the start's packing took (``--pack-steps``)
+times the ratio of box widths (a packing front must cross the wider box), stated as an estimate.
 
 Writes ``cluster_scaling.json`` and ``.md``.
 """
@@ -30,15 +31,15 @@ from pathlib import Path
 import h5py
 import yaml
 from dem_throughput import measure
-
-from gsmtools.dem.runfile import read_final_state
+from packed_start import shearing_start
 
 STEPS = 3000
 RANKS_PLANNED = (8, 16, 32, 64)
 EFFICIENCIES = (0.5, 0.9)  # parallel efficiencies assumed for N ranks (2 cores here cannot measure beyond 2)
 
 
-def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float) -> dict:
+def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float,
+               width_ratio: float) -> dict:
     """Estimated hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks,
     at each parallel efficiency of ``EFFICIENCIES``."""
     largest = max(r["atoms"] for r in rows)
@@ -47,8 +48,7 @@ def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float,
     rate_1 = one["servo_atom_steps_per_s"]
     dem = cfg["dem"]
     shear_steps = dem["final_axial_strain"] / (dem["axial_strain_rate_per_s"] * timestep)
-    demo, paper = dem["boxes"]["demo"], dem["boxes"]["paper"]
-    pack_steps_paper = pack_steps * paper["width_m"] / demo["width_m"]
+    pack_steps_paper = pack_steps * width_ratio
     plan = [{"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": e,
              "shear_h": shear_steps * paper_atoms / (rate_1 * n * e) / 3600,
              "pack_h": pack_steps_paper * paper_atoms / (rate_1 * n * e) / 3600}
@@ -70,7 +70,7 @@ def markdown(result: dict) -> str:
                      f"{base['servo_s'] / r['servo_s'] / r['ranks']:.2f} |")
     lines += ["", f"Paper scale: {p['paper_atoms']:.3g} discs, timestep {p['timestep_s']:.3g} s; shearing "
               f"{p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} at {result['rate']:g} /s); packing "
-              f"~{p['pack_steps_paper']:.3g} steps (the demo's {p['pack_steps_demo']:.3g} times the box-width ratio, "
+              f"~{p['pack_steps_paper']:.3g} steps (the start's {p['pack_steps_demo']:.3g} times the box-width ratio, "
               "an estimate).", "",
               f"Cost from the 1-rank rate at the largest size ({p['largest_atoms']} discs, "
               f"{p['rate_1_rank']:.3g} atom-steps/s) at parallel efficiencies "
@@ -90,19 +90,18 @@ def main() -> None:
     parser.add_argument("--tiles", type=int, nargs="+", default=[1, 2, 3])
     parser.add_argument("--steps", type=int, default=STEPS)
     parser.add_argument("--paper-atoms", type=float, help="discs of a paper-scale sample (default: the start's "
-                        "disc count times the paper-to-demo box area ratio)")
+                        "disc count times the paper box's area over the start's)")
     parser.add_argument("--pack-steps", type=float, help="steps the demo packing took (default: the start's)")
     args = parser.parse_args()
     if not args.start.exists():
         raise SystemExit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
     cfg = yaml.safe_load(args.config.read_text())
     with h5py.File(args.start) as f:
-        timestep = json.loads(f.attrs["params"])["timestep_s"]
         pack_steps = args.pack_steps or json.loads(f.attrs["summary"])["steps"]
-    state, _ = read_final_state(args.start)
-    demo, paper = cfg["dem"]["boxes"]["demo"], cfg["dem"]["boxes"]["paper"]
-    area_ratio = paper["width_m"] * paper["height_m"] / (demo["width_m"] * demo["height_m"])
-    paper_atoms = args.paper_atoms or state.n_atoms * area_ratio
+    state, _, physics = shearing_start(args.start)
+    paper = cfg["dem"]["boxes"]["paper"]
+    xlo, xhi, ylo, yhi = state.walls  # the packed start's box
+    paper_atoms = args.paper_atoms or state.n_atoms * paper["width_m"] * paper["height_m"] / ((xhi - xlo) * (yhi - ylo))
     rows = []
     for tiles in args.tiles:
         for ranks in (1, 2):
@@ -113,7 +112,7 @@ def main() -> None:
     result = {"start": str(args.start), "steps": args.steps, "rows": rows, "cpus": os.cpu_count(),
               "load_average": os.getloadavg()[0], "final_axial_strain": cfg["dem"]["final_axial_strain"],
               "rate": cfg["dem"]["axial_strain_rate_per_s"],
-              "plan": paper_plan(rows, cfg, timestep, paper_atoms, pack_steps)}
+              "plan": paper_plan(rows, cfg, physics.timestep, paper_atoms, pack_steps, paper["width_m"] / (xhi - xlo))}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "cluster_scaling.json").write_text(json.dumps(result, indent=2))
     (args.out / "cluster_scaling.md").write_text(markdown(result))

@@ -48,7 +48,7 @@ clumps:                          # multisphere bodies; bench/results/clump_fidel
 dem:                             # paper Tables 1-2, SI units
   scale: paper                   # the 0.60 m x 1.20 m box below
   boxes:
-    demo: {width_m: 0.06, height_m: 0.12}    # 130 coarse bodies at SC = 0, ~1,070 bodies at SC = 30 %
+    demo: {width_m: 0.17, height_m: 0.34}    # >= 1,000 bodies in every sample: 1,047 coarse at SC = 0, ~8,600 bodies at SC = 30 %
     paper: {width_m: 0.60, height_m: 1.20}
   coarse_size_m: 7.5e-3
   fine_size_m: 1.5e-3
@@ -73,7 +73,8 @@ dem:                             # paper Tables 1-2, SI units
   mpi_tasks: 16                  # ranks per LAMMPS run, ~8e3 discs each: README "Cluster" (bench/cluster_scaling.py)
   packed_solid_fraction: 0.80
   loose_factor: 1.8
-  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s; packing the 10x wider box ~8e5 (estimated)
+  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s; packing the 10x wider box more (README "Cluster")
+  packing_fines_mass_scaling: true  # packing only: fines as heavy as the gravel, 5x larger timestep (README)
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}
@@ -88,3 +89,4 @@ samples:                         # paper Table 1
 analysis:
   residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)
   sliding_threshold: 0.9999      # paper Eq. 22
+  dilatancy_window: 0.01         # fit d eps_v / d eps_1 over 1 % of axial strain (the servo jitters over shorter spans)

@@ -45,8 +45,10 @@ def test_plan_has_every_job(plan):
     table = plan[plan.index("Job stats:"):]
     counts = {rule: int(n) for rule, n in re.findall(r"^(\w+)\s+(\d+)\s*$", table, flags=re.MULTILINE)}
     per_material = {rule: 3 for rule in ("scenes", "contours", "library", "library_sheet", "clumps")}
-    per_sample = {rule: 8 for rule in ("sample", "pack_params", "shear_params", "pack", "shear", "run_figure")}
-    assert counts == {**per_material, **per_sample, "library_stats": 1, "all": 1, "total": 65}
+    per_sample = {rule: 8 for rule in ("sample", "pack_params", "shear_params", "pack", "shear", "run_figure",
+                                       "analysis", "sample_figures")}
+    once = {rule: 1 for rule in ("library_stats", "analysis_table", "study_figures", "report", "all")}
+    assert counts == {**per_material, **per_sample, **once, "total": 3 * 5 + 8 * 8 + 5}
 
 
 def test_dem_stages_are_16_rank_srun_jobs(plan):
@@ -60,6 +62,6 @@ def test_dem_stages_are_16_rank_srun_jobs(plan):
 
 
 def test_short_jobs_are_grouped(plan):
-    for group in ("materials", "samples", "figures"):
+    for group in ("materials", "samples", "post"):
         assert f"Group job {group} " in plan
     assert all(res["cpus_per_task"] == "1" for res in job_resources(plan, "scenes"))

@@ -2,9 +2,10 @@
 
 Starts a one-node test cluster (tests/cluster/slurm-cluster.sh: installs slurm-wlm and munge
 with apt-get when missing, needs root), runs a tiny study (that of tests/workflow, one material,
-one sample) once with `--cores 2` and once through the profile, and stops the daemons afterwards, also when a test
-fails. "Equal" means: every dataset of every HDF5 file (scenes, contours, libraries, clumps,
-samples, packing and shearing run files) is identical, value for value. The DEM runs of both
+one sample) once with `--cores 2` and once through the profile, and stops the daemons
+afterwards, also when a test fails. "Equal" means: every dataset of every HDF5 file (scenes,
+contours, libraries, clumps, samples, packing and shearing run files, analysis) is identical,
+value for value. The DEM runs of both
 are on two ranks with the same domain decomposition, so LAMMPS repeats them bit for bit;
 the rank-count tolerance of tests/dem is not needed here.
 """
@@ -121,7 +122,7 @@ def test_every_job_ran_in_a_slurm_job(slurm_study, local_study):
     # every job of the local run, `all` (the target, run by Snakemake itself) aside, ran inside one of them
     local = sorted(rule for rule in finished_rules(local_study[1]) if rule != "all")
     assert sorted(in_slurm) == local
-    # short jobs went in groups: materials, samples, pack, shear, figures
+    # short jobs went in groups: materials, samples, pack, shear, post-processing
     assert len(ids) == 5 < len(in_slurm)
 
 
@@ -136,7 +137,7 @@ def test_results_equal_the_local_run(slurm_study, local_study):
     workdir, _ = slurm_study
     local_study, _ = local_study
     files = sorted(p.relative_to(local_study) for p in (local_study / "results").rglob("*.h5"))
-    assert len(files) == 4 + 3  # scenes, contours, library, clumps of cobble; sample, pack, shear
+    assert len(files) == 4 + 4  # scenes, contours, library, clumps of cobble; sample, pack, shear, analysis
     assert files == sorted(p.relative_to(workdir) for p in (workdir / "results").rglob("*.h5"))
     for rel in files:
         here, there = datasets(local_study / rel), datasets(workdir / rel)
