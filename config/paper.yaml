@@ -70,10 +70,10 @@ dem:                             # paper Tables 1-2, SI units
   timestep_factor: 0.2
   output_strain_interval: 0.01
   checkpoint_strain_interval: 0.05
-  mpi_tasks: 16                  # ranks per LAMMPS run, ~8e3 discs each: README "Cluster" (bench/cluster_scaling.py)
+  mpi_tasks: 16                  # ranks per LAMMPS run, ~1e4 discs each: README "Cluster" (bench/cluster_scaling.py)
   packed_solid_fraction: 0.80
   loose_factor: 1.8
-  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s; packing the 10x wider box more (README "Cluster")
+  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s, packing ~3e5 (README "Cluster"): room for 100x
   packing_fines_mass_scaling: true  # packing only: fines as heavy as the gravel, 5x larger timestep (README)
 
 samples:                         # paper Table 1

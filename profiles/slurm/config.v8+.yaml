@@ -31,9 +31,9 @@ default-resources:
 
 set-resources:
   # The two LAMMPS stages are MPI jobs: `tasks` ranks of one CPU each (the rank count is the
-  # study's dem.mpi_tasks; config/paper.yaml asks for 16: 8e3 discs per rank, where the measured
-  # cost is about 1 h per stage, and fewer discs per rank would spend more of it communicating). The `mpi` resource makes the plugin
-  # submit with --ntasks and leave the launch to the rule's own command:
+  # study's dem.mpi_tasks; config/paper.yaml asks for 16, about 1e4 discs per rank: README
+  # "Cluster"). The `mpi` resource makes the plugin submit with --ntasks and leave the launch
+  # to the rule's own command:
   #   srun --mpi=pmi2 -n TASKS python -m gsmtools.dem.driver ...
   # srun, not the mpich wheel's mpirun: srun places the ranks on the CPUs SLURM gave the job
   # (on every node of a multi-node job) and SLURM cleans them up; --mpi=pmi2 because the wheel's
@@ -43,15 +43,15 @@ set-resources:
   pack:
     mpi: "srun --mpi=pmi2"
     cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
-    mem_mb: 4000             # a paper-scale sample (1.4e5 discs) needs well under 1 GB; head room for the run file
-    runtime: 240             # minutes: paper-scale packing on 16 ranks estimated at 0.6-1.1 h (README "Cluster",
-                             # bench/results/cluster_scaling.md); the step count is an estimate, hence 4x.
+    mem_mb: 4000             # a paper-scale sample (1.4e5-1.6e5 discs) needs well under 1 GB; head room for the run file
+    runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.35-0.6 h (README "Cluster",
+                             # bench/results/cluster_scaling.md); its step count is an estimate, hence 3x.
                              # A job cut off at its limit resumes from its checkpoint (restart-times above)
   shear:
     mpi: "srun --mpi=pmi2"
     cpus_per_task: 1
     mem_mb: 4000
-    runtime: 180             # minutes: paper-scale shearing to 30 % at 1 /s on 16 ranks estimated at 0.3-0.5 h
+    runtime: 180             # minutes: paper-scale shearing to 30 % at 1 /s on 16 ranks estimated at 0.45-0.8 h
   # A threaded rule (recognition training, when it lands) gets its CPUs here, e.g.
   #   train_detector: {cpus_per_task: 8, mem_mb: 16000, runtime: 240}
 
