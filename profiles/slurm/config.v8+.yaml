@@ -55,20 +55,20 @@ set-resources:
   # A threaded rule (recognition training, when it lands) gets its CPUs here, e.g.
   #   train_detector: {cpus_per_task: 8, mem_mb: 16000, runtime: 240}
 
-# Small jobs travel together: each group is one sbatch job, so the cluster sees a handful of
-# jobs, not one per rule and material. group-components puts that many connected pieces of a
-# group (one per material, one per sample) into one job.
+# Small jobs travel together: each group is one sbatch job, so the cluster sees four jobs in a
+# row per sample (prepare, pack, shear, post), not one per rule, material and sample.
+# group-components puts that many connected pieces of a group (one per sample) into one job.
 # ---- A NEW SHORT RULE: add one line `- RULE=GROUP` here (heavy rules stay out) --------------------
 groups:
-  - scenes=materials         # per material: scenes -> contours -> library -> sheet, clumps
-  - contours=materials
-  - library=materials
-  - library_sheet=materials
-  - library_stats=materials  # Fig. 11 over all libraries: joins the three materials into one job
-  - clumps=materials
-  - sample=samples           # per sample: generation and the two stage-parameter files
-  - pack_params=samples
-  - shear_params=samples
+  - scenes=prepare           # per material: scenes -> contours -> library -> sheet, clumps; Fig. 11
+  - contours=prepare         # joins the materials, each sample hangs off its clumps: one job
+  - library=prepare
+  - library_sheet=prepare
+  - library_stats=prepare
+  - clumps=prepare
+  - sample=prepare           # per sample: generation (2.5 s at paper scale) and the two stage-parameter files
+  - pack_params=prepare
+  - shear_params=prepare
   - run_figure=post          # after shearing: figures, analysis, table, report
   - sample_figures=post
   - analysis=post
@@ -76,6 +76,4 @@ groups:
   - study_figures=post
   - report=post
 group-components:
-  - materials=3              # the three materials in one job
-  - samples=8                # every sample of Table 1 generated in one job
-  - post=8                   # every sample's post-processing in one job
+  - post=8                   # every sample's post-processing in one job (should the joining rules go)

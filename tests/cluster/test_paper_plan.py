@@ -62,6 +62,6 @@ def test_dem_stages_are_16_rank_srun_jobs(plan):
 
 
 def test_short_jobs_are_grouped(plan):
-    for group in ("materials", "samples", "post"):
+    for group in ("prepare", "post"):
         assert f"Group job {group} " in plan
     assert all(res["cpus_per_task"] == "1" for res in job_resources(plan, "scenes"))

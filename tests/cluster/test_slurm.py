@@ -122,8 +122,8 @@ def test_every_job_ran_in_a_slurm_job(slurm_study, local_study):
     # every job of the local run, `all` (the target, run by Snakemake itself) aside, ran inside one of them
     local = sorted(rule for rule in finished_rules(local_study[1]) if rule != "all")
     assert sorted(in_slurm) == local
-    # short jobs went in groups: materials, samples, pack, shear, post-processing
-    assert len(ids) == 5 < len(in_slurm)
+    # short jobs went in groups: preparation, packing, shearing, post-processing
+    assert len(ids) == 4 < len(in_slurm)
 
 
 def test_shearing_ran_on_two_ranks_through_srun(slurm_study):
