@@ -36,28 +36,29 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
     from packed_start import shearing_start
 
     from gsmtools.dem.simulation import Simulation
-    from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
+    from gsmtools.dem.stages import StageParams, servo_interval_steps
 
     comm = MPI.COMM_WORLD
     state, _, physics = shearing_start(start, tiles)
+    interval = servo_interval_steps(StageParams.from_json(start.with_name("shear.json").read_text()))
     workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}-{tiles}")
     with Simulation(comm, state, physics, workdir) as sim:
-        sim.run(SERVO_INTERVAL_STEPS)  # set-up outside the timing
+        sim.run(interval)  # set-up outside the timing
         comm.Barrier()
         t0 = time.perf_counter()
         sim.run(steps)
         plain = time.perf_counter() - t0
         comm.Barrier()
         t0 = time.perf_counter()
-        for _ in range(steps // SERVO_INTERVAL_STEPS):
+        for _ in range(steps // interval):  # what shearing does between two runs: read, move, run, record
             forces, contacts = sim.wall_forces()
             sim.set_wall_velocities(np.zeros(4))
-            sim.run(SERVO_INTERVAL_STEPS)
-            sim.walls()
+            sim.run(interval)
+            sim.walls(), sim.wall_forces(), sim.max_speed()
         servo = time.perf_counter() - t0
     if comm.Get_rank() == 0:
         print(json.dumps({"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps,
-                          "plain_s": plain, "servo_s": servo}))
+                          "servo_interval_steps": interval, "plain_s": plain, "servo_s": servo}))
 
 
 def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
