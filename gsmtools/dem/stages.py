@@ -130,7 +130,7 @@ class Recorder:
         self.count += 1
         if sim.rank != 0:
             return None
-        limit = mu * contacts["fn"] * (1.0 - 1e-9)
+        limit = mu * np.abs(contacts["fn"]) * (1.0 - 1e-9)  # fn is damped: tensile in a fast separation
         contacts["sliding"] = (np.linalg.norm(contacts["ft"], axis=1) >= limit) & (mu > 0)
         frame = {"strain": strain, "time": state.time, "walls": np.asarray(state.walls),
                  "bodies": frame_bodies(state, self.body_class), "contacts": contacts, "wall_contacts": walls}
@@ -292,9 +292,9 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
         v = servo.velocities(forces, contacts, sim.walls(), target, tau, v_max, active=active)
-        drift = np.clip(drift + LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)
-        v = np.clip(v + drift, -v_max, v_max)
         ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
+        drift = np.clip(drift + ramp * LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)  # the integral comes in with the load
+        v = np.clip(v + drift, -v_max, v_max)
         v[2], v[3] = ramp * v_axial, -ramp * v_axial
         sim.set_wall_velocities(v)
         remaining = (params.final_axial_strain - strain) * height0 / (2 * ramp * v_axial * params.timestep_s)

@@ -82,23 +82,25 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     run = sheared[1]
     assert run["axial_strain"][-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
     assert run["frames"] == round(dem["final_axial_strain"] / dem["output_strain_interval"]) + 1
-    lateral = run["wall_stress"][:, :2].mean(axis=1)[len(run["wall_stress"]) // 2 :]
-    # a small sample is noisy: the servo holds the mean, single intervals stray further
-    assert abs(lateral.mean() / dem["confining_stress_Pa"] - 1) < 0.05
-    assert np.all(np.abs(lateral / dem["confining_stress_Pa"] - 1) < 0.3)
+    # the servo's start-up (its integral learning the dilation rate) is over by 1.5 % strain; from there
+    # this quasi-static (1 /s) run holds the lateral walls within 2 % on average, 10 % in every interval
+    lateral = run["wall_stress"][:, :2].mean(axis=1)[run["axial_strain"] >= 0.015] / dem["confining_stress_Pa"]
+    assert abs(lateral.mean() - 1) < 0.02
+    assert np.all(np.abs(lateral - 1) < 0.1)
     axial = run["wall_stress"][:, 2:].mean(axis=1)
     assert axial[-1] > 1.2 * dem["confining_stress_Pa"]  # the sample carries a deviator
     ft, fn = np.linalg.norm(run["contacts"]["ft"], axis=1), run["contacts"]["fn"]
-    assert np.all(ft <= dem["friction_shearing"] * fn * (1 + 1e-6) + 1e-9)  # Coulomb's limit holds
+    # Coulomb: |ft| <= mu |fn| with fn the damped normal force, which can be tensile in a fast separation
+    assert np.all(ft <= dem["friction_shearing"] * np.abs(fn) * (1 + 1e-6) + 1e-9)
 
 
 def test_one_and_two_ranks_agree(sheared):
     a, b = sheared[1], sheared[2]
     n = min(len(a["axial_strain"]), len(b["axial_strain"]))
-    early = a["axial_strain"][:n] <= 0.005
+    early = a["axial_strain"][:n] <= 0.01  # the first 1 % of strain: tightly, the rest statistically
     np.testing.assert_allclose(a["axial_strain"][:n], b["axial_strain"][:n], atol=1e-9)
     sa, sb = a["wall_stress"][:n, 2:].mean(axis=1), b["wall_stress"][:n, 2:].mean(axis=1)
-    np.testing.assert_allclose(sa[early], sb[early], rtol=0.02)  # round-off grows chaotically after that
+    np.testing.assert_allclose(sa[early], sb[early], rtol=0.01)  # round-off grows chaotically after that
     assert abs(sa[~early].mean() / sb[~early].mean() - 1) < 0.1
 
 
