@@ -255,7 +255,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             raise StageError(
                 f"packing did not reach {target:.0f} Pa within {params.stress_tolerance:.0%} and unbalanced-force "
                 f"ratio {params.unbalanced_force_ratio} in {params.max_steps} steps (last ratio {ratio:.2e}); raise "
-                f"dem.max_stage_steps or loosen dem.stress_tolerance / dem.unbalanced_force_ratio"
+                f"dem.max_stage_steps, loosen dem.stress_tolerance / dem.unbalanced_force_ratio, or lower "
+                f"dem.timestep_factor (a ratio that stays high is integration noise: at 0.5 it stayed near 7e-2)"
             )
     sim.set_wall_velocities(np.zeros(4))
     recorder.frame(sim, 0.0, params.friction)

@@ -30,7 +30,7 @@ CASES = {
     "no friction": ({"friction_shearing": 0.0}, {}, ELONGATED),
     "high friction (2.0, walls 0.5)": ({"friction_shearing": 2.0, "wall_friction_shearing": 0.5}, {}, ELONGATED),
     "very elongated bodies (EI 0.25)": ({}, {}, NEEDLE),
-    "half the critical timestep": ({"timestep_factor": 0.5}, {}, ELONGATED),
+    "largest timestep (factor 0.35)": ({"timestep_factor": 0.35}, {}, ELONGATED),
 }
 
 
@@ -58,3 +58,17 @@ def test_extreme_packs_and_shears(case, tmp_path, repo_root):
     assert strain[-1] >= dem["final_axial_strain"] - 1e-9 and np.isfinite(stress).all()
     settled = strain >= 0.005
     assert abs(stress[settled, :2].mean() / target - 1.0) < 0.1
+
+
+def test_too_large_a_timestep_never_settles_and_says_so(tmp_path, repo_root):
+    """At half the critical timestep nothing blows up, but the integration noise keeps the
+    unbalanced-force ratio near 7e-2: packing stops at its step limit naming dem.timestep_factor."""
+    dem = yaml.safe_load((repo_root / "config" / "config.yaml").read_text())["dem"]
+    dem.update(timestep_factor=0.5, max_stage_steps=100_000)
+    write_sample(tmp_path / "sample.h5", generate_sample(SampleSpec(width_m=0.03, height_m=0.06, sand_content=0.1,
+                                                                    seed=5), ELONGATED, ROUND))
+    params, _ = stage_params("pack", dem_knobs(dem, "pack"), tmp_path / "sample.h5")
+    (tmp_path / "pack.json").write_text(json.dumps(params))
+    out = driver("pack", tmp_path / "sample.h5", tmp_path / "pack.h5", tmp_path / "pack.json", tmp_path / "ck")
+    assert out.returncode != 0 and "dem.timestep_factor" in out.stderr
+    assert not (tmp_path / "pack.h5").exists()
