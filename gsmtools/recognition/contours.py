@@ -6,7 +6,7 @@ boundary of the largest connected component is kept. Positions go from image (ro
 to physical (x, y) millimetres through :mod:`gsmtools.shapes.frame`; the result is
 counter-clockwise in the physical frame (x right, y up).
 
-Contours file format (written by :func:`extract_ground_truth`, read by
+Contours file format (written by :func:`write_contours`, read by
 :func:`read_contours`), one HDF5 file per material, N records:
 
 ``contours/points`` (P, 2) float64, mm; ``contours/offsets`` (N + 1,) int64
@@ -15,25 +15,27 @@ Contours file format (written by :func:`extract_ground_truth`, read by
 ``records/scene`` (N,) int64
     index of the scene in the scenes file.
 ``records/instance`` (N,) int64
-    label value of the particle in that scene's label map.
+    label value of the particle in that scene's label map (ground truth), or the 1-based
+    number of the detection in that scene (recognised contours).
 ``records/class`` (N,) str
     ``"coarse"`` or ``"sand"``.
 ``records/bbox_px`` (N, 4) int64
     tight pixel box of the mask: row0, col0, row1, col1 (row1, col1 exclusive).
 ``records/confidence`` (N,) float64
-    1.0 for ground truth.
+    1.0 for ground truth; the detector's score (U-Net) or the region's solidity (classical).
 ``records/mm_per_px`` (N,) float64
     image scale, mm per pixel.
 ``records/source`` (N,) str
     ``"<scenes file>#scene=<index>"``.
-root attributes ``material`` (str), ``source`` (``"ground_truth"``), plus the provenance
+root attributes ``material`` (str), ``source`` (``"ground_truth"``, ``"unet"`` or
+``"classical"``: see :mod:`gsmtools.recognition.recognise`), plus the provenance
 attributes of :func:`gsmtools.io.h5.atomic_h5`.
 """
 
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -281,21 +283,99 @@ def extract_ground_truth(
             f"no fully visible particle of at least {settings.min_area_px} px in {src}; "
             "use fewer or smaller particles per scene, or bigger images"
         )
+    write_contours(out_path, material, "ground_truth", contours,
+                   ContourRecords.build(rows, np.ones(len(rows)), mm_per_px, src), provenance)
+    return len(contours)
+
+
+@dataclass(frozen=True)
+class ContourRecords:
+    """Per-contour provenance columns of a contours file (N records).
+
+    Parameters
+    ----------
+    scene, instance : (N,) ndarray of int64
+        Scene index and instance number in that scene (ground truth: label value;
+        recognised: 1-based detection number).
+    classes : (N,) ndarray of str
+        ``"coarse"`` or ``"sand"``.
+    bbox_px : (N, 4) ndarray of int64
+        row0, col0, row1, col1 (exclusive), pixels.
+    confidence : (N,) ndarray of float
+        1.0 for ground truth, the recogniser's score otherwise.
+    mm_per_px : (N,) ndarray of float
+        Image scale of each record, mm per pixel.
+    source : (N,) ndarray of str
+        ``"<image file>#scene=<index>"``.
+    """
+
+    scene: np.ndarray
+    instance: np.ndarray
+    classes: np.ndarray
+    bbox_px: np.ndarray
+    confidence: np.ndarray
+    mm_per_px: np.ndarray
+    source: np.ndarray
+
+    @classmethod
+    def build(cls, rows: list[tuple[int, int, str, tuple[int, int, int, int]]], confidence: np.ndarray,
+              mm_per_px: float | np.ndarray, src: str | Sequence[str]) -> ContourRecords:
+        """Columns from rows ``(scene, instance, class, (row0, col0, row1, col1))``.
+
+        ``mm_per_px`` and ``src`` (the image file) are one value for all rows or one per row.
+        """
+        n = len(rows)
+        src = [src] * n if isinstance(src, str) else list(src)
+        return cls(
+            scene=np.array([r[0] for r in rows], dtype=np.int64),
+            instance=np.array([r[1] for r in rows], dtype=np.int64),
+            classes=np.array([r[2] for r in rows], dtype=str),
+            bbox_px=np.array([r[3] for r in rows], dtype=np.int64).reshape(-1, 4),
+            confidence=np.asarray(confidence, dtype=np.float64),
+            mm_per_px=np.broadcast_to(np.asarray(mm_per_px, dtype=np.float64), (n,)).copy(),
+            source=np.array([f"{s}#scene={r[0]}" for s, r in zip(src, rows)], dtype=str).reshape(n),
+        )
+
+
+def write_contours(
+    out_path: str | os.PathLike,
+    material: str,
+    source: str,
+    contours: list[np.ndarray],
+    records: ContourRecords,
+    provenance: Mapping[str, Any] | None = None,
+) -> None:
+    """Write a contours file U_m atomically (format in the module docstring).
+
+    Parameters
+    ----------
+    out_path : path-like
+    material : str
+        Root attribute ``material``.
+    source : str
+        Root attribute ``source``: ``"ground_truth"``, ``"unet"`` or ``"classical"``.
+    contours : list of N (n, 2) ndarray of float, mm
+    records : ContourRecords
+        One row per contour.
+    provenance : mapping, optional
+        Config values stored with the file.
+    """
+    if len(records.scene) != len(contours):
+        raise ValueError(f"{len(contours)} contours but {len(records.scene)} records")
     with atomic_h5(out_path, provenance) as f:
         f.attrs["material"] = material
-        f.attrs["source"] = "ground_truth"
+        f.attrs["source"] = source
         write_ragged(f.create_group("contours"), contours, unit="mm")
         rec = f.create_group("records")
-        rec.create_dataset("scene", data=np.array([r[0] for r in rows], dtype=np.int64))
-        rec.create_dataset("instance", data=np.array([r[1] for r in rows], dtype=np.int64))
-        rec.create_dataset("class", data=[r[2] for r in rows], dtype=h5py.string_dtype())
-        box = rec.create_dataset("bbox_px", data=np.array([r[3] for r in rows], dtype=np.int64))
+        rec.create_dataset("scene", data=records.scene)
+        rec.create_dataset("instance", data=records.instance)
+        rec.create_dataset("class", data=records.classes.astype(object), dtype=h5py.string_dtype())
+        box = rec.create_dataset("bbox_px", data=records.bbox_px)
         box.attrs["columns"] = "row0, col0, row1, col1 (exclusive)"
-        rec.create_dataset("confidence", data=np.ones(len(rows)))
-        scale = rec.create_dataset("mm_per_px", data=np.full(len(rows), mm_per_px))
+        rec.create_dataset("confidence", data=records.confidence)
+        scale = rec.create_dataset("mm_per_px", data=records.mm_per_px)
         scale.attrs["unit"] = "mm/px"
-        rec.create_dataset("source", data=[f"{src}#scene={r[0]}" for r in rows], dtype=h5py.string_dtype())
-    return len(contours)
+        rec.create_dataset("source", data=records.source.astype(object), dtype=h5py.string_dtype())
 
 
 def read_contours(path: str | os.PathLike) -> tuple[list[np.ndarray], dict[str, np.ndarray], dict[str, Any]]:

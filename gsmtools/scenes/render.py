@@ -6,7 +6,11 @@ lies inside the polygon (even-odd rule on scan lines through pixel centres). Thi
 rule is used instead of ``cv2.fillPoly``, which also fills the pixels that the boundary
 touches and so grows a 50 px disc by about 5 % of its area.
 
-Painting, per scene: a ground colour with low-frequency mottling and grain; then, in
+Painting, per scene: a ground colour with low-frequency mottling and grain; optionally
+a bed of fines over a fraction of the ground (grains of sand colour, each a blob of the
+given diameter, lit from the top-left, with a thin dark gap around it: the sand between
+the coarse particles of a ballast-sand or cobble-sand mixture; fines are part of the
+ground, not instances); then, in
 painter's order, each particle's soft cast shadow (offset to the bottom-right) and the
 particle itself: a base colour drawn from the material's palette, texture noise,
 shading lighter to the top-left and darker at the rim; finally a light blur and sensor
@@ -103,7 +107,12 @@ def _noise(rng: np.random.Generator, shape: tuple[int, int], sigma_px: float) ->
 
 
 def paint(
-    rng: np.random.Generator, material: str, size: tuple[int, int], polygons: list[np.ndarray]
+    rng: np.random.Generator,
+    material: str,
+    size: tuple[int, int],
+    polygons: list[np.ndarray],
+    fines_cover: float = 0.0,
+    fines_px: float = 2.0,
 ) -> np.ndarray:
     """Render particles, in painter's order, as an RGB photograph.
 
@@ -116,6 +125,10 @@ def paint(
         Image height and width, pixels.
     polygons : list of (n, 2) ndarray of float
         Particle outlines, (row, col) pixels, bottom first.
+    fines_cover : float
+        Fraction of the ground covered by a bed of fines, in [0, 1).
+    fines_px : float
+        Diameter of a fine grain, pixels.
 
     Returns
     -------
@@ -126,6 +139,8 @@ def paint(
     ground = np.asarray(palette.ground, dtype=np.float32) * rng.normal(1, 0.08) + rng.normal(0, 3, 3)
     ground = ground.astype(np.float32)
     image = ground * (1 + 0.10 * _noise(rng, size, 12.0) + 0.06 * _noise(rng, size, 0.8))[..., None]
+    if fines_cover > 0:
+        _paint_fines(rng, image, fines_cover, fines_px)
     texture = 0.6 * _noise(rng, size, 0.7) + 0.4 * _noise(rng, size, 3.0)
     rows, cols = np.mgrid[0:h, 0:w].astype(np.float32)
     for rc in polygons:
@@ -133,6 +148,21 @@ def paint(
     image = cv2.GaussianBlur(image, (0, 0), 0.7)
     image += rng.normal(0, 2.5, image.shape).astype(np.float32)
     return np.clip(np.rint(image), 0, 255).astype(np.uint8)
+
+
+def _paint_fines(rng: np.random.Generator, image: np.ndarray, cover: float, grain_px: float) -> None:
+    """Paint a bed of sand-coloured grains over a fraction ``cover`` of ``image`` (in place)."""
+    h, w = image.shape[:2]
+    field = _noise(rng, (h, w), 10.0 * grain_px)
+    patches = field > np.quantile(field, 1 - cover)
+    grains = _noise(rng, (h, w), max(grain_px / 2.5, 0.5))
+    bed = patches & (grains > 0.2)
+    lit = 1 + 0.25 * np.clip(grains, -1, 2) + 0.10 * _noise(rng, (h, w), 0.6)
+    colours = np.asarray(PALETTES["sand"].particles, dtype=np.float32)
+    tint = colours[rng.integers(len(colours), size=(h, w))] * rng.normal(0.72, 0.06)
+    gap = patches & ~bed
+    image[gap] *= 0.75
+    image[bed] = (tint[bed] * lit[bed, None]).astype(np.float32)
 
 
 def _paint_one(

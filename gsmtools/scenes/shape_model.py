@@ -22,11 +22,13 @@ to uniform arc length, last vertex not repeated.
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from gsmtools.shapes.indexes import measure
 from gsmtools.shapes.polygon import Polygon, ensure_ccw, resample_by_arclength
 
 _HARMONICS = np.arange(8, 33)
@@ -101,6 +103,51 @@ class ShapeModel:
         phi = rng.uniform(0, 2 * np.pi)
         rot = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
         return ensure_ccw(xy @ rot.T)
+
+
+def mean_ei(model: ShapeModel, seed: int, n: int = 400) -> float:
+    """Mean EI (paper Eq. 4) of ``n`` outlines drawn from ``model`` with ``seed``."""
+    return float(measure(model.sample(np.random.default_rng(seed), n))["EI"].mean())
+
+
+def tune_to_mean_ei(model: ShapeModel, target_ei: float, seed: int = 0, n: int = 400, tol: float = 0.002) -> ShapeModel:
+    """The model with ``elongation_mean`` set so that its outlines' mean EI is ``target_ei``.
+
+    Bisection on ``elongation_mean`` in [0.3, 1] with common random numbers (every trial
+    draws its ``n`` outlines with the same ``seed``), which makes the mean EI a monotone
+    function of the knob; stops when it is within ``tol`` of the target.
+
+    Parameters
+    ----------
+    model : ShapeModel
+        Everything but ``elongation_mean`` is kept.
+    target_ei : float
+        Wanted mean EI, in (0.3, 1) (paper: 0.8807 cobble, 0.9183 sand).
+    seed : int
+        Seed of the trial outlines.
+    n : int
+        Outlines per trial.
+    tol : float
+        Tolerance on the mean EI.
+
+    Returns
+    -------
+    ShapeModel
+
+    Raises
+    ------
+    ValueError
+        If the target cannot be reached with the model's other knobs.
+    """
+    lo, hi = _ELONGATION_CLIP[0], 1.0
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        trial = dataclasses.replace(model, elongation_mean=mid)
+        got = mean_ei(trial, seed, n)
+        if abs(got - target_ei) <= tol:
+            return trial
+        lo, hi = (mid, hi) if got < target_ei else (lo, mid)
+    raise ValueError(f"mean EI {target_ei} is out of reach of {model} (closest {got:.4f} at elongation_mean {mid:.4f})")
 
 
 def _rounded_polygon(rng: np.random.Generator, angularity: float) -> np.ndarray:

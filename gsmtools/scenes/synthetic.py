@@ -10,7 +10,8 @@ it, 30 %) or overlapping (up to 30 % of its area over others, 25 %). Centres are
 over the image, so some particles are cut by the border. A particle is *fully visible*
 when its whole rasterised mask lies inside the image and no later particle covers any
 of its pixels. Everything is determined by the seed: scene ``i`` uses the ``i``-th child
-of ``SeedSequence([seed, material index])``.
+of ``SeedSequence([seed, material index])``. Ballast and cobble scenes may lie on a bed
+of fines (``fines_cover``): the ballast-sand and cobble-sand mixtures of the paper.
 
 Scenes file format (one HDF5 file per material, S scenes of H x W pixels, K instances):
 
@@ -74,6 +75,11 @@ class SceneSettings:
         Particles placed in each scene.
     shape : ShapeModel
         Outline model of the particles.
+    fines_cover : float
+        Fraction of the ground under a bed of fines (ballast-sand and cobble-sand
+        scenes), in [0, 0.9]; default 0 (no fines).
+    fines_mm : float
+        Diameter of a fine grain of that bed, mm (default 1.0).
     """
 
     count: int
@@ -81,6 +87,8 @@ class SceneSettings:
     mm_per_px: float
     particles_per_scene: int
     shape: ShapeModel
+    fines_cover: float = 0.0
+    fines_mm: float = 1.0
 
     def __post_init__(self) -> None:
         if self.count < 1:
@@ -92,6 +100,10 @@ class SceneSettings:
         if self.particles_per_scene < 1:
             raise ValueError(f"particles_per_scene must be >= 1 (an empty scene has no ground truth), "
                              f"got {self.particles_per_scene}")
+        if not 0 <= self.fines_cover <= 0.9:
+            raise ValueError(f"fines_cover must be in [0, 0.9], got {self.fines_cover}")
+        if not self.fines_mm > 0:
+            raise ValueError(f"fines_mm must be > 0, got {self.fines_mm}")
         if not isinstance(self.shape, ShapeModel):
             raise ValueError(f"shape must be a ShapeModel, got {type(self.shape).__name__}")
         size_px = self.shape.size_mm_mean / self.mm_per_px
@@ -155,7 +167,7 @@ class Scene:
             raise ValueError(f"labels must lie in [0, {k}]")
 
 
-def generate_scenes(material: str, settings: SceneSettings, seed: int) -> list[Scene]:
+def generate_scenes(material: str, settings: SceneSettings, seed: int, first: int = 0) -> list[Scene]:
     """Make ``settings.count`` scenes of one material, fully determined by ``seed``.
 
     Parameters
@@ -165,6 +177,9 @@ def generate_scenes(material: str, settings: SceneSettings, seed: int) -> list[S
     settings : SceneSettings
     seed : int
         Non-negative seed.
+    first : int
+        Index of the first scene: scenes ``first`` to ``first + count - 1`` of the seed's
+        sequence (disjoint ranges give disjoint train, validation and test splits).
 
     Returns
     -------
@@ -172,7 +187,7 @@ def generate_scenes(material: str, settings: SceneSettings, seed: int) -> list[S
     """
     if material not in MATERIALS:
         raise ValueError(f"unknown material {material!r}; expected one of {MATERIALS}")
-    children = np.random.SeedSequence([seed, MATERIALS.index(material)]).spawn(settings.count)
+    children = np.random.SeedSequence([seed, MATERIALS.index(material)]).spawn(first + settings.count)[first:]
     return [_one_scene(np.random.default_rng(child), material, settings) for child in children]
 
 
@@ -182,11 +197,17 @@ def _one_scene(rng: np.random.Generator, material: str, settings: SceneSettings)
     shapes_rc = [mm_to_pixels(xy, n, s) - mm_to_pixels(np.zeros(2), n, s)
                  for xy in settings.shape.sample(rng, settings.particles_per_scene)]
     placed = [pixels_to_mm(rc, n, s) for rc in _place(rng, shapes_rc, n)]
-    return compose_scene(rng, material, placed, n, s)
+    return compose_scene(rng, material, placed, n, s, settings.fines_cover, settings.fines_mm)
 
 
 def compose_scene(
-    rng: np.random.Generator, material: str, outlines: Sequence[np.ndarray], image_size_px: int, mm_per_px: float
+    rng: np.random.Generator,
+    material: str,
+    outlines: Sequence[np.ndarray],
+    image_size_px: int,
+    mm_per_px: float,
+    fines_cover: float = 0.0,
+    fines_mm: float = 1.0,
 ) -> Scene:
     """Rasterise and paint placed outlines into a scene with its ground truth.
 
@@ -202,6 +223,10 @@ def compose_scene(
         Side of the square image, pixels.
     mm_per_px : float
         Scale, millimetres per pixel.
+    fines_cover : float
+        Fraction of the ground under a bed of fines (:func:`gsmtools.scenes.render.paint`).
+    fines_mm : float
+        Diameter of a fine grain, mm.
 
     Returns
     -------
@@ -221,7 +246,7 @@ def compose_scene(
     visible_counts = np.bincount(labels.ravel(), minlength=len(placed) + 1)[1:]
     full = np.array(full_counts)
     return Scene(
-        image=paint(rng, material, (n, n), placed),
+        image=paint(rng, material, (n, n), placed, fines_cover, fines_mm / mm_per_px),
         labels=labels,
         classes=np.full(len(placed), CLASS_OF[material]),
         fully_visible=(visible_counts == full) & (full > 0),
