@@ -20,6 +20,7 @@ if not config:  # the demo study, unless --configfile gave a study of its own
 
 include: "workflow/rules/common.smk"
 include: "workflow/rules/scenes.smk"
+include: "workflow/rules/recognition.smk"
 include: "workflow/rules/contours.smk"
 include: "workflow/rules/library.smk"
 include: "workflow/rules/clumps.smk"

@@ -10,12 +10,12 @@ materials:                       # one shape library per material (paper 2.3: L_
   ballast:                       # angular crushed rock, elongated
     library: L_B
     class: coarse
-    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.5, particles_per_scene: 30}
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.5, particles_per_scene: 30, fines_cover: 0.35}
     shape: {size_mm_mean: 40.0, size_mm_sd: 8.0, elongation_mean: 0.70, elongation_sd: 0.10, angularity: 0.92, roughness: 0.015}
   cobble:                        # rounded river gravel (paper: mean EI 0.8807)
     library: L_C
     class: coarse
-    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.4, particles_per_scene: 30}
+    scenes: {count: 6, image_size_px: 512, mm_per_px: 0.4, particles_per_scene: 30, fines_cover: 0.35}
     shape: {size_mm_mean: 30.0, size_mm_sd: 7.0, elongation_mean: 0.88, elongation_sd: 0.07, angularity: 0.35, roughness: 0.006}
   sand:                          # fines (paper: mean EI 0.9183)
     library: L_F
@@ -24,10 +24,20 @@ materials:                       # one shape library per material (paper 2.3: L_
     shape: {size_mm_mean: 1.0, size_mm_sd: 0.25, elongation_mean: 0.92, elongation_sd: 0.05, angularity: 0.25, roughness: 0.008}
 
 contours:
-  source: ground_truth           # masks of the fully visible particles (the recognition stage will replace this)
+  source: unet                   # detector + U-Net (shipped weights); classical: OpenCV baseline; ground_truth: the scenes' masks
   resample_points: 256
   min_area_px: 20
   smooth_px: 0.7                 # Gaussian smoothing of the mask before the 0.5 iso-line, pixels
+
+recognition:                     # paper 2.2; DESIGN.md section 2; README "Recognition"
+  retrain: false                 # false: use the weights shipped in gsmtools/recognition/weights/ (inference only)
+  recipe: demo                   # which of `recipes` the rules train_detector and train_unet follow
+  recipes:
+    paper: {train_scenes: 400, val_scenes: 100, test_scenes: 100, epochs: 80, unet_epochs: 80, batch: 8, lr: 1.0e-3, lr_decay_steps: 1000, lr_decay_factor: 0.1}
+    demo: {train_scenes: 48, val_scenes: 12, test_scenes: 40, epochs: 30, unet_epochs: 12, batch: 8, lr: 2.0e-3, lr_decay_steps: 150, lr_decay_factor: 0.5}
+  detector: {input_px: 256, width: 12, score_threshold: 0.3, nms_iou: 0.45}
+  unet: {input_px: 64, base: 8, depth: 3, margin: 0.2}
+  classical: {blur_px: 1.5, open_px: 3, min_area_px: 60}
 
 shapes:                          # shape indexes, paper Eqs. 3-12
   resample_points: 256

@@ -6,6 +6,7 @@
     gsm config validate [CONFIG]
     gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
     gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
+    gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical] [--material M]
     gsm library build CONTOURS.h5 --out LIB.h5 [--config CONFIG]
     gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
     gsm library stats LIB.h5 [LIB.h5 ...] --png FIG.png --json STATS.json [--bins N]
@@ -71,7 +72,18 @@ def cmd_scenes_generate(args: argparse.Namespace) -> int:
 def cmd_contours_extract(args: argparse.Namespace) -> int:
     from gsmtools.pipeline import make_contours
 
-    make_contours(args.scenes, _config(args)["contours"], args.out)
+    cfg = _config(args)
+    make_contours(args.scenes, cfg["contours"], args.out, cfg["recognition"])
+    return 0
+
+
+def cmd_recognise(args: argparse.Namespace) -> int:
+    from gsmtools.pipeline import recognise_photos
+
+    if (args.mm_per_px is None) == (not args.board):
+        raise ValueError("give the scale with --mm-per-px X, or --board when a calibration board is in every picture")
+    n_images, n = recognise_photos(args.folder, args.out, args.method, args.material, args.mm_per_px, _config(args))
+    print(f"recognised {n} particles in {n_images} images of {args.folder}; wrote {args.out}")
     return 0
 
 
@@ -159,6 +171,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True)
     _add_config(p)
     p.set_defaults(func=cmd_contours_extract)
+
+    p = verbs.add_parser("recognise", help="contours (mm) of the particles in a folder of photographs")
+    p.add_argument("folder", type=Path, help="folder of .png/.jpg/.tif photographs")
+    p.add_argument("--mm-per-px", type=float, help="scale of the photographs, mm per pixel")
+    p.add_argument("--board", action="store_true", help="find the scale from the calibration board in each photo")
+    p.add_argument("--out", type=Path, required=True, help="contours file U_m (HDF5) for `gsm library build`")
+    p.add_argument("--method", choices=["unet", "classical"], default="unet",
+                   help="detector + U-Net (shipped weights), or the classical watershed baseline")
+    p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
+                   help="whose weights and class to use (default: %(default)s)")
+    _add_config(p)
+    p.set_defaults(func=cmd_recognise)
 
     library = verbs.add_parser("library", help="shape libraries").add_subparsers(dest="action", required=True)
     p = library.add_parser("build", help="measure a contours file into a shape library")

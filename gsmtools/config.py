@@ -108,6 +108,10 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
             f"config key 'shapes.ai_increments': {shapes['ai_increments']} increments cannot resolve "
             f"{shapes['ai_harmonics']} harmonics; use at least {8 * shapes['ai_harmonics']} (8 per period)"
         )
+    recognition = cfg["recognition"]
+    if recognition["recipe"] not in recognition["recipes"]:
+        problems.append(f"config key 'recognition.recipe': {recognition['recipe']!r} is not among recognition.recipes "
+                        f"{sorted(recognition['recipes'])}")
     dem = cfg["dem"]
     if dem["fine_size_m"] >= dem["coarse_size_m"]:
         problems.append(

@@ -5,7 +5,7 @@ $schema: "https://json-schema.org/draft/2020-12/schema"
 title: gsmtools study
 type: object
 additionalProperties: false
-required: [study, materials, contours, shapes, library, clumps, dem, samples, analysis]
+required: [study, materials, contours, recognition, shapes, library, clumps, dem, samples, analysis]
 
 $defs:
   shape_model:
@@ -30,6 +30,8 @@ $defs:
       image_size_px: {type: integer, minimum: 64, maximum: 8192, description: "side of the square scene image, pixels"}
       mm_per_px: {type: number, exclusiveMinimum: 0, maximum: 100, description: "scale of the scene, mm per pixel"}
       particles_per_scene: {type: integer, minimum: 1, maximum: 100000, description: "particles drawn into each scene, count"}
+      fines_cover: {type: number, minimum: 0, maximum: 0.9, description: "fraction of the ground under a bed of fines (ballast-sand, cobble-sand scenes), dimensionless; default 0"}
+      fines_mm: {type: number, exclusiveMinimum: 0, maximum: 100, description: "diameter of a grain of that bed, mm; default 1.0"}
   material:
     type: object
     additionalProperties: false
@@ -39,6 +41,21 @@ $defs:
       class: {enum: [coarse, sand], description: "body class in the DEM: coarse (gravel) or sand (fines)"}
       scenes: {$ref: "#/$defs/scenes"}
       shape: {$ref: "#/$defs/shape_model"}
+  recipe:
+    type: object
+    description: How the detector and the U-Net are trained (gsmtools.recognition.training).
+    additionalProperties: false
+    required: [train_scenes, val_scenes, test_scenes, epochs, unet_epochs, batch, lr, lr_decay_steps, lr_decay_factor]
+    properties:
+      train_scenes: {type: integer, minimum: 1, maximum: 100000, description: "training scenes per material, count (paper: 400)"}
+      val_scenes: {type: integer, minimum: 1, maximum: 100000, description: "validation scenes (best epoch kept), count (paper: 100)"}
+      test_scenes: {type: integer, minimum: 1, maximum: 100000, description: "held-out test scenes read only by bench/recognition.py, count (paper: 100)"}
+      epochs: {type: integer, minimum: 1, maximum: 10000, description: "detector epochs, count (paper: 80)"}
+      unet_epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net epochs, count"}
+      batch: {type: integer, minimum: 1, maximum: 1024, description: "detector images per step (the U-Net takes 4x as many windows), count (paper: 8)"}
+      lr: {type: number, exclusiveMinimum: 0, maximum: 1, description: "initial learning rate of Adam, dimensionless (paper: 1e-3)"}
+      lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
+      lr_decay_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor of each decay, dimensionless"}
   box:
     type: object
     additionalProperties: false
@@ -71,10 +88,49 @@ properties:
     additionalProperties: false
     required: [source, resample_points, min_area_px, smooth_px]
     properties:
-      source: {enum: [ground_truth], description: "where contours come from: ground_truth masks of fully visible particles of the synthetic scenes"}
+      source: {enum: [ground_truth, unet, classical], description: "where contours come from: unet (YOLO-style detector + U-Net), classical (threshold + distance transform + watershed), or ground_truth masks of the fully visible particles of the synthetic scenes"}
       resample_points: {type: integer, minimum: 16, maximum: 8192, description: "points per contour after arc-length resampling, count"}
       min_area_px: {type: integer, minimum: 1, maximum: 1000000, description: "particles with fewer mask pixels are skipped, pixels"}
       smooth_px: {type: number, minimum: 0, maximum: 10, description: "standard deviation of the Gaussian smoothing of a mask before its 0.5 iso-line is traced, pixels"}
+
+  recognition:
+    type: object
+    description: Detector, U-Net and classical baseline (paper 2.2, DESIGN.md section 2).
+    additionalProperties: false
+    required: [retrain, recipe, recipes, detector, unet, classical]
+    properties:
+      retrain: {type: boolean, description: "true: the rules train_detector and train_unet train the weights; false: the shipped weights are used (and trained only where missing)"}
+      recipe: {type: string, description: "name of the entry of `recipes` that training follows"}
+      recipes:
+        type: object
+        minProperties: 1
+        additionalProperties: {$ref: "#/$defs/recipe"}
+      detector:
+        type: object
+        additionalProperties: false
+        required: [input_px, width, score_threshold, nms_iou]
+        properties:
+          input_px: {type: integer, minimum: 64, maximum: 4096, multipleOf: 32, description: "side of the square detector input, pixels (images are resized to it)"}
+          width: {type: integer, minimum: 4, maximum: 256, description: "channels of the first backbone stage, count"}
+          score_threshold: {type: number, minimum: 0, maximum: 1, description: "least detection score (objectness x class) kept, dimensionless"}
+          nms_iou: {type: number, exclusiveMinimum: 0, maximum: 1, description: "box IoU above which non-maximum suppression drops the weaker box, dimensionless"}
+      unet:
+        type: object
+        additionalProperties: false
+        required: [input_px, base, depth, margin]
+        properties:
+          input_px: {type: integer, minimum: 16, maximum: 1024, description: "side of the square U-Net window, pixels (a multiple of 2**depth)"}
+          base: {type: integer, minimum: 2, maximum: 256, description: "channels of the first U-Net level, count"}
+          depth: {type: integer, minimum: 1, maximum: 6, description: "2x2 max-pools of the contracting path, count"}
+          margin: {type: number, minimum: 0, maximum: 1, description: "growth of a detected box on each side before segmentation, fraction of its longer side"}
+      classical:
+        type: object
+        additionalProperties: false
+        required: [blur_px, open_px, min_area_px]
+        properties:
+          blur_px: {type: number, minimum: 0, maximum: 50, description: "Gaussian smoothing before Otsu's threshold, pixels"}
+          open_px: {type: integer, minimum: 0, maximum: 50, description: "radius of the opening that removes specks of fines, pixels"}
+          min_area_px: {type: integer, minimum: 1, maximum: 10000000, description: "smallest region kept, pixels"}
 
   shapes:
     type: object

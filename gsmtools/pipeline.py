@@ -8,10 +8,12 @@ the rule scripts send to the rule's log.
 
 from __future__ import annotations
 
+import functools
 import json
 import logging
 import os
 import sys
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -29,6 +31,7 @@ from gsmtools.library.draw import draw_selection
 from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
+from gsmtools.recognition import shipped_weights
 from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
 from gsmtools.scenes.shape_model import ShapeModel
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_preview, write_scenes
@@ -48,6 +51,11 @@ def _progress() -> None:
         log.setLevel(logging.INFO)
 
 
+def scene_settings(material_cfg: Mapping[str, Any]) -> SceneSettings:
+    """Scene settings of ``materials.<material>`` (its ``scenes`` and ``shape``)."""
+    return SceneSettings(**material_cfg["scenes"], shape=ShapeModel(**material_cfg["shape"]))
+
+
 def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_scenes: PathLike, out_preview: PathLike) -> None:
     """Rule ``scenes``: seeded synthetic scenes of one material, and a preview picture.
 
@@ -61,7 +69,7 @@ def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_s
         Seed of this material's scenes (see :func:`gsmtools.config.derived_seed`).
     """
     _progress()
-    settings = SceneSettings(**material_cfg["scenes"], shape=ShapeModel(**material_cfg["shape"]))
+    settings = scene_settings(material_cfg)
     log.info("generating %d %s scenes of %d px (seed %d)", settings.count, material, settings.image_size_px, seed)
     scenes = generate_scenes(material, settings, seed)
     visible = sum(int(s.fully_visible.sum()) for s in scenes)
@@ -71,15 +79,143 @@ def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_s
     log.info("wrote %s and %s", out_scenes, out_preview)
 
 
-def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_path: PathLike) -> None:
-    """Rule ``contours``: contours (mm) of the fully visible particles of a scenes file."""
+def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_path: PathLike,
+                  recognition_cfg: Mapping[str, Any] | None = None, inputs: Mapping[str, PathLike] | None = None) -> None:
+    """Rule ``contours``: contours (mm) U_m of the particles of a scenes file.
+
+    ``contours.source`` chooses how: ``ground_truth`` (masks of the fully visible
+    particles), ``unet`` (the U-Net on the boxes of ``inputs["detections"]``, or of a
+    detection run here when that is absent) or ``classical`` (the OpenCV baseline,
+    ``recognition.classical``). ``inputs`` may name ``detections``, ``detector`` and
+    ``unet`` files; missing weights are the shipped ones.
+    """
     _progress()
     cfg = dict(contours_cfg)
     source = cfg.pop("source")
-    if source != "ground_truth":
-        raise ValueError(f"contours.source {source!r} is not available; use 'ground_truth'")
-    n = extract_ground_truth(scenes_path, out_path, ContourSettings(**cfg), {"contours": dict(contours_cfg)})
-    log.info("wrote %d contours from %s to %s", n, scenes_path, out_path)
+    settings = ContourSettings(**cfg)
+    provenance = {"contours": dict(contours_cfg), "recognition": dict(recognition_cfg or {})}
+    if source == "ground_truth":
+        n = extract_ground_truth(scenes_path, out_path, settings, provenance)
+    elif recognition_cfg is None:
+        raise ValueError(f"contours.source {source!r} needs the config's recognition section")
+    else:
+        from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
+        from gsmtools.recognition.recognise import classical_contours, detect_scenes, unet_contours
+
+        with h5py.File(scenes_path, "r") as f:
+            material = str(f.attrs["material"])
+            cls = "sand" if material == "sand" else "coarse"
+        if source == "classical":
+            rec = ClassicalRecogniser(ClassicalSettings(**recognition_cfg["classical"], cls=cls))
+            n = classical_contours(scenes_path, rec, settings, out_path, provenance)
+        else:
+            files = dict(inputs or {})
+            detector = files.get("detector", shipped_weights("detector", material))
+            unet = files.get("unet", shipped_weights("unet", material))
+            with tempfile.TemporaryDirectory() as tmp:
+                detections = files.get("detections")
+                if detections is None:  # no D_m given (the gsm verb): detect into a scratch file
+                    detections = Path(tmp) / "detections.h5"
+                    make_detections(scenes_path, detector, recognition_cfg["detector"], detections)
+                n = unet_contours(scenes_path, detections, detector, unet, settings, out_path, provenance)
+    log.info("wrote %d contours (%s) from %s to %s", n, source, scenes_path, out_path)
+
+
+def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg: Mapping[str, Any],
+                    out_path: PathLike) -> None:
+    """Rule ``detections``: boxes and scores D_m of the YOLO-style detector on every image of a scenes file."""
+    _progress()
+    from gsmtools.recognition.recognise import detect_scenes
+
+    n = detect_scenes(scenes_path, detector_path, detector_cfg["score_threshold"], detector_cfg["nms_iou"], out_path,
+                      {"detector": dict(detector_cfg), "weights": os.fspath(detector_path)})
+    log.info("wrote %d boxes from %s to %s", n, scenes_path, out_path)
+
+
+def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material: str, mm_per_px: float | None,
+                     cfg: Mapping[str, Any]) -> tuple[int, int]:
+    """``gsm recognise``: contours of the particles in a folder of photographs; returns (images, contours).
+
+    ``mm_per_px`` None: each photo's scale comes from its calibration board. ``method``
+    ``unet`` uses the shipped weights of ``material``; ``classical`` the baseline with
+    ``recognition.classical``.
+    """
+    _progress()
+    from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
+    from gsmtools.recognition.recognise import NeuralRecogniser, recognise_folder
+
+    rec_cfg = cfg["recognition"]
+    cls = "sand" if material == "sand" else "coarse"
+    det = rec_cfg["detector"]
+    weights = (shipped_weights("detector", material), shipped_weights("unet", material))
+    if method not in ("unet", "classical"):
+        raise ValueError(f"method must be 'unet' or 'classical', got {method!r}")
+    if method == "unet":
+        for w in weights:
+            if not w.exists():
+                raise FileNotFoundError(f"{w} is missing; rebuild the weights with `make weights`")
+
+    @functools.lru_cache(maxsize=4)
+    def recogniser_for(scale: float):
+        """The recogniser for photos of ``scale`` mm/px (the networks resample to their training scale)."""
+        if method == "classical":
+            return ClassicalRecogniser(ClassicalSettings(**rec_cfg["classical"], cls=cls))
+        return NeuralRecogniser(*weights, det["score_threshold"], det["nms_iou"], scale)
+
+    contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
+    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg))
+
+
+def _recipe_scenes(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any], seed: int):
+    """Training recipe and the train and validation scenes of a material (gsmtools.recognition.training)."""
+    from gsmtools.recognition.training import Recipe, split_scenes
+
+    recipe = Recipe(**recognition_cfg["recipes"][recognition_cfg["recipe"]])
+    settings = scene_settings(material_cfg)
+    log.info("recipe %s: %d train and %d validation scenes of %s (seed %d)", recognition_cfg["recipe"],
+             recipe.train_scenes, recipe.val_scenes, material, seed)
+    return recipe, settings, split_scenes(material, settings, seed, recipe, "train"), \
+        split_scenes(material, settings, seed, recipe, "val")
+
+
+def make_detector_weights(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any],
+                          seed: int, out_weights: PathLike, out_loss_png: PathLike, out_map_png: PathLike) -> None:
+    """Rule ``train_detector``: train the detector of one material; weights, loss and mAP curves (paper Figs. 6-7)."""
+    _progress()
+    from gsmtools.recognition.checkpoint import save_weights
+    from gsmtools.recognition.detector import DetectorArch
+    from gsmtools.recognition.training import plot_history, train_detector
+
+    recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
+    det = recognition_cfg["detector"]
+    arch = DetectorArch(input_px=det["input_px"], width=det["width"])
+    model, history = train_detector(train, val, arch, recipe, seed, det["score_threshold"], det["nms_iou"])
+    save_weights(out_weights, "detector", arch, model.state_dict(), history,
+                 {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
+                  "seed": seed, "recipe": recognition_cfg["recipe"]})
+    plot_history(history, [("loss", ("train_loss", "val_loss"))], f"detector {material}: loss", out_loss_png)
+    plot_history(history, [("validation", ("precision", "recall", "map50"))], f"detector {material}: precision, "
+                 "recall, mAP@0.5", out_map_png)
+    log.info("best validation mAP@0.5 %.3f; wrote %s", max(history["map50"]), out_weights)
+
+
+def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any],
+                      seed: int, out_weights: PathLike, out_png: PathLike) -> None:
+    """Rule ``train_unet``: train the U-Net of one material; weights and loss/IoU curves."""
+    _progress()
+    from gsmtools.recognition.checkpoint import save_weights
+    from gsmtools.recognition.training import plot_history, train_unet
+    from gsmtools.recognition.unet import UNetArch
+
+    recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
+    arch = UNetArch(**recognition_cfg["unet"])
+    model, history = train_unet(train, val, arch, recipe, seed)
+    save_weights(out_weights, "unet", arch, model.state_dict(), history,
+                 {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
+                  "seed": seed, "recipe": recognition_cfg["recipe"]})
+    plot_history(history, [("loss", ("train_loss", "val_loss")), ("median mask IoU", ("val_iou",))],
+                 f"U-Net {material}", out_png)
+    log.info("best median validation IoU %.4f; wrote %s", max(history["val_iou"]), out_weights)
 
 
 def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library_name: str, out_path: PathLike) -> None:

@@ -1,9 +1,11 @@
 """The random shape model: validation, determinism, and library-like statistics."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
-from gsmtools.scenes.shape_model import DEFAULT_SHAPE_MODELS, ShapeModel
+from gsmtools.scenes.shape_model import DEFAULT_SHAPE_MODELS, ShapeModel, mean_ei, tune_to_mean_ei
 from gsmtools.shapes.indexes import measure
 from gsmtools.shapes.polygon import signed_area
 
@@ -57,3 +59,24 @@ def test_default_models_resemble_the_libraries():
     assert stats["sand"]["EI"].mean() == pytest.approx(0.92, abs=0.03)
     assert stats["ballast"]["AI"].mean() > stats["cobble"]["AI"].mean()
     assert stats["sand"]["size"].mean() == pytest.approx(1.0, rel=0.1)
+
+
+@pytest.mark.parametrize("material, target", [("cobble", 0.8807), ("sand", 0.9183)])
+def test_config_models_hit_the_papers_mean_ei(demo_config, material, target):
+    """The demo's shape knobs give the paper's library means (tune_to_mean_ei over 1500 outlines moves
+    elongation_mean by less than 0.004 from them).
+
+    Oracle: the standard error of a mean over 600 outlines is about 0.07 / sqrt(600) = 0.003,
+    so a fresh seed lands within 0.01 (three standard errors) of the target.
+    """
+    model = ShapeModel(**demo_config["materials"][material]["shape"])
+    assert mean_ei(model, seed=99, n=600) == pytest.approx(target, abs=0.01)
+
+
+def test_tuning_reaches_a_target_and_refuses_an_impossible_one():
+    model = ShapeModel(10.0, 1.0, 0.5, 0.05, 0.3, 0.0)
+    tuned = tune_to_mean_ei(model, 0.75, seed=1, n=60, tol=0.005)
+    assert mean_ei(tuned, seed=1, n=60) == pytest.approx(0.75, abs=0.005)
+    assert dataclasses.replace(tuned, elongation_mean=model.elongation_mean) == model
+    with pytest.raises(ValueError, match="out of reach"):
+        tune_to_mean_ei(model, 0.1, seed=1, n=20)

@@ -1,5 +1,7 @@
 """Synthetic scenes: determinism, ground truth on hand-built cases, the scenes file."""
 
+import dataclasses
+
 import h5py
 import numpy as np
 import pytest
@@ -138,3 +140,22 @@ def test_demo_settings_give_visible_particles():
                                                  settings.particles_per_scene, settings.shape), seed=1)[0]
     assert sc.fully_visible.sum() >= 8
     assert (~sc.fully_visible).sum() >= 5  # some cut by the border or covered
+
+
+def test_bed_of_fines_changes_the_ground_only():
+    """Fines are part of the ground: same seed, same labels and flags; only ground pixels change."""
+    plain = generate_scenes("cobble", SMALL, seed=11)[0]
+    fines = generate_scenes("cobble", dataclasses.replace(SMALL, fines_cover=0.5), seed=11)[0]
+    assert np.array_equal(plain.labels, fines.labels)
+    assert np.array_equal(plain.fully_visible, fines.fully_visible)
+    changed = np.any(plain.image != fines.image, axis=2)
+    assert changed[plain.labels == 0].mean() > 0.3
+    with pytest.raises(ValueError, match="fines_cover"):
+        dataclasses.replace(SMALL, fines_cover=0.95)
+
+
+def test_split_ranges_are_disjoint_continuations():
+    """Scenes first..first+count-1 of a seed are the same whether generated alone or in one run."""
+    all4 = generate_scenes("sand", SceneSettings(4, 96, 0.05, 5, DEFAULT_SHAPE_MODELS["sand"]), seed=3)
+    last2 = generate_scenes("sand", SceneSettings(2, 96, 0.05, 5, DEFAULT_SHAPE_MODELS["sand"]), seed=3, first=2)
+    assert all(np.array_equal(a.image, b.image) for a, b in zip(all4[2:], last2))

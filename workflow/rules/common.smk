@@ -7,6 +7,7 @@ import sys
 from gsmtools.config import ConfigError, derived_seed, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.pipeline import dem_knobs
+from gsmtools.recognition import shipped_weights
 
 try:
     validate_config(config)
@@ -32,6 +33,50 @@ def get_material(wildcards):
 def get_scene_seed(wildcards):
     """Seed of the synthetic scenes of one material, derived from the study seed."""
     return derived_seed(config, "scenes", wildcards.material)
+
+
+def get_recognition_seed(wildcards):
+    """Seed of the training, validation and test scenes of one material's networks."""
+    return derived_seed(config, "recognition", wildcards.material)
+
+
+def get_recognition_training(wildcards):
+    """What training reads: the chosen recipe and the network shapes (not the classical knobs)."""
+    rec = config["recognition"]
+    return {k: rec[k] for k in ("recipe", "recipes", "detector", "unet")}
+
+
+def _weights(kind, material):
+    """Shipped weights unless recognition.retrain is set or they are missing; else the training rule's output."""
+    shipped = shipped_weights(kind, material)
+    if config["recognition"]["retrain"] or not shipped.exists():
+        return f"results/weights/{kind}_{material}.pt"
+    return str(shipped)
+
+
+def get_detector_weights(wildcards):
+    """Detector weights of one material (shipped or trained by rule train_detector)."""
+    return _weights("detector", wildcards.material)
+
+
+def get_contour_inputs(wildcards):
+    """Scenes, and for contours.source unet the detections and both weights files."""
+    files = {"scenes": f"results/scenes/{wildcards.material}.h5"}
+    if config["contours"]["source"] == "unet":
+        files["detections"] = f"results/detections/{wildcards.material}.h5"
+        files["detector"] = _weights("detector", wildcards.material)
+        files["unet"] = _weights("unet", wildcards.material)
+    return files
+
+
+def get_contour_recognition(wildcards):
+    """The recognition knobs the contours of contours.source read (none for ground truth)."""
+    source = config["contours"]["source"]
+    if source == "classical":
+        return {"classical": config["recognition"]["classical"]}
+    if source == "unet":
+        return {"detector": config["recognition"]["detector"]}
+    return None
 
 
 def get_library_name(wildcards):

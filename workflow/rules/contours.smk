@@ -1,15 +1,19 @@
-# Contours U_m of the fully visible particles, in mm (DESIGN.md section 2).
+# Contours U_m in mm (DESIGN.md section 2): from the U-Net on the detected boxes, from the
+# classical baseline, or from the ground-truth masks (contours.source).
 
 
 rule contours:
     input:
-        "results/scenes/{material}.h5",
+        unpack(get_contour_inputs),
     output:
         "results/contours/{material}.h5",
     log:
         "logs/contours/{material}.log",
+    benchmark:
+        "benchmarks/contours/{material}.tsv"
     params:
         contours=config["contours"],
+        recognition=get_contour_recognition,
     threads: 1
     resources:
         mem_mb=2000,

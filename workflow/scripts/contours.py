@@ -1,4 +1,4 @@
-"""Rule `contours`: contours of the fully visible particles (see gsmtools.pipeline.make_contours)."""
+"""Rule `contours`: contours of the recognised particles (see gsmtools.pipeline.make_contours)."""
 
 import sys
 
@@ -6,4 +6,5 @@ sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
 from gsmtools.pipeline import make_contours
 
-make_contours(snakemake.input[0], snakemake.params.contours, snakemake.output[0])
+make_contours(snakemake.input.scenes, snakemake.params.contours, snakemake.output[0], snakemake.params.recognition,
+              dict(snakemake.input.items()))

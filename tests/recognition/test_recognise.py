@@ -1,0 +1,106 @@
+"""Whole-file recognition: D_m and U_m files, folders of photos, bad input, the shipped weights."""
+
+import h5py
+import numpy as np
+import pytest
+import torch
+
+from gsmtools.cli import main
+from gsmtools.pipeline import make_contours, make_detections
+from gsmtools.recognition import WEIGHTS_DIR, shipped_weights
+from gsmtools.recognition.checkpoint import save_weights
+from gsmtools.recognition.contours import read_contours
+from gsmtools.recognition.detector import DetectorArch, YoloDetector
+from gsmtools.recognition.particles import read_detections
+from gsmtools.recognition.recognise import recognise_folder
+from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
+from gsmtools.recognition.contours import ContourSettings
+from gsmtools.recognition.unet import UNet, UNetArch
+from gsmtools.scenes.shape_model import ShapeModel
+from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_scenes
+
+MATERIALS = ("ballast", "cobble", "sand")
+SETTINGS = SceneSettings(2, 128, 1.0, 6, ShapeModel(22.0, 3.0, 0.8, 0.1, 0.5, 0.005))
+
+
+@pytest.fixture(scope="module")
+def scenes_file(tmp_path_factory):
+    path = tmp_path_factory.mktemp("rec") / "cobble.h5"
+    write_scenes(path, "cobble", generate_scenes("cobble", SETTINGS, seed=2))
+    return path
+
+
+@pytest.fixture(scope="module")
+def untrained_weights(tmp_path_factory):
+    """Weights of untrained tiny networks: they exercise the plumbing, not the accuracy."""
+    torch.manual_seed(0)
+    d = tmp_path_factory.mktemp("weights")
+    extra = {"mm_per_px": 1.0, "image_px": 128}
+    arch, uarch = DetectorArch(input_px=64, width=4), UNetArch(input_px=32, base=4, depth=2)
+    save_weights(d / "det.pt", "detector", arch, YoloDetector(arch).state_dict(), {}, extra)
+    save_weights(d / "unet.pt", "unet", uarch, UNet(uarch).state_dict(), {}, extra)
+    return d / "det.pt", d / "unet.pt"
+
+
+def test_detections_then_unet_contours(tmp_path, scenes_file, untrained_weights):
+    det, unet = untrained_weights
+    make_detections(scenes_file, det, {"score_threshold": 0.0, "nms_iou": 0.3}, tmp_path / "det.h5")
+    boxes = read_detections(tmp_path / "det.h5")
+    assert boxes["boxes_px"].shape[1] == 4 and len(boxes["scores"]) == len(boxes["scene"]) > 0
+    assert set(boxes["scene"]) <= {0, 1}
+    contours_cfg = {"source": "unet", "resample_points": 64, "min_area_px": 1, "smooth_px": 0.7}
+    try:
+        make_contours(scenes_file, contours_cfg, tmp_path / "u.h5", {"detector": {}},
+                      {"detections": tmp_path / "det.h5", "detector": det, "unet": unet})
+    except ValueError as exc:  # an untrained U-Net may find no foreground: then nothing is written
+        assert "no particle" in str(exc) and not (tmp_path / "u.h5").exists()
+        return
+    contours, records, attrs = read_contours(tmp_path / "u.h5")
+    assert attrs["source"] == "unet" and all(c.shape == (64, 2) for c in contours)
+    assert np.all(records["mm_per_px"] == 1.0)
+
+
+def test_classical_contours_file(tmp_path, scenes_file):
+    cfg = {"source": "classical", "resample_points": 64, "min_area_px": 20, "smooth_px": 0.7}
+    make_contours(scenes_file, cfg, tmp_path / "c.h5", {"classical": {"blur_px": 1.0, "open_px": 2, "min_area_px": 30}})
+    contours, records, attrs = read_contours(tmp_path / "c.h5")
+    assert attrs["source"] == "classical" and len(contours) >= 2
+    assert set(records["class"]) == {"coarse"}
+
+
+def test_folder_with_corrupt_image_names_it_and_writes_nothing(tmp_path, scenes_file):
+    import cv2
+
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    image = generate_scenes("cobble", SETTINGS, seed=3)[0].image
+    cv2.imwrite(str(folder / "a.png"), image[..., ::-1])
+    (folder / "b.jpg").write_bytes(b"\xff\xd8 truncated")
+    rec = ClassicalRecogniser(ClassicalSettings(blur_px=1.0, open_px=2, min_area_px=30))
+    with pytest.raises(ValueError, match="b.jpg is not a readable image"):
+        recognise_folder(folder, tmp_path / "out.h5", lambda s: rec, "classical", "cobble", 1.0, ContourSettings())
+    assert not (tmp_path / "out.h5").exists()
+    (folder / "b.jpg").unlink()
+    n_images, n = recognise_folder(folder, tmp_path / "out.h5", lambda s: rec, "classical", "cobble", 1.0,
+                                   ContourSettings())
+    assert n_images == 1 and n >= 2
+    with pytest.raises(ValueError, match="no image"):
+        recognise_folder(tmp_path, tmp_path / "x.h5", lambda s: rec, "classical", "cobble", 1.0, ContourSettings())
+
+
+def test_cli_needs_a_scale(tmp_path, capsys):
+    assert main(["recognise", str(tmp_path), "--out", str(tmp_path / "o.h5")]) == 2
+    assert "--mm-per-px" in capsys.readouterr().err
+
+
+needs_shipped = pytest.mark.skipif(not all(shipped_weights(k, m).exists() for k in ("detector", "unet")
+                                           for m in MATERIALS), reason="shipped weights not built (make weights)")
+
+
+@needs_shipped
+def test_shipped_weights_load_with_weights_only_and_fit_the_budget():
+    total = sum(p.stat().st_size for p in WEIGHTS_DIR.glob("*.pt"))
+    assert total <= 5 * 2**20
+    for path in WEIGHTS_DIR.glob("*.pt"):
+        payload = torch.load(path, weights_only=True)
+        assert payload["kind"] in ("detector", "unet") and payload["mm_per_px"] > 0

@@ -1,0 +1,70 @@
+# Recognition (paper 2.2, DESIGN.md section 2): training the detector and the U-Net of each
+# material on seeded synthetic scenes, and detecting particles in the study's scenes.
+# The demo uses the shipped weights (gsmtools/recognition/weights/) unless
+# recognition.retrain is true or they are missing; then these rules train them.
+
+
+rule train_detector:
+    output:
+        weights="results/weights/detector_{material}.pt",
+        loss="results/figures/detector_{material}_loss.png",
+        metrics="results/figures/detector_{material}_map.png",
+    log:
+        "logs/train_detector/{material}.log",
+    benchmark:
+        "benchmarks/train_detector/{material}.tsv"
+    params:
+        material=get_material,
+        recognition=get_recognition_training,
+        seed=get_recognition_seed,
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=180,
+    script:
+        "../scripts/train_detector.py"
+
+
+rule train_unet:
+    output:
+        weights="results/weights/unet_{material}.pt",
+        curves="results/figures/unet_{material}_loss.png",
+    log:
+        "logs/train_unet/{material}.log",
+    benchmark:
+        "benchmarks/train_unet/{material}.tsv"
+    params:
+        material=get_material,
+        recognition=get_recognition_training,
+        seed=get_recognition_seed,
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=180,
+    script:
+        "../scripts/train_unet.py"
+
+
+rule detections:
+    input:
+        scenes="results/scenes/{material}.h5",
+        detector=get_detector_weights,
+    output:
+        "results/detections/{material}.h5",
+    log:
+        "logs/detections/{material}.log",
+    benchmark:
+        "benchmarks/detections/{material}.tsv"
+    params:
+        detector=config["recognition"]["detector"],
+    threads: 1
+    resources:
+        mem_mb=2000,
+        runtime=10,
+    script:
+        "../scripts/detections.py"
+
+
+rule weights:
+    input:
+        expand("results/weights/{kind}_{material}.pt", kind=["detector", "unet"], material=MATERIALS),
