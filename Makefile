@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test doctor clean
+.PHONY: demo test doctor weights clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -19,6 +19,12 @@ demo: $(STAMP)
 
 test: $(STAMP)
 	$(BIN)/python -m pytest
+
+# Retrains the detector and U-Net of every material (rules train_detector, train_unet; the
+# config's recognition recipe) and ships the results as package data.
+weights: $(STAMP)
+	$(BIN)/snakemake --cores 2 --configfile config/config.yaml config/retrain.yaml -- weights
+	cp results/weights/*.pt gsmtools/recognition/weights/
 
 doctor: $(STAMP)
 	$(BIN)/gsm doctor

@@ -45,13 +45,12 @@ $defs:
     type: object
     description: How the detector and the U-Net are trained (gsmtools.recognition.training).
     additionalProperties: false
-    required: [train_scenes, val_scenes, test_scenes, epochs, unet_epochs, batch, lr, lr_decay_steps, lr_decay_factor]
+    required: [train_scenes, val_scenes, test_scenes, epochs, batch, lr, lr_decay_steps, lr_decay_factor]
     properties:
       train_scenes: {type: integer, minimum: 1, maximum: 100000, description: "training scenes per material, count (paper: 400)"}
       val_scenes: {type: integer, minimum: 1, maximum: 100000, description: "validation scenes (best epoch kept), count (paper: 100)"}
       test_scenes: {type: integer, minimum: 1, maximum: 100000, description: "held-out test scenes read only by bench/recognition.py, count (paper: 100)"}
       epochs: {type: integer, minimum: 1, maximum: 10000, description: "detector epochs, count (paper: 80)"}
-      unet_epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net epochs, count"}
       batch: {type: integer, minimum: 1, maximum: 1024, description: "detector images per step (the U-Net takes 4x as many windows), count (paper: 8)"}
       lr: {type: number, exclusiveMinimum: 0, maximum: 1, description: "initial learning rate of Adam, dimensionless (paper: 1e-3)"}
       lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
@@ -117,12 +116,13 @@ properties:
       unet:
         type: object
         additionalProperties: false
-        required: [input_px, base, depth, margin]
+        required: [input_px, base, depth, margin, epochs]
         properties:
           input_px: {type: integer, minimum: 16, maximum: 1024, description: "side of the square U-Net window, pixels (a multiple of 2**depth)"}
           base: {type: integer, minimum: 2, maximum: 256, description: "channels of the first U-Net level, count"}
           depth: {type: integer, minimum: 1, maximum: 6, description: "2x2 max-pools of the contracting path, count"}
           margin: {type: number, minimum: 0, maximum: 1, description: "growth of a detected box on each side before segmentation, fraction of its longer side"}
+          epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net training epochs (batch, lr and decay from the recipe), count"}
       classical:
         type: object
         additionalProperties: false

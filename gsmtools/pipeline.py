@@ -208,8 +208,10 @@ def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognitio
     from gsmtools.recognition.unet import UNetArch
 
     recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
-    arch = UNetArch(**recognition_cfg["unet"])
-    model, history = train_unet(train, val, arch, recipe, seed)
+    unet = dict(recognition_cfg["unet"])
+    epochs = unet.pop("epochs")
+    arch = UNetArch(**unet)
+    model, history = train_unet(train, val, arch, recipe, epochs, seed)
     save_weights(out_weights, "unet", arch, model.state_dict(), history,
                  {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
                   "seed": seed, "recipe": recognition_cfg["recipe"]})

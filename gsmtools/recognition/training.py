@@ -54,9 +54,7 @@ class Recipe:
     train_scenes, val_scenes, test_scenes : int
         Sizes of the three splits, scenes.
     epochs : int
-        Detector epochs.
-    unet_epochs : int
-        U-Net epochs.
+        Detector epochs (the U-Net's are an argument of :func:`train_unet`).
     batch : int
         Detector images per step (the U-Net takes ``4 * batch`` windows per step).
     lr : float
@@ -71,15 +69,13 @@ class Recipe:
     val_scenes: int
     test_scenes: int
     epochs: int
-    unet_epochs: int
     batch: int
     lr: float
     lr_decay_steps: int
     lr_decay_factor: float
 
     def __post_init__(self) -> None:
-        if min(self.train_scenes, self.val_scenes, self.test_scenes, self.epochs, self.unet_epochs, self.batch,
-               self.lr_decay_steps) < 1:
+        if min(self.train_scenes, self.val_scenes, self.test_scenes, self.epochs, self.batch, self.lr_decay_steps) < 1:
             raise ValueError(f"scene counts, epochs, batch and lr_decay_steps must be >= 1: {self}")
         if not self.lr > 0 or not 0 < self.lr_decay_factor <= 1:
             raise ValueError(f"need lr > 0 and lr_decay_factor in (0, 1]: {self}")
@@ -216,9 +212,9 @@ def mask_iou(prob: torch.Tensor, target: torch.Tensor) -> np.ndarray:
     return (inter / union).numpy()
 
 
-def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, recipe: Recipe, seed: int,
+def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, recipe: Recipe, epochs: int, seed: int,
                jitter: float = 0.06) -> tuple[UNet, dict[str, list[float]]]:
-    """Train a U-Net; returns the best-validation-IoU model and the per-epoch history.
+    """Train a U-Net for ``epochs``; returns the best-validation-IoU model and the per-epoch history.
 
     History keys: ``train_loss``, ``val_loss``, ``val_iou`` (median mask IoU of the
     validation windows), ``seconds``.
@@ -233,7 +229,7 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
     opt, sched = _optimiser(model, recipe)
     history: dict[str, list[float]] = {k: [] for k in ("train_loss", "val_loss", "val_iou", "seconds")}
     best, best_state = -1.0, None
-    for epoch in range(recipe.unet_epochs):
+    for epoch in range(epochs):
         t0 = time.perf_counter()
         model.train()
         order = rng.permutation(len(x_train))
@@ -259,7 +255,7 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
                            ("seconds", time.perf_counter() - t0)):
             history[key].append(value)
         log.info("U-Net epoch %d/%d: train loss %.4f, val loss %.4f, median val IoU %.4f (%.1f s)", epoch + 1,
-                 recipe.unet_epochs, history["train_loss"][-1], val_loss, iou, history["seconds"][-1])
+                 epochs, history["train_loss"][-1], val_loss, iou, history["seconds"][-1])
         if iou > best:
             best, best_state = iou, {k: v.clone() for k, v in model.state_dict().items()}
     model.load_state_dict(best_state)

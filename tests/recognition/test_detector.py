@@ -78,7 +78,7 @@ def tiny_scenes():
 
 def test_tiny_training_lowers_the_loss(tiny_scenes):
     """Forty steps on four 64 px inputs: the training loss falls by more than a third."""
-    recipe = Recipe(4, 2, 1, 20, 1, 2, 1e-2, 1000, 1.0)
+    recipe = Recipe(4, 2, 1, 20, 2, 1e-2, 1000, 1.0)
     model, history = train_detector(tiny_scenes[:4], tiny_scenes[4:], TINY, recipe, seed=0)
     assert history["train_loss"][-1] < 0.66 * history["train_loss"][0]
     assert len(history["map50"]) == 20 and all(0 <= v <= 1 for v in history["map50"])

@@ -47,8 +47,8 @@ def test_weighted_bce_balances_classes():
 def test_tiny_training_lowers_the_loss_and_segments():
     settings = SceneSettings(4, 128, 1.0, 6, ShapeModel(22.0, 3.0, 0.8, 0.1, 0.5, 0.005))
     scenes = generate_scenes("cobble", settings, seed=9)
-    recipe = Recipe(3, 1, 1, 1, 8, 1, 1e-2, 1000, 1.0)  # 4 windows per step
-    model, history = train_unet(scenes[:3], scenes[3:], UNetArch(input_px=32, base=4, depth=2), recipe, seed=1)
+    recipe = Recipe(3, 1, 1, 1, 1, 1e-2, 1000, 1.0)  # 4 windows per step
+    model, history = train_unet(scenes[:3], scenes[3:], UNetArch(input_px=32, base=4, depth=2), recipe, 8, seed=1)
     assert history["train_loss"][-1] < 0.7 * history["train_loss"][0]
     assert max(history["val_iou"]) > 0.6
     boxes = np.array([[10.0, 10.0, 40.0, 40.0]])

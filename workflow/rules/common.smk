@@ -40,10 +40,20 @@ def get_recognition_seed(wildcards):
     return derived_seed(config, "recognition", wildcards.material)
 
 
-def get_recognition_training(wildcards):
-    """What training reads: the chosen recipe and the network shapes (not the classical knobs)."""
+def _training(network):
+    """The chosen recipe and one network's knobs: a changed U-Net knob retrains only the U-Nets."""
     rec = config["recognition"]
-    return {k: rec[k] for k in ("recipe", "recipes", "detector", "unet")}
+    return {"recipe": rec["recipe"], "recipes": {rec["recipe"]: rec["recipes"][rec["recipe"]]}, network: rec[network]}
+
+
+def get_detector_training(wildcards):
+    """What rule train_detector reads: recipe and detector knobs."""
+    return _training("detector")
+
+
+def get_unet_training(wildcards):
+    """What rule train_unet reads: recipe and U-Net knobs."""
+    return _training("unet")
 
 
 def _weights(kind, material):

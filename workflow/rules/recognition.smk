@@ -15,7 +15,7 @@ rule train_detector:
         "benchmarks/train_detector/{material}.tsv"
     params:
         material=get_material,
-        recognition=get_recognition_training,
+        recognition=get_detector_training,
         seed=get_recognition_seed,
     threads: 1
     resources:
@@ -35,7 +35,7 @@ rule train_unet:
         "benchmarks/train_unet/{material}.tsv"
     params:
         material=get_material,
-        recognition=get_recognition_training,
+        recognition=get_unet_training,
         seed=get_recognition_seed,
     threads: 1
     resources:
