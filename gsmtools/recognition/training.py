@@ -43,6 +43,9 @@ from gsmtools.scenes.synthetic import Scene, SceneSettings, generate_scenes
 log = logging.getLogger("gsmtools")
 
 SPLITS = ("train", "val", "test")
+UNET_EPOCH_WINDOWS = 1280
+"""Windows a U-Net epoch draws (at random, without repetition) from the training windows: an
+epoch costs the same for sand scenes of 40 grains as for gravel scenes of 15 whole particles."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +123,15 @@ def _optimiser(model: torch.nn.Module, recipe: Recipe) -> tuple[torch.optim.Opti
     return opt, torch.optim.lr_scheduler.StepLR(opt, recipe.lr_decay_steps, recipe.lr_decay_factor)
 
 
+def _step(opt: torch.optim.Optimizer, sched: torch.optim.lr_scheduler.StepLR, loss: torch.Tensor) -> float:
+    """One optimiser and scheduler step on ``loss``; returns its value."""
+    opt.zero_grad()
+    loss.backward()
+    opt.step()
+    sched.step()
+    return float(loss.detach())
+
+
 def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorArch, recipe: Recipe, seed: int,
                    score_threshold: float = 0.25, nms_iou: float = 0.45) -> tuple[YoloDetector, dict[str, list[float]]]:
     """Train a detector; returns the best-validation-mAP model and the per-epoch history.
@@ -150,12 +162,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
         for k in range(0, len(order), recipe.batch):
             idx = order[k : k + recipe.batch]
             x, boxes = _augment(rng, x_train[idx], [t_train[i] for i in idx])
-            loss = detection_loss(model(x), boxes, [np.full(len(b), cls_id) for b in boxes])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            losses.append(float(loss.detach()))
+            losses.append(_step(opt, sched, detection_loss(model(x), boxes, [np.full(len(b), cls_id) for b in boxes])))
         model.eval()
         with torch.no_grad():
             val_loss = float(detection_loss(model(x_val), t_val, [np.full(len(b), cls_id) for b in t_val]))
@@ -214,7 +221,9 @@ def mask_iou(prob: torch.Tensor, target: torch.Tensor) -> np.ndarray:
 
 def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, recipe: Recipe, epochs: int, seed: int,
                jitter: float = 0.06) -> tuple[UNet, dict[str, list[float]]]:
-    """Train a U-Net for ``epochs``; returns the best-validation-IoU model and the per-epoch history.
+    """Train a U-Net for ``epochs`` of at most :data:`UNET_EPOCH_WINDOWS` windows each.
+
+    Returns the best-validation-IoU model and the per-epoch history.
 
     History keys: ``train_loss``, ``val_loss``, ``val_iou`` (median mask IoU of the
     validation windows), ``seconds``.
@@ -232,7 +241,7 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
     for epoch in range(epochs):
         t0 = time.perf_counter()
         model.train()
-        order = rng.permutation(len(x_train))
+        order = rng.permutation(len(x_train))[:UNET_EPOCH_WINDOWS]
         losses = []
         for k in range(0, len(order), batch):
             idx = torch.from_numpy(order[k : k + batch])
@@ -240,12 +249,7 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
             x, y = torch.rot90(x_train[idx], turns, (2, 3)), torch.rot90(y_train[idx], turns, (2, 3))
             if flip:
                 x, y = torch.flip(x, (3,)), torch.flip(y, (3,))
-            loss = weighted_bce(model(x), y)
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            sched.step()
-            losses.append(float(loss.detach()))
+            losses.append(_step(opt, sched, weighted_bce(model(x), y)))
         model.eval()
         with torch.no_grad():
             logits = model(x_val)

@@ -12,7 +12,7 @@ from gsmtools.recognition.checkpoint import save_weights
 from gsmtools.recognition.contours import read_contours
 from gsmtools.recognition.detector import DetectorArch, YoloDetector
 from gsmtools.recognition.particles import read_detections
-from gsmtools.recognition.recognise import recognise_folder
+from gsmtools.recognition.recognise import NeuralRecogniser, _starts, recognise_folder
 from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
 from gsmtools.recognition.contours import ContourSettings
 from gsmtools.recognition.unet import UNet, UNetArch
@@ -104,3 +104,22 @@ def test_shipped_weights_load_with_weights_only_and_fit_the_budget():
     for path in WEIGHTS_DIR.glob("*.pt"):
         payload = torch.load(path, weights_only=True)
         assert payload["kind"] in ("detector", "unet") and payload["mm_per_px"] > 0
+
+
+def test_tiles_cover_the_image_with_half_overlap():
+    assert _starts(100, 128) == [0]
+    assert _starts(1000, 512) == [0, 256, 488]
+    starts = _starts(700, 128)
+    assert starts[0] == 0 and starts[-1] == 700 - 128 and max(np.diff(starts)) <= 64
+
+
+def test_large_photo_is_tiled_and_rescaled(untrained_weights):
+    """A 300 px photo at half the training scale is resampled to 150 px, then cut into 2 x 2 tiles of 128 px."""
+    det, unet = untrained_weights
+    rec = NeuralRecogniser(det, unet, 0.0, 0.3, mm_per_px=0.5)  # weights trained at 1.0 mm/px
+    image = generate_scenes("cobble", SceneSettings(1, 300, 0.5, 20, ShapeModel(11.0, 1.5, 0.8, 0.1, 0.5, 0.005)),
+                            seed=1)[0].image
+    boxes, scores, classes = rec.detect(image)
+    assert len(boxes) > 0 and len(boxes) == len(scores) == len(classes)
+    centres = 0.5 * (boxes[:, :2] + boxes[:, 2:])
+    assert centres.min() >= -8 and centres.max() <= 308

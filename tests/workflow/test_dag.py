@@ -6,6 +6,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import h5py
 import pytest
 import yaml
 
@@ -59,6 +60,15 @@ def test_study_builds_every_library_and_figure(study):
     assert (study / "results" / "runs" / "T10C" / "shear.h5").stat().st_size > 0
     assert (study / "results" / "figures" / "run_T10C.png").stat().st_size > 0
     assert "shear finished" in (study / "logs" / "shear" / "T10C.log").read_text()
+
+
+def test_recognition_ran_with_the_shipped_weights(study):
+    """contours.source unet: detections and U-Net contours, inference only (no training rule ran)."""
+    for mat in ("ballast", "cobble", "sand"):
+        assert (study / "results" / "detections" / f"{mat}.h5").stat().st_size > 0
+        with h5py.File(study / "results" / "contours" / f"{mat}.h5") as f:
+            assert f.attrs["source"] == "unet" and len(f["contours/offsets"]) > 1
+    assert not (study / "results" / "weights").exists()
 
 
 def test_nothing_to_do_after_a_complete_run(study, repo_root):
