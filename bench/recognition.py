@@ -52,7 +52,7 @@ from gsmtools.recognition.detector import average_precision, box_iou
 from gsmtools.recognition.mosaic import stitch, tile_grid
 from gsmtools.recognition.recognise import NeuralRecogniser, contours_of
 from gsmtools.recognition.training import Recipe, split_scenes, train_unet, visible_boxes
-from gsmtools.recognition.unet import UNetArch
+from gsmtools.recognition.unet import UNetArch, segment_boxes
 from gsmtools.scenes.board import draw_board
 from gsmtools.shapes.indexes import measure
 
@@ -60,8 +60,13 @@ INDEXES = ("EI", "AI", "Rg")
 TRADE_EPOCHS = 6
 
 
-def score(recognise, scenes, contour_settings: ContourSettings, threshold: float) -> dict:
-    """Accuracy and throughput of one recogniser on a list of scenes (module docstring)."""
+def score(recognise, scenes, contour_settings: ContourSettings, threshold: float, ranked=None) -> dict:
+    """Accuracy and throughput of one recogniser on a list of scenes (module docstring).
+
+    ``ranked(image) -> (boxes, scores)``, when given, supplies the ranked boxes that AP is
+    computed from (the detector at a score threshold of 0.001, as YOLOv5 validates);
+    otherwise AP comes from the recogniser's own particles and scores.
+    """
     preds, truths, ious, errors = [], [], [], {k: [] for k in INDEXES}
     seconds, found = 0.0, 0
     pairs = []  # (recognised contour, ground-truth contour)
@@ -72,7 +77,7 @@ def score(recognise, scenes, contour_settings: ContourSettings, threshold: float
         found += len(parts)
         boxes, labels = visible_boxes(sc)
         pb = np.array([p.bbox for p in parts], dtype=np.float64).reshape(-1, 4)
-        preds.append((pb, np.array([p.score for p in parts])))
+        preds.append(ranked(sc.image) if ranked else (pb, np.array([p.score for p in parts])))
         truths.append(boxes)
         if not len(parts) or not len(boxes):
             continue
@@ -154,13 +159,24 @@ def trade(cfg: dict, test, contour_settings: ContourSettings, weights: Path, wor
             return rec.segment(image, *next(detections))
 
         result = score(segment_next, test, contour_settings, cfg["recognition"]["detector"]["score_threshold"])
+        speed = unet_speed(model, test[0].image, visible_boxes(test[0])[0])
         rows.append({"input_px": input_px, "base": base, "parameters": sum(p.numel() for p in model.parameters()),
                      "train_s": time.perf_counter() - t0, "median_mask_iou": result["median_mask_iou"],
                      "EI_err_median": result["EI_err_median"], "Rg_err_median": result["Rg_err_median"],
-                     "unet_particles_per_s": result["particles_per_s"]})
+                     "unet_particles_per_s": speed})
         print(f"trade {input_px} px, base {base}: IoU {result['median_mask_iou']:.4f}, "
-              f"{result['particles_per_s']:.0f} particles/s (U-Net only)", flush=True)
+              f"{speed:.0f} particles/s (U-Net only)", flush=True)
     return rows
+
+
+def unet_speed(model, image: np.ndarray, boxes: np.ndarray, repeats: int = 5) -> float:
+    """Windows per second of a U-Net on the boxes of one image, best of ``repeats`` (robust to a shared machine)."""
+    best = np.inf
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        segment_boxes(model, image, boxes)
+        best = min(best, time.perf_counter() - t0)
+    return len(boxes) / best
 
 
 def run(cfg: dict, weights: Path) -> dict:
@@ -176,11 +192,17 @@ def run(cfg: dict, weights: Path) -> dict:
         test = split_scenes(material, settings, seed, recipe, "test")
         tests[material] = test
         cls = "sand" if material == "sand" else "coarse"
-        methods = {"unet": neural(weights, material, cfg, settings.mm_per_px).recognise,
-                   "classical": ClassicalRecogniser(ClassicalSettings(**cfg["recognition"]["classical"],
-                                                                      cls=cls)).recognise}
-        for method, recognise in methods.items():
-            result = score(recognise, test, contour_settings, threshold)
+        low = neural(weights, material, cfg, settings.mm_per_px)
+        low.score_threshold = 0.001
+
+        def ranked(image: np.ndarray, low: NeuralRecogniser = low) -> tuple[np.ndarray, np.ndarray]:
+            return low.detect(image)[:2]
+
+        methods = {"unet": (neural(weights, material, cfg, settings.mm_per_px).recognise, ranked),
+                   "classical": (ClassicalRecogniser(ClassicalSettings(**cfg["recognition"]["classical"],
+                                                                       cls=cls)).recognise, None)}
+        for method, (recognise, rank) in methods.items():
+            result = score(recognise, test, contour_settings, threshold, rank)
             rows.append({"material": material, "method": method, "test_scenes": len(test), **result})
             print(f"{material} {method}: mAP@0.5 {result['map50']:.3f}, IoU {result['median_mask_iou']:.4f}, "
                   f"{result['particles_per_s']:.1f} particles/s", flush=True)
@@ -235,7 +257,8 @@ def markdown(result: dict) -> str:
 def trade_markdown(result: dict) -> str:
     lines = [f"# U-Net size and input resolution (cobble, {TRADE_EPOCHS} epochs of the demo recipe)", "",
              "Each U-Net segments the boxes of the same detector on the held-out test scenes; IoU and index errors "
-             f"over the matched fully visible particles; U-Net throughput on one core ({result['machine']}).", ""]
+             "over the matched fully visible particles; U-Net throughput on one core, best of 5 passes over the "
+             f"boxes of one scene ({result['machine']}).", ""]
     lines += ["| input px | base channels | parameters | median IoU | EI err median | Rg err median | "
               "U-Net particles/s | train s |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["unet_trade"]:

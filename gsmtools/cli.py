@@ -7,6 +7,7 @@
     gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
     gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
     gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical] [--material M]
+                  [--score-threshold S] [--config CONFIG]
     gsm library build CONTOURS.h5 --out LIB.h5 [--config CONFIG]
     gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
     gsm library stats LIB.h5 [LIB.h5 ...] --png FIG.png --json STATS.json [--bins N]
@@ -82,7 +83,8 @@ def cmd_recognise(args: argparse.Namespace) -> int:
 
     if (args.mm_per_px is None) == (not args.board):
         raise ValueError("give the scale with --mm-per-px X, or --board when a calibration board is in every picture")
-    n_images, n = recognise_photos(args.folder, args.out, args.method, args.material, args.mm_per_px, _config(args))
+    n_images, n = recognise_photos(args.folder, args.out, args.method, args.material, args.mm_per_px, _config(args),
+                                   args.score_threshold)
     print(f"recognised {n} particles in {n_images} images of {args.folder}; wrote {args.out}")
     return 0
 
@@ -181,6 +183,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="detector + U-Net (shipped weights), or the classical watershed baseline")
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
+    p.add_argument("--score-threshold", type=float, help="least detection score kept (default: the config's "
+                   "recognition.detector.score_threshold; real photos may want a lower one, README)")
     _add_config(p)
     p.set_defaults(func=cmd_recognise)
 

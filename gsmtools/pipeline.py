@@ -133,12 +133,12 @@ def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg
 
 
 def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material: str, mm_per_px: float | None,
-                     cfg: Mapping[str, Any]) -> tuple[int, int]:
+                     cfg: Mapping[str, Any], score_threshold: float | None = None) -> tuple[int, int]:
     """``gsm recognise``: contours of the particles in a folder of photographs; returns (images, contours).
 
     ``mm_per_px`` None: each photo's scale comes from its calibration board. ``method``
     ``unet`` uses the shipped weights of ``material``; ``classical`` the baseline with
-    ``recognition.classical``.
+    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``.
     """
     _progress()
     from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
@@ -160,7 +160,8 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
         """The recogniser for photos of ``scale`` mm/px (the networks resample to their training scale)."""
         if method == "classical":
             return ClassicalRecogniser(ClassicalSettings(**rec_cfg["classical"], cls=cls))
-        return NeuralRecogniser(*weights, det["score_threshold"], det["nms_iou"], scale)
+        threshold = det["score_threshold"] if score_threshold is None else score_threshold
+        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale)
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
     return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg))

@@ -271,7 +271,10 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
         scale = mm_per_px
         board = None
         if scale is None:
-            cal = find_board(img)
+            try:
+                cal = find_board(img)
+            except ValueError as exc:
+                raise ValueError(f"{path}: {exc}; or give the scale with --mm-per-px") from None
             scale, board = cal.mm_per_px, cal
             log.info("%s: board found, %.4f mm/px, control-point error %.2f mm", path.name, scale, cal.control_error_mm)
         recogniser: Recogniser = recogniser_for(scale)

@@ -29,6 +29,7 @@ if not REAL.is_dir():
 FH = sorted((REAL / "imagegrains_FH").glob("*_[0-9].jpg")) if REAL.is_dir() else []
 FH_MM_PER_PX = 0.39
 MIN_AREA_PX = 200
+REAL_SCORE_THRESHOLD = 0.1  # the synthetic-trained detector is under-confident on real photos (README)
 
 pytestmark = pytest.mark.skipif(not FH, reason=f"real photographs not found in {REAL} (see its README)")
 
@@ -37,7 +38,7 @@ def recognisers():
     out = {"classical": ClassicalRecogniser(ClassicalSettings(min_area_px=MIN_AREA_PX))}
     det, unet = shipped_weights("detector", "cobble"), shipped_weights("unet", "cobble")
     if det.exists() and unet.exists():
-        out["unet"] = NeuralRecogniser(det, unet, 0.3, 0.45, FH_MM_PER_PX)
+        out["unet"] = NeuralRecogniser(det, unet, REAL_SCORE_THRESHOLD, 0.45, FH_MM_PER_PX)
     return out
 
 

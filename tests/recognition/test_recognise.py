@@ -123,3 +123,26 @@ def test_large_photo_is_tiled_and_rescaled(untrained_weights):
     assert len(boxes) > 0 and len(boxes) == len(scores) == len(classes)
     centres = 0.5 * (boxes[:, :2] + boxes[:, 2:])
     assert centres.min() >= -8 and centres.max() <= 308
+
+
+def test_folder_scale_from_the_board(tmp_path):
+    """--board: the scale of each photo is found from its board; particles on the board are dropped."""
+    import cv2
+
+    from gsmtools.scenes.board import draw_board
+
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    image = generate_scenes("cobble", SceneSettings(1, 600, 0.35, 25, ShapeModel(22.0, 3.0, 0.8, 0.1, 0.5, 0.005)),
+                            seed=8)[0].image
+    draw_board(image, (300, 300), 0.3, 0.35)
+    cv2.imwrite(str(folder / "board.png"), image[..., ::-1])
+    rec = ClassicalRecogniser(ClassicalSettings(min_area_px=200))
+    recognise_folder(folder, tmp_path / "out.h5", lambda s: rec, "classical", "cobble", None, ContourSettings())
+    contours, records, _ = read_contours(tmp_path / "out.h5")
+    assert records["mm_per_px"] == pytest.approx(np.full(len(contours), 0.35), rel=1e-3)
+    centres = 0.5 * (records["bbox_px"][:, :2] + records["bbox_px"][:, 2:])
+    assert np.all(np.abs(centres - 300).max(axis=1) > 0.5 * 150 / 0.35 - 1)  # none on the board
+    with pytest.raises(ValueError, match="board.png.*--mm-per-px"):
+        cv2.imwrite(str(folder / "board.png"), np.full((100, 100, 3), 90, np.uint8))
+        recognise_folder(folder, tmp_path / "o2.h5", lambda s: rec, "classical", "cobble", None, ContourSettings())
