@@ -310,9 +310,9 @@ def average_precision(pred: list[tuple[np.ndarray, np.ndarray]], truth: list[np.
     return ap, float(tp[-1] / len(tp)), float(recall[-1])
 
 
-def load_detector(path: str | os.PathLike) -> YoloDetector:
-    """A detector in eval mode from a weights file."""
+def load_detector(path: str | os.PathLike) -> tuple[YoloDetector, dict]:
+    """A detector in eval mode from a weights file, and the file's contents (training scale, history)."""
     payload = load_weights(path, "detector")
     model = YoloDetector(DetectorArch(**payload["arch"]))
     model.load_state_dict(payload["state_dict"])
-    return model.eval()
+    return model.eval(), payload

@@ -29,12 +29,11 @@ import h5py
 import numpy as np
 
 from gsmtools.recognition.calibration import find_board
-from gsmtools.recognition.checkpoint import load_weights
 from gsmtools.recognition.classical import ClassicalRecogniser
 from gsmtools.recognition.contours import ContourRecords, ContourSettings, write_contours
-from gsmtools.recognition.detector import CLASSES, DetectorArch, YoloDetector, nms, predict
+from gsmtools.recognition.detector import CLASSES, load_detector, nms, predict
 from gsmtools.recognition.particles import Particle, Recogniser, particle_contour, read_detections, write_detections
-from gsmtools.recognition.unet import UNet, UNetArch, segment_boxes
+from gsmtools.recognition.unet import load_unet, segment_boxes
 from gsmtools.scenes.board import BOARD_MM
 from gsmtools.shapes.polygon import resample_by_arclength
 
@@ -63,26 +62,24 @@ class NeuralRecogniser:
 
     def __init__(self, detector_path: str | os.PathLike, unet_path: str | os.PathLike | None, score_threshold: float,
                  nms_iou: float, mm_per_px: float | None = None) -> None:
-        det = load_weights(detector_path, "detector")
-        self.detector = YoloDetector(DetectorArch(**det["arch"]))
-        self.detector.load_state_dict(det["state_dict"])
-        self.detector.eval()
-        self.unet = None
-        if unet_path is not None:
-            seg = load_weights(unet_path, "unet")
-            self.unet = UNet(UNetArch(**seg["arch"]))
-            self.unet.load_state_dict(seg["state_dict"])
-            self.unet.eval()
+        self.detector, det = load_detector(detector_path)
+        self.unet = None if unet_path is None else load_unet(unet_path)
         self.train_mm_per_px = float(det["mm_per_px"])
         self.tile_px = int(det["image_px"])
         self.zoom = 1.0 if mm_per_px is None else mm_per_px / self.train_mm_per_px
         self.score_threshold = score_threshold
         self.nms_iou = nms_iou
 
+    def _resampled(self, image: np.ndarray) -> np.ndarray:
+        """The image at the training scale."""
+        if self.zoom == 1.0:
+            return image
+        return cv2.resize(image, None, fx=self.zoom, fy=self.zoom,
+                          interpolation=cv2.INTER_AREA if self.zoom < 1 else cv2.INTER_LINEAR)
+
     def detect(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Boxes (K, 4) row0, col0, row1, col1 in image pixels, scores (K,), class names (K,)."""
-        img = image if self.zoom == 1.0 else cv2.resize(image, None, fx=self.zoom, fy=self.zoom,
-                                                        interpolation=cv2.INTER_AREA if self.zoom < 1 else cv2.INTER_LINEAR)
+        img = self._resampled(image)
         h, w = img.shape[:2]
         t = self.tile_px
         rows = _starts(h, t)
@@ -117,8 +114,7 @@ class NeuralRecogniser:
             raise ValueError("this recogniser was made without U-Net weights; it can only detect")
         if len(boxes) == 0:
             return []
-        img = image if self.zoom == 1.0 else cv2.resize(image, None, fx=self.zoom, fy=self.zoom,
-                                                        interpolation=cv2.INTER_AREA if self.zoom < 1 else cv2.INTER_LINEAR)
+        img = self._resampled(image)
         out = []
         for box, score, cls, ((r0, c0), prob) in zip(boxes, scores, classes,
                                                      segment_boxes(self.unet, img, np.asarray(boxes) * self.zoom)):

@@ -155,7 +155,7 @@ def segment_boxes(model: UNet, image: np.ndarray, boxes: np.ndarray, batch: int 
 
 
 def load_unet(path: str | os.PathLike) -> UNet:
-    """A U-Net in eval mode from a weights file."""
+    """A U-Net in eval mode from a weights file (:mod:`gsmtools.recognition.checkpoint`)."""
     payload = load_weights(path, "unet")
     model = UNet(UNetArch(**payload["arch"]))
     model.load_state_dict(payload["state_dict"])

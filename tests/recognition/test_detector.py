@@ -76,6 +76,7 @@ def tiny_scenes():
     return generate_scenes("cobble", settings, seed=4)
 
 
+@pytest.mark.slow
 def test_tiny_training_lowers_the_loss(tiny_scenes):
     """Forty steps on four 64 px inputs: the training loss falls by more than a third."""
     recipe = Recipe(4, 2, 1, 20, 2, 1e-2, 1000, 1.0)
@@ -95,7 +96,8 @@ def test_weights_round_trip_with_weights_only(tmp_path, tiny_scenes):
     save_weights(path, "detector", TINY, model.state_dict(), {"map50": [0.5]}, {"mm_per_px": 1.0, "image_px": 128})
     payload = torch.load(path, weights_only=True)  # plain types only
     assert payload["kind"] == "detector" and payload["arch"] == {"input_px": 64, "width": 4}
-    back = load_detector(path)
+    back, payload = load_detector(path)
+    assert payload["mm_per_px"] == 1.0
     x, _ = prepare(np.stack([tiny_scenes[0].image]), 64)
     # float16 storage: outputs agree to its round-off
     assert torch.allclose(back(x), model(x), atol=0.05)

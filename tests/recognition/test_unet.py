@@ -44,6 +44,7 @@ def test_weighted_bce_balances_classes():
     assert float(weighted_bce(low, target)) == pytest.approx(float(weighted_bce(high, target)), rel=0.01)
 
 
+@pytest.mark.slow
 def test_tiny_training_lowers_the_loss_and_segments():
     settings = SceneSettings(4, 128, 1.0, 6, ShapeModel(22.0, 3.0, 0.8, 0.1, 0.5, 0.005))
     scenes = generate_scenes("cobble", settings, seed=9)
