@@ -144,7 +144,7 @@ def trade(cfg: dict, test, contour_settings: ContourSettings, weights: Path, wor
     recipe = Recipe(**cfg["recognition"]["recipes"][cfg["recognition"]["recipe"]])
     train = split_scenes(material, settings, seed, recipe, "train")
     val = split_scenes(material, settings, seed, recipe, "val")
-    rows = []
+    rows, models = [], []
     for input_px, base in ((32, 8), (64, 4), (64, 8), (96, 8)):
         arch = UNetArch(input_px=input_px, base=base, depth=3, margin=cfg["recognition"]["unet"]["margin"])
         t0 = time.perf_counter()
@@ -159,24 +159,26 @@ def trade(cfg: dict, test, contour_settings: ContourSettings, weights: Path, wor
             return rec.segment(image, *next(detections))
 
         result = score(segment_next, test, contour_settings, cfg["recognition"]["detector"]["score_threshold"])
-        speed = unet_speed(model, test[0].image, visible_boxes(test[0])[0])
+        models.append(model)
         rows.append({"input_px": input_px, "base": base, "parameters": sum(p.numel() for p in model.parameters()),
                      "train_s": time.perf_counter() - t0, "median_mask_iou": result["median_mask_iou"],
-                     "EI_err_median": result["EI_err_median"], "Rg_err_median": result["Rg_err_median"],
-                     "unet_particles_per_s": speed})
-        print(f"trade {input_px} px, base {base}: IoU {result['median_mask_iou']:.4f}, "
-              f"{speed:.0f} particles/s (U-Net only)", flush=True)
+                     "EI_err_median": result["EI_err_median"], "Rg_err_median": result["Rg_err_median"]})
+        print(f"trade {input_px} px, base {base}: IoU {result['median_mask_iou']:.4f}", flush=True)
+    for row, speed in zip(rows, unet_speeds(models, test[0].image, visible_boxes(test[0])[0])):
+        row["unet_particles_per_s"] = speed
     return rows
 
 
-def unet_speed(model, image: np.ndarray, boxes: np.ndarray, repeats: int = 5) -> float:
-    """Windows per second of a U-Net on the boxes of one image, best of ``repeats`` (robust to a shared machine)."""
-    best = np.inf
+def unet_speeds(models: list, image: np.ndarray, boxes: np.ndarray, repeats: int = 7) -> list[float]:
+    """Windows per second of each U-Net on the boxes of one image: the best of ``repeats`` rounds
+    that time every model in turn, so that a shared machine's load falls on all of them alike."""
+    best = np.full(len(models), np.inf)
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        segment_boxes(model, image, boxes)
-        best = min(best, time.perf_counter() - t0)
-    return len(boxes) / best
+        for k, model in enumerate(models):
+            t0 = time.perf_counter()
+            segment_boxes(model, image, boxes)
+            best[k] = min(best[k], time.perf_counter() - t0)
+    return list(len(boxes) / best)
 
 
 def run(cfg: dict, weights: Path) -> dict:
@@ -257,8 +259,8 @@ def markdown(result: dict) -> str:
 def trade_markdown(result: dict) -> str:
     lines = [f"# U-Net size and input resolution (cobble, {TRADE_EPOCHS} epochs of the demo recipe)", "",
              "Each U-Net segments the boxes of the same detector on the held-out test scenes; IoU and index errors "
-             "over the matched fully visible particles; U-Net throughput on one core, best of 5 passes over the "
-             f"boxes of one scene ({result['machine']}).", ""]
+             "over the matched fully visible particles; U-Net throughput on one core, best of 7 interleaved passes "
+             f"over the boxes of one scene ({result['machine']}).", ""]
     lines += ["| input px | base channels | parameters | median IoU | EI err median | Rg err median | "
               "U-Net particles/s | train s |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["unet_trade"]:
