@@ -14,6 +14,7 @@ rule clumps:
     params:
         clumps=config["clumps"],
         body_class=get_body_class,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,

@@ -110,6 +110,11 @@ def get_sample_seed(wildcards):
     return derived_seed(config, "sample", wildcards.sample)
 
 
+UPSTREAM_PRIORITY = 1000
+"""Priority of the per-material jobs the samples need (scenes to clumps): above any DEM job's,
+so that no sample waits for its library while the cores run other samples' DEM jobs."""
+
+
 def get_dem_priority(wildcards):
     """Scheduling priority of a sample's DEM jobs: its sand content in percent.
 

@@ -14,6 +14,7 @@ rule contours:
     params:
         contours=config["contours"],
         recognition=get_contour_recognition,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,

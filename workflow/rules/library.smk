@@ -13,6 +13,7 @@ rule library:
     params:
         shapes=config["shapes"],
         library_name=get_library_name,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,

@@ -17,6 +17,7 @@ rule train_detector:
         material=get_material,
         recognition=get_detector_training,
         seed=get_recognition_seed,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=4000,
@@ -37,6 +38,7 @@ rule train_unet:
         material=get_material,
         recognition=get_unet_training,
         seed=get_recognition_seed,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=4000,
@@ -57,6 +59,7 @@ rule detections:
         "benchmarks/detections/{material}.tsv"
     params:
         detector=config["recognition"]["detector"],
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,

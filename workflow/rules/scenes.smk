@@ -12,6 +12,7 @@ rule scenes:
     params:
         material=get_material,
         seed=get_scene_seed,
+    priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
