@@ -22,13 +22,12 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
-import argparse
 import math
 import time
 from pathlib import Path
 
 import numpy as np
-from bench_io import save
+from bench_io import library_parser, save
 
 from gsmtools.clumps.discs import fit_discs
 from gsmtools.dem import lammps_env
@@ -133,11 +132,7 @@ def markdown(result: dict) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library", type=Path, nargs="+", required=True)
-    parser.add_argument("--out", type=Path, default=Path("bench/results"))
-    parser.add_argument("--tolerances", type=float, nargs="+", default=list(TOLERANCES))
-    parser.add_argument("--max-discs", type=int, default=24)
+    parser = library_parser(__doc__.splitlines()[0], TOLERANCES, 24)
     parser.add_argument("--steps", type=int, default=2000)
     args = parser.parse_args()
     lammps_env.preload_mpi()

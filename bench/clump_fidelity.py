@@ -16,7 +16,6 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")  # one core, set before numpy loads
 
-import argparse
 import json
 import platform
 import time
@@ -24,7 +23,7 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-from bench_io import save
+from bench_io import library_parser, save
 
 from gsmtools.clumps.discs import fit_discs, union_outline
 from gsmtools.library.store import read_library
@@ -82,11 +81,7 @@ def markdown(result: dict) -> str:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--library", type=Path, nargs="+", required=True)
-    parser.add_argument("--out", type=Path, default=Path("bench/results"))
-    parser.add_argument("--tolerances", type=float, nargs="+", default=list(TOLERANCES))
-    parser.add_argument("--max-discs", type=int, default=64)
+    parser = library_parser(__doc__.splitlines()[0], TOLERANCES, 64)
     args = parser.parse_args()
     result = run(args.library, tuple(args.tolerances), args.max_discs)
     save(args.out, "clump_fidelity", result, markdown(result))
