@@ -26,10 +26,21 @@ materials:                       # one shape library per material (paper 2.3: L_
     shape: {size_mm_mean: 1.0, size_mm_sd: 0.25, elongation_mean: 0.92, elongation_sd: 0.05, angularity: 0.25, roughness: 0.008}
 
 contours:
-  source: ground_truth           # masks of the fully visible particles (the recognition stage will replace this)
+  source: unet                   # detector + U-Net (shipped weights), as the demo
   resample_points: 256
   min_area_px: 20
   smooth_px: 0.7                 # Gaussian smoothing of the mask before the 0.5 iso-line, pixels
+
+
+recognition:                     # paper 2.2; DESIGN.md section 2; README "Recognition"
+  retrain: false                 # false: use the weights shipped in gsmtools/recognition/weights/ (inference only)
+  recipe: paper                  # the paper's recipe (400/100/100 scenes, 80 epochs) when retraining
+  recipes:
+    paper: {train_scenes: 400, val_scenes: 100, test_scenes: 100, epochs: 80, batch: 8, lr: 1.0e-3, lr_decay_steps: 1000, lr_decay_factor: 0.1}
+    demo: {train_scenes: 48, val_scenes: 12, test_scenes: 40, epochs: 30, batch: 8, lr: 2.0e-3, lr_decay_steps: 150, lr_decay_factor: 0.5}
+  detector: {input_px: 256, width: 12, score_threshold: 0.3, nms_iou: 0.45}
+  unet: {input_px: 64, base: 8, depth: 3, margin: 0.15, epochs: 30}   # epochs at the recipe's batch, lr and decay
+  classical: {blur_px: 1.5, open_px: 3, min_area_px: 60}
 
 shapes:                          # shape indexes, paper Eqs. 3-12
   resample_points: 256

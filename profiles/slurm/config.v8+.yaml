@@ -61,6 +61,7 @@ set-resources:
 # ---- A NEW SHORT RULE: add one line `- RULE=GROUP` here (heavy rules stay out) --------------------
 groups:
   - scenes=prepare           # per material: scenes -> contours -> library -> sheet, clumps; Fig. 11
+  - detections=prepare       # detector + U-Net inference with the shipped weights (seconds)
   - contours=prepare         # joins the materials, each sample hangs off its clumps: one job
   - library=prepare
   - library_sheet=prepare
