@@ -44,11 +44,11 @@ def test_paper_config_is_paper_scale(repo_root):
 def test_plan_has_every_job(plan):
     table = plan[plan.index("Job stats:"):]
     counts = {rule: int(n) for rule, n in re.findall(r"^(\w+)\s+(\d+)\s*$", table, flags=re.MULTILINE)}
-    per_material = {rule: 3 for rule in ("scenes", "contours", "library", "library_sheet", "clumps")}
+    per_material = {rule: 3 for rule in ("scenes", "detections", "contours", "library", "library_sheet", "clumps")}
     per_sample = {rule: 8 for rule in ("sample", "pack_params", "shear_params", "pack", "shear", "run_figure",
                                        "analysis", "sample_figures")}
     once = {rule: 1 for rule in ("library_stats", "analysis_table", "study_figures", "report", "all")}
-    assert counts == {**per_material, **per_sample, **once, "total": 3 * 5 + 8 * 8 + 5}
+    assert counts == {**per_material, **per_sample, **once, "total": 3 * 6 + 8 * 8 + 5}
 
 
 def test_dem_stages_are_16_rank_srun_jobs(plan):

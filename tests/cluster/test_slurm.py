@@ -137,7 +137,7 @@ def test_results_equal_the_local_run(slurm_study, local_study):
     workdir, _ = slurm_study
     local_study, _ = local_study
     files = sorted(p.relative_to(local_study) for p in (local_study / "results").rglob("*.h5"))
-    assert len(files) == 4 + 4  # scenes, contours, library, clumps of cobble; sample, pack, shear, analysis
+    assert len(files) == 5 + 4  # scenes, detections, contours, library, clumps of cobble; sample, pack, shear, analysis
     assert files == sorted(p.relative_to(workdir) for p in (workdir / "results").rglob("*.h5"))
     for rel in files:
         here, there = datasets(local_study / rel), datasets(workdir / rel)
