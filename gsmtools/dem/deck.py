@@ -18,7 +18,6 @@ import numpy as np
 
 from gsmtools.dem.state import AssemblyState
 
-TEMPLATES = ("system.lmp", "contacts.lmp", "walls.lmp")
 _SAFE_PATH = re.compile(r"^[A-Za-z0-9_./-]+$")
 _Z_HALF = 0.5  # half thickness of the periodic z slab, m (only sets the box; 2D physics)
 

@@ -15,14 +15,12 @@ end, atomically: a crashed or unstable run leaves no run file, only its checkpoi
 from __future__ import annotations
 
 import argparse
-import json
 import logging
 import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-import h5py
 import numpy as np
 
 from gsmtools.dem import lammps_env
@@ -36,14 +34,11 @@ log = logging.getLogger("gsmtools")
 
 
 def _start(stage: str, path: Path) -> tuple:
-    """State, body classes and what the stage carries over (packing's learnt servo stiffness)."""
+    """State and body classes a stage starts from: a sample (packing) or a packing run file (shearing)."""
     if stage == "pack":
         sample = read_sample(path)
-        return state_from_sample(sample), np.asarray(sample.body_class), {}
-    state, body_class = read_final_state(path)
-    with h5py.File(path, "r") as f:
-        learnt = json.loads(f.attrs["summary"]).get("servo_stiffness_Pa_m")
-    return state, body_class, {} if learnt is None else {"servo_stiffness_Pa_m": learnt}
+        return state_from_sample(sample), np.asarray(sample.body_class)
+    return read_final_state(path)
 
 
 def contact_damping(state, kn: float, ratio: float) -> float:
@@ -62,11 +57,11 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     params = StageParams.from_json(params_json)
     if params.stage != stage:
         raise StageError(f"{params_path} holds parameters of stage {params.stage!r}, not {stage!r}")
-    state, body_class, carried = _start(stage, start)
+    state, body_class = _start(stage, start)
     ckpt = checkpoint_dir / f"{stage}.ckpt.h5"
     resumed = read_checkpoint(ckpt, params.digest(), body_class) if comm.Get_rank() == 0 and ckpt.exists() else None
     shared = comm.bcast(None if resumed is None else (resumed[0], resumed[1].history, resumed[1].count, resumed[2]))
-    extra = {"height0": state.walls[3] - state.walls[2], **carried}
+    extra = {"height0": state.walls[3] - state.walls[2]}
     if shared is not None:
         state, history, count, extra = shared
         recorder = resumed[1] if resumed is not None else Recorder(body_class, history, [], count)
@@ -91,8 +86,7 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
         if stage == "pack":
             summary = pack(sim, state, params, recorder, checkpoint)
         else:
-            summary = shear(sim, state, params, recorder, checkpoint, extra["height0"],
-                            extra.get("servo_stiffness_Pa_m"))
+            summary = shear(sim, state, params, recorder, checkpoint, extra["height0"])
         final = sim.snapshot()
     summary.update(timestep_s=params.timestep_s, atoms=state.n_atoms, bodies=int(len(body_class)),
                    ranks=comm.Get_size())

@@ -149,3 +149,32 @@ class AdaptiveServo:
         self.stiffness = s
         return servo_velocities(forces, contacts, walls, target_Pa, self.k_wall, self.modulus, tau_s, v_max,
                                 active=active, stiffness=s, approach=~self.engaged)
+
+
+LATERAL_RESPONSE = 0.6  # shearing: fraction of a lateral wall's stress error that the servo removes in one step
+LATERAL_INTEGRAL = 0.6  # shearing: the lateral servo's integral rate, in units of 1 / timestep
+# Demo packings sheared at 5 /s to 8 %: mean |error| of a wall after 1 % strain, worst mean of one wall over
+# 1 % of strain: SC0B 0.74 %, 0.60 %; SC10C 0.12 %, 0.19 %; SC20B 0.11 %, 0.07 % (integral 0.4: SC0B 1.2 %, 2.4 %;
+# response 0.8: SC0B 0.9 %, 1.1 %). The Python servo of 10-100-step intervals it replaced: 4-9 % and 5-29 %.
+
+
+def lateral_gains(contacts: np.ndarray, contact_mass: np.ndarray, walls: np.ndarray, k_wall: float,
+                  damping: float, timestep_s: float) -> np.ndarray:
+    """Gains ``g`` (m/s per Pa) of the lateral walls' servo inside LAMMPS, (xlo, xhi).
+
+    A wall moving at ``v`` changes the force of its ``n`` contacts in one step by
+    ``k_wall n v dt`` (springs) and at once by ``damping M v`` (the viscous part, ``M`` the
+    summed body masses of the discs touching it, kg/m; ``damping`` the contacts' gamma_n,
+    1/s). Moving at ``g (sigma - sigma_0)`` with
+
+        g = LATERAL_RESPONSE L / (k_wall n dt + damping M)
+
+    removes ``LATERAL_RESPONSE`` of the stress error through both in one step; more makes the
+    wall chatter from step to step. Measured on the demo samples at 5 /s, where the damping
+    term is 0.5-2.3 times the spring term: the spring-only gain at 0.4 blew up the samples
+    with sand (SC10C, SC20B) and held SC0B's walls within 1.1 % on average. A wall without
+    contacts counts one.
+    """
+    n = np.maximum(np.asarray(contacts, dtype=np.float64)[:2], 1.0)
+    mass = np.asarray(contact_mass, dtype=np.float64)[:2]
+    return LATERAL_RESPONSE * wall_lengths(walls)[:2] / (k_wall * n * timestep_s + damping * mass)

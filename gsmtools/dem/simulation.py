@@ -57,6 +57,17 @@ def ghost_cutoff(state: AssemblyState, skin: float) -> float:
     return max(contact, float(reach.max()) + skin)
 
 
+def body_mass_of_atoms(state: AssemblyState) -> np.ndarray:
+    """Mass (kg/m) of the body each atom belongs to, by atom index: its rigid body's, or its own."""
+    a, b = state.atoms, state.bodies
+    mass = a["mass"].astype(np.float64).copy()
+    rigid = np.flatnonzero(a["atom_type"] == 1)
+    if rigid.size:
+        by_id = dict(zip(b["body_id"].astype(np.int64).tolist(), b["mass"].astype(np.float64).tolist()))
+        mass[rigid] = [by_id[int(i)] for i in a["atom_body"][rigid]]
+    return mass
+
+
 class Simulation:
     """One LAMMPS instance holding ``state``, with the decks of ``templates/`` filled by ``physics``.
 
@@ -80,7 +91,8 @@ class Simulation:
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
         if self.rank == 0:
             workdir.mkdir(parents=True, exist_ok=True)
-            inertial = state if mass_scale is None else with_body_mass_scale(state, mass_scale)
+        inertial = state if mass_scale is None else with_body_mass_scale(state, mass_scale)
+        if self.rank == 0:
             write_data_file(data, inertial)
             write_rigid_file(rigid, inertial)
         comm.Barrier()
@@ -88,12 +100,14 @@ class Simulation:
         self.atom_type = state.atoms["atom_type"].astype(np.int64)
         self.radius = state.atoms["radius"].copy()
         self.atom_mass = state.atoms["mass"].copy()
+        self._body_mass = body_mass_of_atoms(inertial)  # what LAMMPS integrates, per atom, kg/m
         self.bodies = {k: v.copy() for k, v in state.bodies.items()}
         self.angle0 = dict(zip(state.bodies["body_id"].astype(np.int64).tolist(), state.bodies["angle"].tolist()))
         self.time0 = state.time
         self.n_atoms = state.n_atoms
         self._started = False
-        self._wall_speeds = np.zeros(4)
+        self._wall_speeds = np.zeros(4)  # what the driver set, m/s
+        self._measured_speeds = np.zeros(4)  # how fast each wall moved in the last run, m/s
         self.lmp = lammps_env.open_lammps(comm=comm)
         xlo, xhi, ylo, yhi = state.walls
         values = {
@@ -129,6 +143,7 @@ class Simulation:
     def run(self, steps: int) -> None:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
         flags = "" if not self._started else " pre no post no"
+        walls = self.walls()
         try:
             self._select_near_walls(steps)
             self.lmp.command(f"run {int(steps)}{flags}")
@@ -138,6 +153,8 @@ class Simulation:
                 f"or the loading rate"
             ) from None
         self._started = True
+        if steps > 0:
+            self._measured_speeds = np.abs(self.walls() - walls) / (steps * self.physics.timestep)
         if self.lmp.get_natoms() != self.n_atoms:
             raise StageError(f"atoms were lost at step {self.step} ({self.lmp.get_natoms()} of {self.n_atoms} left); "
                              f"lower dem.timestep_factor")
@@ -149,9 +166,12 @@ class Simulation:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.
 
         A disc can if it is within the largest disc diameter, the skin, and what it and the wall
-        can travel meanwhile (both at their present speeds, doubled) of the wall.
+        can travel meanwhile (both at their present speeds, doubled) of the wall. A wall's speed
+        is the larger of what the driver set and what it did in the last run (the lateral servo
+        of shearing moves the walls inside LAMMPS).
         """
-        travel = 2.0 * steps * self.physics.timestep * (self.max_speed() + float(np.abs(self._wall_speeds).max()))
+        wall_speed = float(np.maximum(np.abs(self._wall_speeds), self._measured_speeds).max())
+        travel = 2.0 * steps * self.physics.timestep * (self.max_speed() + wall_speed)
         walls = self.walls()
         half = 0.49 * min(walls[1] - walls[0], walls[3] - walls[2])  # all discs, as a region LAMMPS accepts
         reach = min(2.0 * float(self.radius.max()) + self.physics.skin + travel, half)
@@ -182,14 +202,40 @@ class Simulation:
         return np.array([float(self.lmp.extract_variable(w)) for w in WALLS])
 
     def set_wall_velocities(self, velocities: np.ndarray) -> None:
-        """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y."""
+        """From now on wall ``i`` moves at ``velocities[i]`` m/s along +x or +y (plus, for the
+        x walls, what the lateral servo adds, if it runs)."""
         now, t = self.walls(), self.elapsed
         self._wall_speeds = np.asarray(velocities, dtype=np.float64).copy()
         lmp = self.lmp
+        opening = np.array([-float(lmp.extract_variable("xopenlo")), float(lmp.extract_variable("xopenhi")), 0.0, 0.0])
         lmp.set_internal_variable("t0", t)
-        for name, pos, vel in zip(WALLS, now, velocities):
+        for name, pos, vel in zip(WALLS, now - opening, velocities):  # the servo's travel is added to x0
             lmp.set_internal_variable(f"{name}0", float(pos))
             lmp.set_internal_variable(f"v{name}", float(vel))
+
+    def servo_lateral_walls(self, target_Pa: float, v_max: float, integral_rate: float) -> None:
+        """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``).
+
+        ``target_Pa`` the wall stress it holds, ``v_max`` (m/s) the largest speed of its
+        proportional part, ``integral_rate`` (1/s) the rate of its integral part; the gains
+        come from :meth:`set_lateral_gains`, 0 (walls at rest) until then.
+        """
+        values = {"target_Pa": target_Pa, "v_max": v_max, "integral_rate": integral_rate}
+        self._commands(fill("lateral_servo.lmp", values))
+        nlocal = int(self.lmp.extract_global("nlocal"))
+        if nlocal:
+            ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
+            self.lmp.numpy.extract_atom("d_bodymass")[:nlocal] = self._body_mass[ids - 1]
+        self._started = False  # the next run sets up again: a new fix is initialised only then
+
+    def lateral_contact_masses(self) -> np.ndarray:
+        """Summed body masses (kg/m) of the discs touching the xlo and xhi walls (lateral servo only)."""
+        return np.array([float(self.lmp.extract_compute(f"contactmass_{w}", 0, 0)) for w in ("xlo", "xhi")])
+
+    def set_lateral_gains(self, gains: np.ndarray) -> None:
+        """Gains (m/s per Pa) of the lateral servo for the xlo and xhi walls, from now on."""
+        self.lmp.set_internal_variable("gain_xlo", float(gains[0]))
+        self.lmp.set_internal_variable("gain_xhi", float(gains[1]))
 
     def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""

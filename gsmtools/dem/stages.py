@@ -10,9 +10,10 @@ is out of equilibrium (a net force on it), so checking each wall costs little mo
 **Shearing** (friction ``mu``): the bottom and top walls approach each other at a constant
 speed ``strain_rate * H0 / 2`` each (``H0`` the height at the start of shearing), the two
 lateral walls are servo-controlled to the confining stress, until the axial strain
-``(H0 - H) / H0`` reaches ``final_axial_strain``. The lateral servo adds an integral term
-to the proportional one: the walls must keep moving as the sample dilates, and a purely
-proportional servo holds them only with a standing stress error.
+``(H0 - H) / H0`` reaches ``final_axial_strain``. The lateral servo runs inside LAMMPS at
+every step, each wall on its own stress, and adds an integral term to the proportional one:
+the walls must keep moving as the sample dilates, and a purely proportional servo holds
+them only with a standing stress error.
 
 Both record the walls every servo interval and a full frame (bodies and contacts) at
 fixed strain intervals (shearing) or at the start and end (packing), and write
@@ -31,7 +32,7 @@ from typing import Any
 
 import numpy as np
 
-from gsmtools.dem.servo import OUTWARD, AdaptiveServo, wall_stresses
+from gsmtools.dem.servo import LATERAL_INTEGRAL, OUTWARD, AdaptiveServo, lateral_gains, wall_stresses
 from gsmtools.dem.simulation import Simulation, StageError
 from gsmtools.dem.state import AssemblyState
 
@@ -47,9 +48,6 @@ PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoin
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
 FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
 FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
-LATERAL_INTEGRAL_GAIN = 2.0  # shearing: the lateral walls follow the sample's dilation (PI servo); on the
-# 1,047-body SC0B at 5 /s, mean |lateral error| after 1 % strain: 0.067 (0.5), 0.050 (1), 0.038 (2), 0.037 (4)
-SHEAR_DEAD_BAND = 0.005  # shearing: lateral stress errors below this do not adapt the servo's stiffness
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -262,24 +260,27 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     recorder.frame(sim, 0.0, params.friction)
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
     return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
-            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step,
-            "servo_stiffness_Pa_m": [float(v) for v in servo.stiffness]}
+            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step}
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
-          checkpoint: Callable[[Recorder], None], height0: float,
-          stiffness: list[float] | None = None) -> dict[str, float]:
+          checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
     """Compress axially at a constant rate with servo-controlled lateral walls to the final strain.
 
-    ``stiffness`` (Pa/m per axis) starts the lateral servo where packing's left off: the
-    geometric-mean estimate can be 150 times too stiff for a large sample, and at 5 /s the
-    lateral stress then rose to 20 times the target before the servo had adapted.
+    The lateral walls' servo runs inside LAMMPS at every step (:meth:`Simulation.servo_lateral_walls`);
+    between runs the driver only sets its gains from the walls' contacts
+    (:func:`~gsmtools.dem.servo.lateral_gains`) and moves the axial walls. A stage resumed from a
+    checkpoint starts the lateral walls at the speed they had (the servo's integral starts again).
     """
     interval = servo_interval_steps(params)
-    target, tau = params.confining_stress_Pa, interval * params.timestep_s
+    target, dt = params.confining_stress_Pa, params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
-    active = np.array([True, True, False, False])
+    sim.servo_lateral_walls(target, v_max, LATERAL_INTEGRAL / dt)
+    velocities = np.zeros(4)
+    times, walls = recorder.history["time"], recorder.history["walls"]
+    if len(times) >= 2 and times[-1] > times[-2]:  # resumed: the lateral walls' last speed
+        velocities[:2] = (walls[-1][:2] - walls[-2][:2]) / (times[-1] - times[-2])
     strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0
     next_frame = params.output_strain_interval * recorder.count
     next_ckpt = params.checkpoint_strain_interval * (np.floor(strain / params.checkpoint_strain_interval) + 1)
@@ -287,18 +288,14 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     if recorder.count == 0:
         recorder.frame(sim, strain, params.friction)
         next_frame = params.output_strain_interval
-    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, SHEAR_DEAD_BAND,
-                          None if stiffness is None else np.asarray(stiffness))
-    drift = np.zeros(4)  # integral part of the lateral servo: the dilation rate it has learnt
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        v = servo.velocities(forces, contacts, sim.walls(), target, tau, v_max, active=active)
+        sim.set_lateral_gains(lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), params.kn_wall_N_m,
+                                            sim.physics.gamma_n, dt))
         ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
-        drift = np.clip(drift + ramp * LATERAL_INTEGRAL_GAIN * v, -v_max, v_max)  # the integral comes in with the load
-        v = np.clip(v + drift, -v_max, v_max)
-        v[2], v[3] = ramp * v_axial, -ramp * v_axial
-        sim.set_wall_velocities(v)
-        remaining = (params.final_axial_strain - strain) * height0 / (2 * ramp * v_axial * params.timestep_s)
+        velocities[2], velocities[3] = ramp * v_axial, -ramp * v_axial
+        sim.set_wall_velocities(velocities)
+        remaining = (params.final_axial_strain - strain) * height0 / (2 * ramp * v_axial * dt)
         sim.run(int(min(interval, max(1, np.ceil(remaining)))))
         walls = sim.walls()
         strain = (height0 - (walls[3] - walls[2])) / height0
@@ -324,19 +321,26 @@ def lateral_deviations(wall_stress: np.ndarray, strain: np.ndarray, target: floa
     """How far the lateral walls' stress (``wall_stress[:, :2]``, Pa, per servo interval) strayed from ``target``.
 
     Relative figures: the worst single wall and interval, overall and after the first 1 % of
-    strain; the mean absolute deviation of the pair's mean after 1 %; and the worst deviation of
-    that mean averaged over each 1 % of strain (what the sample felt, not one interval's noise).
+    strain; the mean absolute deviation after 1 %, of each wall (mean of the two) and of the
+    pair's mean; and the worst deviation of one wall, and of the pair's mean, averaged over each
+    1 % of strain (what the sample felt, not one interval's noise).
     """
     lateral = wall_stress[:, :2] / target - 1.0
     settled = strain >= min(0.01, final / 2)
-    mean = lateral.mean(axis=1)
+    if not settled.any():
+        return dict.fromkeys(("worst_lateral_deviation", "worst_lateral_deviation_after_1pct",
+                              "mean_abs_lateral_deviation_after_1pct", "mean_abs_wall_deviation_after_1pct",
+                              "worst_lateral_deviation_per_1pct_strain", "worst_wall_deviation_per_1pct_strain"),
+                             float(np.abs(lateral).max()) if len(lateral) else float("nan"))
+    late = lateral[settled]
     last = np.floor(max(float(strain.max()) - 1e-9, 0.0) / 0.01)  # the final strain closes the last window
     bins = np.minimum(np.floor(strain[settled] / 0.01), last).astype(np.int64)
-    windows = [abs(float(mean[settled][bins == b].mean())) for b in np.unique(bins)]
-    nan = float("nan")
+    windows = np.array([late[bins == b].mean(axis=0) for b in np.unique(bins)])  # (windows, 2)
     return {
         "worst_lateral_deviation": float(np.abs(lateral).max()),
-        "worst_lateral_deviation_after_1pct": float(np.abs(lateral[settled]).max()) if settled.any() else nan,
-        "mean_abs_lateral_deviation_after_1pct": float(np.abs(mean[settled]).mean()) if settled.any() else nan,
-        "worst_lateral_deviation_per_1pct_strain": max(windows) if windows else nan,
+        "worst_lateral_deviation_after_1pct": float(np.abs(late).max()),
+        "mean_abs_lateral_deviation_after_1pct": float(np.abs(late.mean(axis=1)).mean()),
+        "mean_abs_wall_deviation_after_1pct": float(np.abs(late).mean()),
+        "worst_lateral_deviation_per_1pct_strain": float(np.abs(windows.mean(axis=1)).max()),
+        "worst_wall_deviation_per_1pct_strain": float(np.abs(windows).max()),
     }

@@ -114,3 +114,15 @@ def test_templates_and_schema_ship_as_package_data(repo_root):
     assert "templates/*.lmp" in data and "config_schema.yaml" in data
     assert template_dir().parent.name == "gsmtools" and {"system.lmp", "contacts.lmp", "walls.lmp"} <= {
         p.name for p in template_dir().glob("*.lmp")}
+
+
+def test_each_disc_carries_its_body_mass_for_the_lateral_servo():
+    """The servo's damping term needs the mass the wall damping acts on: a rigid body's, for each of its
+    discs (LAMMPS uses the body mass at a wall contact), scaled as LAMMPS integrates it."""
+    from gsmtools.dem.simulation import body_mass_of_atoms
+    from gsmtools.dem.state import with_body_mass_scale
+
+    state, mass, _ = _clump_state()
+    np.testing.assert_allclose(body_mass_of_atoms(state), np.full(6, mass))
+    np.testing.assert_allclose(body_mass_of_atoms(with_body_mass_scale(state, np.array([1.0, 3.0]))),
+                               [mass] * 3 + [3 * mass] * 3)

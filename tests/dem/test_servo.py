@@ -94,13 +94,33 @@ def test_engaged_axis_is_servoed_not_rammed():
 
 
 def test_lateral_deviation_figures():
-    """A lateral stress alternating +-10 % interval by interval about 1 % too high: the worst interval
-    reads 11 %, the mean over each 1 % of strain reads 1 %."""
+    """Lateral stresses alternating +-2 % interval by interval, one wall 5 % too high, the other 3 %
+    too low. Worst interval: 7 %. Over each 1 % of strain the pair's mean is 1 % high, one wall 5 %.
+    Mean absolute deviation of the pair's mean (3 and 1 % alternating) 2 %; of the walls
+    (7, 3, 1, 5 %) 4 %."""
     from gsmtools.dem.stages import lateral_deviations
 
     strain = np.linspace(0.0, 0.05, 501)
-    lateral = 2e5 * (1.01 + 0.1 * np.where(np.arange(501) % 2 == 0, 1.0, -1.0))
-    stress = np.column_stack([lateral, lateral, np.full(501, 6e5), np.full(501, 6e5)])
+    swing = 0.02 * np.where(np.arange(501) % 2 == 0, 1.0, -1.0)
+    stress = 2e5 * np.column_stack([1.05 + swing, 0.97 + swing, np.full(501, 3.0), np.full(501, 3.0)])
     d = lateral_deviations(stress, strain, 2e5, 0.05)
-    assert abs(d["worst_lateral_deviation_after_1pct"] - 0.11) < 1e-9
-    assert abs(d["worst_lateral_deviation_per_1pct_strain"] - 0.01) < 2e-3
+    assert d["worst_lateral_deviation_after_1pct"] == pytest.approx(0.07)
+    assert d["worst_lateral_deviation_per_1pct_strain"] == pytest.approx(0.01, abs=1e-3)
+    assert d["worst_wall_deviation_per_1pct_strain"] == pytest.approx(0.05, abs=1e-3)
+    assert d["mean_abs_lateral_deviation_after_1pct"] == pytest.approx(0.02, abs=1e-3)
+    assert d["mean_abs_wall_deviation_after_1pct"] == pytest.approx(0.04, abs=1e-3)
+
+
+def test_lateral_gains_remove_the_response_fraction_of_the_error_in_one_step():
+    """Without damping a wall moving at g (sigma - sigma_0) for one step changes its n springs' stress by
+    k n g dt / L = LATERAL_RESPONSE of the error; with damping M the spring and damping terms share it."""
+    from gsmtools.dem.servo import LATERAL_RESPONSE, lateral_gains
+
+    walls = np.array([0.0, 0.1, 0.0, 0.2])  # wall length of the x walls: 0.2 m
+    g = lateral_gains(np.array([20.0, 0.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6)
+    assert g[0] * 1e9 * 20 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)
+    assert g[1] * 1e9 * 1 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)  # no contact counts one
+    damped = lateral_gains(np.array([20.0, 20.0, 5.0, 5.0]), np.array([0.8, 0.0]), walls, 1e9, 2.5e4, 1e-6)
+    spring, damping = damped[0] * 1e9 * 20 * 1e-6 / 0.2, damped[0] * 2.5e4 * 0.8 / 0.2
+    assert spring + damping == pytest.approx(LATERAL_RESPONSE)
+    assert damping == pytest.approx(spring)  # 2.5e4 * 0.8 = 1e9 * 20 * 1e-6

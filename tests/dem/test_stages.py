@@ -13,6 +13,7 @@ import pytest
 
 from gsmtools.dem.lammps_env import mpirun, subprocess_env
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
+from gsmtools.dem.stages import lateral_deviations
 from gsmtools.pipeline import dem_knobs, stage_params
 
 pytestmark = pytest.mark.slow
@@ -82,11 +83,11 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     run = sheared[1]
     assert run["axial_strain"][-1] == pytest.approx(dem["final_axial_strain"], abs=1e-4)
     assert run["frames"] == round(dem["final_axial_strain"] / dem["output_strain_interval"]) + 1
-    # the servo's start-up (its integral learning the dilation rate) is over by 1.5 % strain; from there
-    # this quasi-static (1 /s) run holds the lateral walls within 2 % on average, 10 % in every interval
-    lateral = run["wall_stress"][:, :2].mean(axis=1)[run["axial_strain"] >= 0.015] / dem["confining_stress_Pa"]
-    assert abs(lateral.mean() - 1) < 0.02
-    assert np.all(np.abs(lateral - 1) < 0.1)
+    # the target, read strictly: each lateral wall within 2 % of the confining stress in every
+    # servo interval (this quasi-static run at 1 /s: 0.12 %, from the start of shearing)
+    d = lateral_deviations(run["wall_stress"], run["axial_strain"], dem["confining_stress_Pa"],
+                           dem["final_axial_strain"])
+    assert d["worst_lateral_deviation"] < 0.02
     axial = run["wall_stress"][:, 2:].mean(axis=1)
     assert axial[-1] > 1.2 * dem["confining_stress_Pa"]  # the sample carries a deviator
     ft, fn = np.linalg.norm(run["contacts"]["ft"], axis=1), run["contacts"]["fn"]
