@@ -1,16 +1,20 @@
-"""DEM throughput: atom-steps per second, the cost of the Python servo loop, and MPI speed-up.
+"""DEM throughput: atom-steps per second, the cost of the lateral servo, and MPI speed-up.
 
     python bench/dem_throughput.py --start results/runs/SC20B/pack.h5 --out bench/results
 
 Starts from a packed sample (run ``snakemake --cores 2`` first), sets the shearing contact
 law, and times, side by side in one run of this script, on 1 and 2 MPI ranks:
 
-* ``plain``: N timesteps in one ``run`` command;
-* ``servo``: the same N steps as the stages run them, in servo intervals with the wall
-  forces read and the wall velocities set between intervals.
+* ``plain``: N timesteps in one ``run`` command, walls at rest;
+* ``lammps``: the same N steps in one ``run`` with the lateral walls' servo inside LAMMPS
+  (``templates/lateral_servo.lmp``: fix controller and its variables, every step);
+* ``servo``: the same N steps as shearing runs them: the LAMMPS servo, and between servo
+  intervals the driver reading the wall forces, setting the servo's gains and the wall
+  velocities, and reading what it records.
 
-Writes ``dem_throughput.json`` and ``.md``: atom-steps/s, the servo overhead
-(servo time / plain time - 1) and the 2-rank speed-up of each mode.
+Writes ``dem_throughput.json`` and ``.md``: atom-steps/s, the servo overheads (time / plain
+time - 1: the whole servo, and the part of it the Python driver adds) and the 2-rank speed-up
+of each mode.
 """
 
 from __future__ import annotations
@@ -35,30 +39,47 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
     from mpi4py import MPI
     from packed_start import shearing_start
 
+    from gsmtools.dem.servo import LATERAL_INTEGRAL, lateral_gains
     from gsmtools.dem.simulation import Simulation
     from gsmtools.dem.stages import StageParams, servo_interval_steps
 
     comm = MPI.COMM_WORLD
     state, _, physics = shearing_start(start, tiles)
-    interval = servo_interval_steps(StageParams.from_json(start.with_name("shear.json").read_text()))
+    params = StageParams.from_json(start.with_name("shear.json").read_text())
+    interval = servo_interval_steps(params)
+    v_max = params.axial_strain_rate_per_s * (state.walls[3] - state.walls[2])  # as shearing: twice an axial wall's
     workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}-{tiles}")
-    with Simulation(comm, state, physics, workdir) as sim:
-        sim.run(interval)  # set-up outside the timing
+
+    def timed(action) -> float:
         comm.Barrier()
         t0 = time.perf_counter()
-        sim.run(steps)
-        plain = time.perf_counter() - t0
-        comm.Barrier()
-        t0 = time.perf_counter()
-        for _ in range(steps // interval):  # what shearing does between two runs: read, move, run, record
-            forces, contacts = sim.wall_forces()
+        action()
+        return time.perf_counter() - t0
+
+    def gains() -> np.ndarray:
+        forces, contacts = sim.wall_forces()
+        return lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), physics.kn_wall, physics.gamma_n,
+                             physics.timestep)
+
+    def shearing_loop() -> None:  # what shearing does between two runs: read, set gains, move, run, record
+        for _ in range(steps // interval):
+            sim.set_lateral_gains(gains())
             sim.set_wall_velocities(np.zeros(4))
             sim.run(interval)
             sim.walls(), sim.wall_forces(), sim.max_speed()
-        servo = time.perf_counter() - t0
+
+    with Simulation(comm, state, physics, workdir) as sim:
+        sim.run(interval)  # set-up outside the timing
+        plain = timed(lambda: sim.run(steps))
+        sim.servo_lateral_walls(params.confining_stress_Pa, v_max, LATERAL_INTEGRAL / physics.timestep)
+        sim.set_lateral_gains(gains())
+        sim.run(interval)  # set-up of the servo's fixes outside the timing
+        in_lammps = timed(lambda: sim.run(steps))
+        servo = timed(shearing_loop)
     if comm.Get_rank() == 0:
         print(json.dumps({"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps,
-                          "servo_interval_steps": interval, "plain_s": plain, "servo_s": servo}))
+                          "servo_interval_steps": interval, "plain_s": plain, "lammps_s": in_lammps,
+                          "servo_s": servo}))
 
 
 def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
@@ -69,9 +90,10 @@ def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
            "--steps", str(steps), "--tiles", str(tiles)]
     out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
     row = json.loads(out.stdout.strip().splitlines()[-1])
-    row["plain_atom_steps_per_s"] = row["atoms"] * row["steps"] / row["plain_s"]
-    row["servo_atom_steps_per_s"] = row["atoms"] * row["steps"] / row["servo_s"]
+    for mode in ("plain", "lammps", "servo"):
+        row[f"{mode}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}_s"]
     row["servo_overhead"] = row["servo_s"] / row["plain_s"] - 1.0
+    row["python_overhead"] = row["servo_s"] / row["lammps_s"] - 1.0
     return row
 
 
@@ -93,11 +115,14 @@ def main() -> None:
               "speedup_2_ranks_plain": rows[0]["plain_s"] / rows[1]["plain_s"],
               "speedup_2_ranks_servo": rows[0]["servo_s"] / rows[1]["servo_s"]}
     lines = ["# DEM throughput", "", f"Start: `{args.start}` ({rows[0]['atoms']} discs), {args.steps} steps.", "",
-             "| ranks | plain atom-steps/s | servo atom-steps/s | servo overhead |", "|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['plain_atom_steps_per_s']:.3g} | {r['servo_atom_steps_per_s']:.3g} | "
-              f"{100 * r['servo_overhead']:.1f} % |" for r in rows]
-    lines += ["", f"2-rank speed-up: {result['speedup_2_ranks_plain']:.2f} (plain), "
-              f"{result['speedup_2_ranks_servo']:.2f} (servo loop); targets: overhead < 10 %, speed-up >= 1.7.", ""]
+             "| ranks | plain atom-steps/s | LAMMPS servo atom-steps/s | shearing loop atom-steps/s "
+             "| servo overhead | of it, the Python driver's |", "|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['plain_atom_steps_per_s']:.3g} | {r['lammps_atom_steps_per_s']:.3g} | "
+              f"{r['servo_atom_steps_per_s']:.3g} | {100 * r['servo_overhead']:.1f} % | "
+              f"{100 * r['python_overhead']:.1f} % |" for r in rows]
+    lines += ["", f"Servo interval {rows[0]['servo_interval_steps']} steps. 2-rank speed-up: "
+              f"{result['speedup_2_ranks_plain']:.2f} (plain), {result['speedup_2_ranks_servo']:.2f} (shearing loop); "
+              "targets: overhead < 10 %, speed-up >= 1.7.", ""]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "dem_throughput.json").write_text(json.dumps(result, indent=2))
     (args.out / "dem_throughput.md").write_text("\n".join(lines))

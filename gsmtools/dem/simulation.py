@@ -57,6 +57,17 @@ def ghost_cutoff(state: AssemblyState, skin: float) -> float:
     return max(contact, float(reach.max()) + skin)
 
 
+def processor_grid(ranks: int, width: float, height: float) -> tuple[int, int]:
+    """Ranks along x and y (``px * py = ranks``) whose sub-domains of a ``width`` x ``height``
+    sample have the shortest boundary, so the fewest ghost discs: slabs across a tall sample.
+
+    LAMMPS would choose from the box, which is twice the sample's width (room for the
+    lateral walls to move out), and cut the sample along its length.
+    """
+    grids = [(px, ranks // px) for px in range(1, ranks + 1) if ranks % px == 0]
+    return min(grids, key=lambda g: (width / g[0] + height / g[1], g[0]))
+
+
 def body_mass_of_atoms(state: AssemblyState) -> np.ndarray:
     """Mass (kg/m) of the body each atom belongs to, by atom index: its rigid body's, or its own."""
     a, b = state.atoms, state.bodies
@@ -115,6 +126,7 @@ class Simulation:
             "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
             "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
+            **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
             "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
@@ -161,6 +173,13 @@ class Simulation:
         vmax = self.max_speed()
         if not math.isfinite(vmax):
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+
+    def rebalance(self) -> None:
+        """Move the cuts between the ranks' sub-domains to where the discs are now (the walls
+        have moved them); nothing on one rank."""
+        if self.comm.Get_size() > 1:
+            self._commands("balance 1.0 shift xy 20 1.0")
+            self._started = False  # discs changed ranks: the next run sets up again
 
     def _select_near_walls(self, steps: int) -> None:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.

@@ -245,6 +245,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         recorder.record(sim, 0.0, forces, contacts)
         cycle += 1
         if cycle % 50 == 0:
+            sim.rebalance()  # the walls close in: the sample shrinks away from the cuts
             mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
             _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
         if cycle % PACK_CHECKPOINT_INTERVALS == 0:
@@ -305,6 +306,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if strain >= next_frame - 1e-12 or strain >= params.final_axial_strain - 1e-12:
             recorder.frame(sim, strain, params.friction)
             next_frame += params.output_strain_interval
+            sim.rebalance()
         if strain >= next_ckpt:
             checkpoint(recorder)
             next_ckpt += params.checkpoint_strain_interval

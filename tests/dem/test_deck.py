@@ -126,3 +126,15 @@ def test_each_disc_carries_its_body_mass_for_the_lateral_servo():
     np.testing.assert_allclose(body_mass_of_atoms(state), np.full(6, mass))
     np.testing.assert_allclose(body_mass_of_atoms(with_body_mass_scale(state, np.array([1.0, 3.0]))),
                                [mass] * 3 + [3 * mass] * 3)
+
+
+def test_ranks_cut_a_tall_sample_into_slabs():
+    """Sub-domain boundary W/px + H/py is shortest for slabs across a 1 x 2 sample on 2 or 4 ranks, and for
+    a 2 x 8 grid of the paper's 0.6 m x 1.2 m box on 16 (0.45 m against 0.675 m for 16 slabs)."""
+    from gsmtools.dem.simulation import processor_grid
+
+    assert processor_grid(1, 0.17, 0.34) == (1, 1)
+    assert processor_grid(2, 0.17, 0.34) == (1, 2)
+    assert processor_grid(4, 0.17, 0.34) == (1, 4)
+    assert processor_grid(16, 0.6, 1.2) == (2, 8)
+    assert processor_grid(2, 0.34, 0.17) == (2, 1)
