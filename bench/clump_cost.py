@@ -5,9 +5,10 @@
 
 For each library and area-IoU tolerance, a sample of coarse bodies drawn from that
 library's templates (box 0.08 m x 0.16 m, 7.5 mm bodies, seeded) is compacted by the four
-walls to a mean wall stress of 100 kPa, then timed for ``--steps`` steps of the shearing
-contact law (friction 0.5) with the walls at rest. Beside each, in the same run, a sample of
-plain discs (one disc per body, ``fix nve/sphere``) with as many atoms, in the same box, is
+walls to a mean wall stress of 100 kPa, then timed over ``--atom-steps`` atom-steps of the
+shearing contact law (friction 0.5) with the walls at rest, the fastest of ``--repeats``
+timings (the others caught this shared machine busy). Beside each, in the same run, a sample
+of plain discs (one disc per body, ``fix nve/sphere``) with as many atoms, in the same box, is
 compacted and timed the same way. All on one core, one MPI rank.
 
 Writes ``clump_cost.json`` and ``.md``: per row the disc count, the union's shape error
@@ -69,8 +70,8 @@ def plain_discs(n_atoms: int) -> tuple[BodyTemplates, float]:
     return one, math.sqrt(4.0 * area / (math.pi * n_atoms))
 
 
-def timed(templates: BodyTemplates, size_m: float, steps: int, seed: int) -> dict:
-    """Compact a sample of ``templates`` at ``size_m`` and time ``steps`` steps; one row."""
+def timed(templates: BodyTemplates, size_m: float, atom_steps: float, repeats: int, seed: int) -> dict:
+    """Compact a sample of ``templates`` at ``size_m``, time ``atom_steps`` atom-steps ``repeats`` times; one row."""
     from mpi4py import MPI
 
     from gsmtools.dem.simulation import Simulation
@@ -91,34 +92,41 @@ def timed(templates: BodyTemplates, size_m: float, steps: int, seed: int) -> dic
             sim.run(SERVO_INTERVAL_STEPS)
         sim.set_wall_velocities(np.zeros(4))
         sim.run(SERVO_INTERVAL_STEPS)
-        t0 = time.perf_counter()
-        sim.run(steps)
-        seconds = time.perf_counter() - t0
+        steps = max(SERVO_INTERVAL_STEPS, round(atom_steps / sample.n_atoms))
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            sim.run(steps)
+            times.append(time.perf_counter() - t0)
+    seconds = min(times)
     return {"bodies": sample.n_bodies, "atoms": sample.n_atoms, "rigid_bodies": int(np.sum(sample.n_discs > 1)),
-            "seconds": seconds, "atom_steps_per_s": sample.n_atoms * steps / seconds,
-            "body_steps_per_s": sample.n_bodies * steps / seconds}
+            "steps": steps, "seconds": seconds, "all_seconds": times,
+            "atom_steps_per_s": sample.n_atoms * steps / seconds, "body_steps_per_s": sample.n_bodies * steps / seconds}
 
 
-def run(libraries: list[Path], tolerances: tuple[float, ...], max_discs: int, steps: int) -> dict:
+def run(libraries: list[Path], tolerances: tuple[float, ...], max_discs: int, atom_steps: float,
+        repeats: int) -> dict:
     rows = []
     for path in libraries:
         for k, tol in enumerate(tolerances):
-            clumps = timed(templates_at(path, tol, max_discs), COARSE_M, steps, seed=k)
+            clumps = timed(templates_at(path, tol, max_discs), COARSE_M, atom_steps, repeats, seed=k)
             one, size = plain_discs(clumps["atoms"])
-            plain = timed(one, size, steps, seed=k)
+            plain = timed(one, size, atom_steps, repeats, seed=k)
             rows.append({"library": path.stem, "tolerance": tol, "mean_discs": clumps["atoms"] / clumps["bodies"],
                          "clumps": clumps, "plain": plain,
                          "ratio": clumps["atom_steps_per_s"] / plain["atom_steps_per_s"]})
             print(f"{path.stem} {tol:.2f}: {clumps['atoms']} atoms, clumps {clumps['atom_steps_per_s']:.3g}, "
                   f"plain {plain['atom_steps_per_s']:.3g} atom-steps/s, ratio {rows[-1]['ratio']:.2f}", flush=True)
-    return {"box_m": BOX_M, "steps": steps, "compact_stress_Pa": COMPACT_STRESS_PA, "rows": rows}
+    return {"box_m": BOX_M, "atom_steps": atom_steps, "repeats": repeats, "compact_stress_Pa": COMPACT_STRESS_PA,
+            "rows": rows}
 
 
 def markdown(result: dict) -> str:
     lines = ["# Cost of rigid clumps (one core, one rank)", "",
              f"Coarse-only samples in a {result['box_m'][0]} m x {result['box_m'][1]} m box, compacted to "
-             f"{result['compact_stress_Pa'] / 1e3:.0f} kPa, {result['steps']} steps of the shearing law timed; plain "
-             "discs: as many single discs in the same box, timed the same way in the same run.", "",
+             f"{result['compact_stress_Pa'] / 1e3:.0f} kPa, {result['atom_steps']:.0e} atom-steps of the shearing law "
+             f"timed, the fastest of {result['repeats']}; plain discs: as many single discs in the same box, timed the "
+             "same way in the same run.", "",
              "| library | tol | bodies | mean discs | atoms | clump atom-steps/s | clump body-steps/s "
              "| plain atom-steps/s | clumps / plain |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
@@ -133,10 +141,11 @@ def markdown(result: dict) -> str:
 
 def main() -> None:
     parser = library_parser(__doc__.splitlines()[0], TOLERANCES, 24)
-    parser.add_argument("--steps", type=int, default=2000)
+    parser.add_argument("--atom-steps", type=float, default=1e7, help="atom-steps per timing (default 1e7, ~2 s)")
+    parser.add_argument("--repeats", type=int, default=3, help="timings per sample; the fastest counts")
     args = parser.parse_args()
     lammps_env.preload_mpi()
-    result = run(args.library, tuple(args.tolerances), args.max_discs, args.steps)
+    result = run(args.library, tuple(args.tolerances), args.max_discs, args.atom_steps, args.repeats)
     save(args.out, "clump_cost", result, markdown(result))
 
 
