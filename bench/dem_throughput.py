@@ -57,7 +57,7 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
         return time.perf_counter() - t0
 
     def gains() -> np.ndarray:
-        forces, contacts = sim.wall_forces()
+        _, contacts = sim.wall_forces()
         return lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), physics.kn_wall, physics.gamma_n,
                              physics.timestep)
 
