@@ -335,7 +335,8 @@ def lateral_deviations(wall_stress: np.ndarray, strain: np.ndarray, target: floa
                               "worst_lateral_deviation_per_1pct_strain", "worst_wall_deviation_per_1pct_strain"),
                              float(np.abs(lateral).max()) if len(lateral) else float("nan"))
     late = lateral[settled]
-    last = np.floor(max(float(strain.max()) - 1e-9, 0.0) / 0.01)  # the final strain closes the last window
+    end = min(float(strain.max()), final)  # the final strain (the last run may pass it by round-off) closes
+    last = np.floor(max(end - 1e-6, 0.0) / 0.01)  # the last window
     bins = np.minimum(np.floor(strain[settled] / 0.01), last).astype(np.int64)
     windows = np.array([late[bins == b].mean(axis=0) for b in np.unique(bins)])  # (windows, 2)
     return {

@@ -124,3 +124,16 @@ def test_lateral_gains_remove_the_response_fraction_of_the_error_in_one_step():
     spring, damping = damped[0] * 1e9 * 20 * 1e-6 / 0.2, damped[0] * 2.5e4 * 0.8 / 0.2
     assert spring + damping == pytest.approx(LATERAL_RESPONSE)
     assert damping == pytest.approx(spring)  # 2.5e4 * 0.8 = 1e9 * 20 * 1e-6
+
+
+def test_the_last_interval_past_the_final_strain_joins_the_last_window():
+    """A run ends a hair past its final strain (0.30000131 of 0.3 in the demo): that interval belongs to
+    the last 1 % window, not to a window of its own that would report one interval's error."""
+    from gsmtools.dem.stages import lateral_deviations
+
+    strain = np.append(np.linspace(0.0, 0.3, 1401)[:-1], 0.30000131)
+    lateral = np.full(1401, 2e5)
+    lateral[-1] = 2e5 * 1.5  # one bad interval at the very end
+    stress = np.column_stack([lateral, lateral, np.full(1401, 6e5), np.full(1401, 6e5)])
+    d = lateral_deviations(stress, strain, 2e5, 0.3)
+    assert d["worst_wall_deviation_per_1pct_strain"] == pytest.approx(0.5 / 47, rel=0.05)  # 1 in ~47 intervals
