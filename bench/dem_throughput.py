@@ -56,14 +56,15 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
         action()
         return time.perf_counter() - t0
 
-    def gains() -> np.ndarray:
+    def set_gains() -> None:
         _, contacts = sim.wall_forces()
-        return lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), physics.kn_wall, physics.gamma_n,
-                             physics.timestep)
+        sim.set_lateral_servo(lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), physics.kn_wall,
+                                            physics.gamma_n, physics.timestep, v_max, params.confining_stress_Pa),
+                              params.confining_stress_Pa)
 
     def shearing_loop() -> None:  # what shearing does between two runs: read, set gains, move, run, record
         for _ in range(steps // interval):
-            sim.set_lateral_gains(gains())
+            set_gains()
             sim.set_wall_velocities(np.zeros(4))
             sim.run(interval)
             sim.walls(), sim.wall_forces(), sim.max_speed()
@@ -71,8 +72,8 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
     with Simulation(comm, state, physics, workdir) as sim:
         sim.run(interval)  # set-up outside the timing
         plain = timed(lambda: sim.run(steps))
-        sim.servo_lateral_walls(params.confining_stress_Pa, v_max, LATERAL_INTEGRAL / physics.timestep)
-        sim.set_lateral_gains(gains())
+        sim.servo_lateral_walls(LATERAL_INTEGRAL / physics.timestep)
+        set_gains()
         sim.run(interval)  # set-up of the servo's fixes outside the timing
         in_lammps = timed(lambda: sim.run(steps))
         servo = timed(shearing_loop)

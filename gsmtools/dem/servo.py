@@ -159,7 +159,7 @@ LATERAL_INTEGRAL = 0.6  # shearing: the lateral servo's integral rate, in units 
 
 
 def lateral_gains(contacts: np.ndarray, contact_mass: np.ndarray, walls: np.ndarray, k_wall: float,
-                  damping: float, timestep_s: float) -> np.ndarray:
+                  damping: float, timestep_s: float, max_speed: float, target_Pa: float) -> np.ndarray:
     """Gains ``g`` (m/s per Pa) of the lateral walls' servo inside LAMMPS, (xlo, xhi).
 
     A wall moving at ``v`` changes the force of its ``n`` contacts in one step by
@@ -173,8 +173,10 @@ def lateral_gains(contacts: np.ndarray, contact_mass: np.ndarray, walls: np.ndar
     wall chatter from step to step. Measured on the demo samples at 5 /s, where the damping
     term is 0.5-2.3 times the spring term: the spring-only gain at 0.4 blew up the samples
     with sand (SC10C, SC20B) and held SC0B's walls within 1.1 % on average. A wall without
-    contacts counts one.
+    contacts counts one; no gain exceeds ``max_speed / target_Pa``, so that a wall that has
+    lost its contacts closes in no faster than ``max_speed`` (m/s).
     """
     n = np.maximum(np.asarray(contacts, dtype=np.float64)[:2], 1.0)
     mass = np.asarray(contact_mass, dtype=np.float64)[:2]
-    return LATERAL_RESPONSE * wall_lengths(walls)[:2] / (k_wall * n * timestep_s + damping * mass)
+    gains = LATERAL_RESPONSE * wall_lengths(walls)[:2] / (k_wall * n * timestep_s + damping * mass)
+    return np.minimum(gains, max_speed / target_Pa)

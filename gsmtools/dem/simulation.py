@@ -232,29 +232,29 @@ class Simulation:
             lmp.set_internal_variable(f"{name}0", float(pos))
             lmp.set_internal_variable(f"v{name}", float(vel))
 
-    def servo_lateral_walls(self, target_Pa: float, v_max: float, integral_rate: float) -> None:
-        """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``).
-
-        ``target_Pa`` the wall stress it holds, ``v_max`` (m/s) the largest speed of its
-        proportional part, ``integral_rate`` (1/s) the rate of its integral part; the gains
-        come from :meth:`set_lateral_gains`, 0 (walls at rest) until then.
-        """
-        values = {"target_Pa": target_Pa, "v_max": v_max, "integral_rate": integral_rate}
-        self._commands(fill("lateral_servo.lmp", values))
+    def servo_lateral_walls(self, integral_rate: float) -> None:
+        """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
+        integral part at ``integral_rate`` (1/s); the walls stay at rest until
+        :meth:`set_lateral_servo` gives it gains."""
+        self._commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}))
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
             self.lmp.numpy.extract_atom("d_bodymass")[:nlocal] = self._body_mass[ids - 1]
         self._started = False  # the next run sets up again: a new fix is initialised only then
 
+    def set_lateral_servo(self, gains: np.ndarray, target_Pa: float) -> None:
+        """From now on the xlo and xhi walls move at ``gains`` (m/s per Pa) times their stress error
+        from ``target_Pa`` (plus the servo's integral part)."""
+        walls = self.walls()
+        height = walls[3] - walls[2]
+        self.lmp.set_internal_variable("gain_xlo", float(gains[0]) / height)
+        self.lmp.set_internal_variable("gain_xhi", float(gains[1]) / height)
+        self.lmp.set_internal_variable("force0", target_Pa * height)
+
     def lateral_contact_masses(self) -> np.ndarray:
         """Summed body masses (kg/m) of the discs touching the xlo and xhi walls (lateral servo only)."""
         return np.array([float(self.lmp.extract_compute(f"contactmass_{w}", 0, 0)) for w in ("xlo", "xhi")])
-
-    def set_lateral_gains(self, gains: np.ndarray) -> None:
-        """Gains (m/s per Pa) of the lateral servo for the xlo and xhi walls, from now on."""
-        self.lmp.set_internal_variable("gain_xlo", float(gains[0]))
-        self.lmp.set_internal_variable("gain_xhi", float(gains[1]))
 
     def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""

@@ -277,7 +277,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     target, dt = params.confining_stress_Pa, params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
-    sim.servo_lateral_walls(target, v_max, LATERAL_INTEGRAL / dt)
+    sim.servo_lateral_walls(LATERAL_INTEGRAL / dt)
     velocities = np.zeros(4)
     times, walls = recorder.history["time"], recorder.history["walls"]
     if len(times) >= 2 and times[-1] > times[-2]:  # resumed: the lateral walls' last speed
@@ -291,8 +291,9 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         next_frame = params.output_strain_interval
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        sim.set_lateral_gains(lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), params.kn_wall_N_m,
-                                            sim.physics.gamma_n, dt))
+        gains = lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), params.kn_wall_N_m,
+                              sim.physics.gamma_n, dt, v_max, target)
+        sim.set_lateral_servo(gains, target)
         ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
         velocities[2], velocities[3] = ramp * v_axial, -ramp * v_axial
         sim.set_wall_velocities(velocities)

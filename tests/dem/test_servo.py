@@ -117,13 +117,15 @@ def test_lateral_gains_remove_the_response_fraction_of_the_error_in_one_step():
     from gsmtools.dem.servo import LATERAL_RESPONSE, lateral_gains
 
     walls = np.array([0.0, 0.1, 0.0, 0.2])  # wall length of the x walls: 0.2 m
-    g = lateral_gains(np.array([20.0, 0.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6)
+    g = lateral_gains(np.array([20.0, 0.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6, 1e3, 2e5)
     assert g[0] * 1e9 * 20 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)
     assert g[1] * 1e9 * 1 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)  # no contact counts one
-    damped = lateral_gains(np.array([20.0, 20.0, 5.0, 5.0]), np.array([0.8, 0.0]), walls, 1e9, 2.5e4, 1e-6)
+    damped = lateral_gains(np.array([20.0, 20.0, 5.0, 5.0]), np.array([0.8, 0.0]), walls, 1e9, 2.5e4, 1e-6, 1e3, 2e5)
     spring, damping = damped[0] * 1e9 * 20 * 1e-6 / 0.2, damped[0] * 2.5e4 * 0.8 / 0.2
     assert spring + damping == pytest.approx(LATERAL_RESPONSE)
     assert damping == pytest.approx(spring)  # 2.5e4 * 0.8 = 1e9 * 20 * 1e-6
+    slow = lateral_gains(np.array([0.0, 20.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6, 1.0, 2e5)
+    assert slow[0] * 2e5 == pytest.approx(1.0)  # a wall without contacts closes in at the top speed
 
 
 def test_the_last_interval_past_the_final_strain_joins_the_last_window():
