@@ -10,11 +10,17 @@ turns (exact symmetries of a scene except for the direction of the light).
 
 Optimiser: Adam at ``lr``, multiplied by ``lr_decay_factor`` every ``lr_decay_steps``
 optimiser steps (the paper's recipe: 1e-3, decayed every 1000 steps, 80 epochs, batch 8,
-400/100/100 scenes). Both run on one CPU thread (``torch.set_num_threads(1)``).
+400/100/100 scenes). The detector is validated, and kept, as an exponential moving
+average of its weights when ``ema_decay`` > 0 (YOLOv5's "EMA" model; the decay ramps up
+as ``ema_decay (1 - exp(-step / 50))`` so the first steps are not frozen in): on ballast
+it smooths the validation mAP@0.5 from epoch to epoch, which makes keeping the best
+epoch less of a lottery on a small validation split. Both run on one CPU thread
+(``torch.set_num_threads(1)``).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import logging
 import time
@@ -66,6 +72,9 @@ class Recipe:
         Optimiser steps between learning-rate decays.
     lr_decay_factor : float
         Factor of each decay, in (0, 1].
+    ema_decay : float
+        Decay of the detector's weight average per optimiser step, in [0, 1); 0: no
+        average (the U-Net never averages).
     """
 
     train_scenes: int
@@ -76,12 +85,15 @@ class Recipe:
     lr: float
     lr_decay_steps: int
     lr_decay_factor: float
+    ema_decay: float = 0.0
 
     def __post_init__(self) -> None:
         if min(self.train_scenes, self.val_scenes, self.test_scenes, self.epochs, self.batch, self.lr_decay_steps) < 1:
             raise ValueError(f"scene counts, epochs, batch and lr_decay_steps must be >= 1: {self}")
         if not self.lr > 0 or not 0 < self.lr_decay_factor <= 1:
             raise ValueError(f"need lr > 0 and lr_decay_factor in (0, 1]: {self}")
+        if not 0 <= self.ema_decay < 1:
+            raise ValueError(f"ema_decay must be in [0, 1): {self}")
 
 
 def split_scenes(material: str, settings: SceneSettings, seed: int, recipe: Recipe, split: str) -> list[Scene]:
@@ -132,11 +144,34 @@ def _step(opt: torch.optim.Optimizer, sched: torch.optim.lr_scheduler.StepLR, lo
     return float(loss.detach())
 
 
+class _WeightAverage:
+    """Exponential moving average of a model's floating-point weights (batch-norm statistics
+    included); integer buffers are copied. ``decay`` 0 makes it follow the model exactly."""
+
+    RAMP_STEPS = 50
+
+    def __init__(self, model: torch.nn.Module, decay: float) -> None:
+        self.model = copy.deepcopy(model).eval()
+        self.decay = decay
+        self.steps = 0
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module) -> None:
+        self.steps += 1
+        d = self.decay * (1 - np.exp(-self.steps / self.RAMP_STEPS))
+        for avg, new in zip(self.model.state_dict().values(), model.state_dict().values()):
+            if avg.is_floating_point():
+                avg.mul_(d).add_(new.detach(), alpha=1 - d)
+            else:
+                avg.copy_(new)
+
+
 def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorArch, recipe: Recipe, seed: int,
                    score_threshold: float = 0.25, nms_iou: float = 0.45) -> tuple[YoloDetector, dict[str, list[float]]]:
     """Train a detector; returns the best-validation-mAP model and the per-epoch history.
 
-    History keys: ``train_loss``, ``val_loss``, ``precision`` (at ``score_threshold``),
+    With ``recipe.ema_decay`` > 0 the validated and returned model is the weight average
+    (module docstring). History keys: ``train_loss``, ``val_loss``, ``precision`` (at ``score_threshold``),
     ``recall``, ``map50`` (validation mAP@0.5), ``seconds``.
     """
     torch.set_num_threads(1)
@@ -150,6 +185,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
     truth_val = [visible_boxes(s)[0] for s in val]
     cls_id = CLASSES.index(train[0].classes[0]) if len(train[0].classes) else 0
     opt, sched = _optimiser(model, recipe)
+    average = _WeightAverage(model, recipe.ema_decay)
     history: dict[str, list[float]] = {k: [] for k in ("train_loss", "val_loss", "precision", "recall", "map50",
                                                        "seconds")}
     best, best_state = -1.0, None
@@ -163,10 +199,11 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
             idx = order[k : k + recipe.batch]
             x, boxes = _augment(rng, x_train[idx], [t_train[i] for i in idx])
             losses.append(_step(opt, sched, detection_loss(model(x), boxes, [np.full(len(b), cls_id) for b in boxes])))
-        model.eval()
+            average.update(model)
+        net = average.model
         with torch.no_grad():
-            val_loss = float(detection_loss(model(x_val), t_val, [np.full(len(b), cls_id) for b in t_val]))
-        preds = predict(model, images_val, 0.001, nms_iou)
+            val_loss = float(detection_loss(net(x_val), t_val, [np.full(len(b), cls_id) for b in t_val]))
+        preds = predict(net, images_val, 0.001, nms_iou)
         ap, _, _ = average_precision([(b, s) for b, s, _ in preds], truth_val)
         confident = [(b[s >= score_threshold], s[s >= score_threshold]) for b, s, _ in preds]
         _, precision, recall = average_precision(confident, truth_val)
@@ -177,7 +214,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
                  "(%.1f s)", epoch + 1, recipe.epochs, history["train_loss"][-1], val_loss, precision, recall, ap,
                  history["seconds"][-1])
         if ap > best:
-            best, best_state = ap, {k: v.clone() for k, v in model.state_dict().items()}
+            best, best_state = ap, {k: v.clone() for k, v in net.state_dict().items()}
     model.load_state_dict(best_state)
     return model.eval(), history
 

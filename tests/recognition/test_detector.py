@@ -115,3 +115,28 @@ def test_visible_boxes_are_the_fully_visible_particles(tiny_scenes):
     for box, k in zip(boxes, labels):
         rows, cols = np.nonzero(sc.labels == k)
         assert tuple(box) == (rows.min(), cols.min(), rows.max() + 1, cols.max() + 1)
+
+
+def test_weight_average_follows_the_model_at_zero_decay_and_lags_it_otherwise():
+    """Decay 0 copies the model exactly; decay 0.9 after one step (ramped decay
+    0.9 (1 - exp(-1/50)) = 0.0178) keeps that fraction of the starting weights."""
+    from gsmtools.recognition.training import _WeightAverage
+
+    model = YoloDetector(TINY)
+    start = {k: v.clone() for k, v in model.state_dict().items()}
+    follow, lag = _WeightAverage(model, 0.0), _WeightAverage(model, 0.9)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(1.0)
+    follow.update(model)
+    lag.update(model)
+    d = 0.9 * (1 - np.exp(-1 / 50))
+    for name, value in model.state_dict().items():
+        assert torch.equal(follow.model.state_dict()[name], value)
+        if value.is_floating_point():
+            assert torch.allclose(lag.model.state_dict()[name], d * start[name] + (1 - d) * value, atol=1e-6)
+
+
+def test_recipe_rejects_a_weight_average_that_never_moves():
+    with pytest.raises(ValueError, match="ema_decay"):
+        Recipe(4, 2, 1, 20, 2, 1e-2, 1000, 1.0, ema_decay=1.0)
