@@ -45,7 +45,7 @@ $defs:
     type: object
     description: How the detector and the U-Net are trained (gsmtools.recognition.training).
     additionalProperties: false
-    required: [train_scenes, val_scenes, test_scenes, epochs, batch, lr, lr_decay_steps, lr_decay_factor, ema_decay]
+    required: [train_scenes, val_scenes, test_scenes, epochs, batch, lr, lr_decay_steps, lr_decay_factor, ema_decay, colour_jitter, grey_fraction]
     properties:
       train_scenes: {type: integer, minimum: 1, maximum: 100000, description: "training scenes per material, count (paper: 400)"}
       val_scenes: {type: integer, minimum: 1, maximum: 100000, description: "validation scenes (best epoch kept), count (paper: 100)"}
@@ -56,6 +56,8 @@ $defs:
       lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
       lr_decay_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor of each decay, dimensionless"}
       ema_decay: {type: number, minimum: 0, exclusiveMaximum: 1, description: "decay per optimiser step of the moving average of the detector's weights that is validated and kept, dimensionless; 0: no average (paper: none)"}
+      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel in the detector's training images (the offset's is half of it), dimensionless; 0: none (paper: none)"}
+      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images shown in grey levels, dimensionless (paper: 0)"}
   box:
     type: object
     additionalProperties: false

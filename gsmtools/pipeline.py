@@ -191,7 +191,7 @@ def make_detector_weights(material: str, material_cfg: Mapping[str, Any], recogn
     _progress()
     from gsmtools.recognition.checkpoint import save_weights
     from gsmtools.recognition.detector import DetectorArch
-    from gsmtools.recognition.training import plot_history, train_detector
+    from gsmtools.recognition.training import median_particle_px, plot_history, train_detector
 
     recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
     det = recognition_cfg["detector"]
@@ -199,7 +199,7 @@ def make_detector_weights(material: str, material_cfg: Mapping[str, Any], recogn
     model, history = train_detector(train, val, arch, recipe, seed, det["score_threshold"], det["nms_iou"])
     save_weights(out_weights, "detector", arch, model.state_dict(), history,
                  {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
-                  "seed": seed, "recipe": recognition_cfg["recipe"]})
+                  "particle_px": median_particle_px(train), "seed": seed, "recipe": recognition_cfg["recipe"]})
     plot_history(history, [("loss", ("train_loss", "val_loss"))], f"detector {material}: loss", out_loss_png)
     plot_history(history, [("validation", ("precision", "recall", "map50"))], f"detector {material}: precision, "
                  "recall, mAP@0.5", out_map_png)

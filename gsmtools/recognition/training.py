@@ -6,7 +6,11 @@ Scenes ``0 .. n_train-1`` of that seed train, the next ``n_val`` validate (the e
 the best validation mAP@0.5, or mask IoU, is kept, as YOLOv5 keeps its "best" weights),
 the next ``n_test`` are the held-out test split that only ``bench/recognition.py`` reads.
 Only fully visible particles are targets. Augmentation: the eight flips and quarter
-turns (exact symmetries of a scene except for the direction of the light).
+turns (exact symmetries of a scene except for the direction of the light); for the
+detector also photometric randomisation (:func:`_photometric`): a gain per colour channel
+of ``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)`` and, for a
+fraction ``grey_fraction`` of the images, grey levels instead of colour, so that it
+leans less on the scenes' palette (real photographs differ from it; bench/real_photos.py).
 
 Optimiser: Adam at ``lr``, multiplied by ``lr_decay_factor`` every ``lr_decay_steps``
 optimiser steps (the paper's recipe: 1e-3, decayed every 1000 steps, 80 epochs, batch 8,
@@ -75,6 +79,10 @@ class Recipe:
     ema_decay : float
         Decay of the detector's weight average per optimiser step, in [0, 1); 0: no
         average (the U-Net never averages).
+    colour_jitter : float
+        Standard deviation of the detector's log channel gains, >= 0; 0: none.
+    grey_fraction : float
+        Fraction of the detector's training images shown in grey levels, in [0, 1].
     """
 
     train_scenes: int
@@ -86,6 +94,8 @@ class Recipe:
     lr_decay_steps: int
     lr_decay_factor: float
     ema_decay: float = 0.0
+    colour_jitter: float = 0.0
+    grey_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         if min(self.train_scenes, self.val_scenes, self.test_scenes, self.epochs, self.batch, self.lr_decay_steps) < 1:
@@ -94,6 +104,8 @@ class Recipe:
             raise ValueError(f"need lr > 0 and lr_decay_factor in (0, 1]: {self}")
         if not 0 <= self.ema_decay < 1:
             raise ValueError(f"ema_decay must be in [0, 1): {self}")
+        if not self.colour_jitter >= 0 or not 0 <= self.grey_fraction <= 1:
+            raise ValueError(f"need colour_jitter >= 0 and grey_fraction in [0, 1]: {self}")
 
 
 def split_scenes(material: str, settings: SceneSettings, seed: int, recipe: Recipe, split: str) -> list[Scene]:
@@ -114,6 +126,15 @@ def visible_boxes(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     return np.array(boxes, dtype=np.float64).reshape(-1, 4), np.array(labels, dtype=np.int64)
 
 
+def median_particle_px(scenes: Sequence[Scene]) -> float:
+    """Median equivalent diameter sqrt(4 A / pi) of the fully visible particles of ``scenes``, pixels."""
+    areas = [np.bincount(sc.labels.ravel(), minlength=len(sc.fully_visible) + 1)[1:][sc.fully_visible] for sc in scenes]
+    areas = np.concatenate(areas) if areas else np.zeros(0)
+    if not areas.size:
+        raise ValueError("no fully visible particle in the training scenes")
+    return float(np.median(np.sqrt(4 * areas / np.pi)))
+
+
 def _augment(rng: np.random.Generator, x: torch.Tensor, boxes: list[np.ndarray]) -> tuple[torch.Tensor, list[np.ndarray]]:
     """One random flip/quarter turn of a square batch (B, C, S, S) and its boxes (input pixels)."""
     s = x.shape[-1]
@@ -128,6 +149,20 @@ def _augment(rng: np.random.Generator, x: torch.Tensor, boxes: list[np.ndarray])
         out.append(b)
     x = torch.rot90(x, k, (2, 3))
     return (torch.flip(x, (3,)) if flip else x), out
+
+
+def _photometric(rng: np.random.Generator, x: torch.Tensor, colour_jitter: float, grey_fraction: float) -> torch.Tensor:
+    """Random channel gains and offset, and grey levels for some images, of a batch (B, 3, S, S) in [0, 1]."""
+    b = x.shape[0]
+    if colour_jitter > 0:
+        gain = torch.from_numpy(np.exp(rng.normal(0.0, colour_jitter, (b, 3, 1, 1)))).float()
+        offset = torch.from_numpy(rng.normal(0.0, colour_jitter / 2, (b, 1, 1, 1))).float()
+        x = (x * gain + offset).clamp(0, 1)
+    grey = torch.from_numpy(rng.random(b) < grey_fraction)
+    if grey.any():
+        x = x.clone()
+        x[grey] = x[grey].mean(1, keepdim=True).expand(-1, 3, -1, -1)
+    return x
 
 
 def _optimiser(model: torch.nn.Module, recipe: Recipe) -> tuple[torch.optim.Optimizer, torch.optim.lr_scheduler.StepLR]:
@@ -198,6 +233,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
         for k in range(0, len(order), recipe.batch):
             idx = order[k : k + recipe.batch]
             x, boxes = _augment(rng, x_train[idx], [t_train[i] for i in idx])
+            x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
             losses.append(_step(opt, sched, detection_loss(model(x), boxes, [np.full(len(b), cls_id) for b in boxes])))
             average.update(model)
         net = average.model
