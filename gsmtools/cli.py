@@ -7,6 +7,7 @@
     gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
     gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
     gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical] [--material M]
+                  [--size-mm MIN MAX] [--polarity lighter|darker|auto]
                   [--score-threshold S] [--config CONFIG]
     gsm library build CONTOURS.h5 --out LIB.h5 [--config CONFIG]
     gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
@@ -85,7 +86,7 @@ def cmd_recognise(args: argparse.Namespace) -> int:
     if (args.mm_per_px is None) == (not args.board):
         raise ValueError("give the scale with --mm-per-px X, or --board when a calibration board is in every picture")
     n_images, n = recognise_photos(args.folder, args.out, args.method, args.material, args.mm_per_px, _config(args),
-                                   args.score_threshold)
+                                   args.score_threshold, args.size_mm, args.polarity)
     print(f"recognised {n} particles in {n_images} images of {args.folder}; wrote {args.out}")
     return 0
 
@@ -196,6 +197,12 @@ def build_parser() -> argparse.ArgumentParser:
                    help="whose weights and class to use (default: %(default)s)")
     p.add_argument("--score-threshold", type=float, help="least detection score kept (default: the config's "
                    "recognition.detector.score_threshold; real photos may want a lower one, README)")
+    p.add_argument("--size-mm", type=float, nargs=2, metavar=("MIN", "MAX"),
+                   help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
+                   "to this range, and only particles in it are kept (README: real photographs)")
+    p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
+                   help="classical: particles lighter or darker than the ground (default: the config's "
+                   "recognition.classical.polarity)")
     _add_config(p)
     p.set_defaults(func=cmd_recognise)
 

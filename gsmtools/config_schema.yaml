@@ -129,11 +129,12 @@ properties:
       classical:
         type: object
         additionalProperties: false
-        required: [blur_px, open_px, min_area_px]
+        required: [blur_px, open_px, min_area_px, polarity]
         properties:
           blur_px: {type: number, minimum: 0, maximum: 50, description: "Gaussian smoothing before Otsu's threshold, pixels"}
           open_px: {type: integer, minimum: 0, maximum: 50, description: "radius of the opening that removes specks of fines, pixels"}
           min_area_px: {type: integer, minimum: 1, maximum: 10000000, description: "smallest region kept, pixels"}
+          polarity: {enum: [lighter, darker, auto], description: "particles are lighter or darker than the ground, or auto: the side of Otsu's threshold holding two thirds of the border pixels is the ground (else lighter)"}
 
   shapes:
     type: object

@@ -139,12 +139,17 @@ def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg
 
 
 def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material: str, mm_per_px: float | None,
-                     cfg: Mapping[str, Any], score_threshold: float | None = None) -> tuple[int, int]:
+                     cfg: Mapping[str, Any], score_threshold: float | None = None,
+                     size_range_mm: tuple[float, float] | None = None, polarity: str | None = None) -> tuple[int, int]:
     """``gsm recognise``: contours of the particles in a folder of photographs; returns (images, contours).
 
     ``mm_per_px`` None: each photo's scale comes from its calibration board. ``method``
     ``unet`` uses the shipped weights of ``material``; ``classical`` the baseline with
-    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``.
+    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``;
+    ``polarity`` overrides ``recognition.classical.polarity``. ``size_range_mm`` (smallest,
+    largest equivalent diameter, mm): the networks see each photo resampled so that the
+    range's geometric mean is their median training particle, and only particles in the
+    range are kept (gsmtools.recognition.recognise.within_sizes).
     """
     _progress()
     from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
@@ -165,12 +170,14 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
     def recogniser_for(scale: float):
         """The recogniser for photos of ``scale`` mm/px (the networks resample to their training scale)."""
         if method == "classical":
-            return ClassicalRecogniser(ClassicalSettings(**rec_cfg["classical"], cls=cls))
+            classical = {**rec_cfg["classical"], **({} if polarity is None else {"polarity": polarity})}
+            return ClassicalRecogniser(ClassicalSettings(**classical, cls=cls))
         threshold = det["score_threshold"] if score_threshold is None else score_threshold
-        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale)
+        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm)
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
-    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg))
+    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg),
+                            size_range_mm)
 
 
 def _recipe_scenes(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any], seed: int):

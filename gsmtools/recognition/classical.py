@@ -4,9 +4,12 @@ The fast end of the speed/accuracy trade, behind the same interface as the neura
 recogniser (:class:`gsmtools.recognition.particles.Recogniser`):
 
 1. grey level (luma), Gaussian smoothing of ``blur_px``;
-2. Otsu's threshold: particles are lighter than the ground they lie on (true of the
-   synthetic scenes and of most gravel photographed on a dark tray); a morphological
-   opening of radius ``open_px`` removes the speckle of a bed of fines;
+2. Otsu's threshold; ``polarity`` says which side is particles: ``lighter`` than the
+   ground (the synthetic scenes, most gravel photographed on a dark tray), ``darker``
+   (grains on a white sheet), or ``auto``: the ground is the side that holds at least
+   two thirds of the image's border pixels (particles cut by the border are few), and
+   where neither does, particles are taken to be lighter. A morphological opening of
+   radius ``open_px`` removes the speckle of a bed of fines;
 3. the Euclidean distance transform of the foreground; its local maxima are markers,
    taken greedily from the highest, each one kept only if no kept marker lies within
    its own inscribed radius (so the rule is free of a size scale);
@@ -30,6 +33,8 @@ from scipy import ndimage
 from gsmtools.recognition.particles import Particle
 
 _MARGIN_PX = 2
+POLARITIES = ("lighter", "darker", "auto")
+_AUTO_GROUND_BORDER = 2 / 3
 
 
 @dataclass(frozen=True)
@@ -44,6 +49,9 @@ class ClassicalSettings:
         Radius of the opening that removes specks, pixels (default 3).
     min_area_px : int
         Smallest region kept, pixels (default 60).
+    polarity : str
+        ``"lighter"`` (default), ``"darker"`` or ``"auto"``: which side of the threshold
+        particles lie on (module docstring).
     cls : str
         Class given to every region (``"coarse"`` or ``"sand"``).
     """
@@ -51,6 +59,7 @@ class ClassicalSettings:
     blur_px: float = 1.5
     open_px: int = 3
     min_area_px: int = 60
+    polarity: str = "lighter"
     cls: str = "coarse"
 
     def __post_init__(self) -> None:
@@ -60,6 +69,8 @@ class ClassicalSettings:
             raise ValueError(f"open_px must be >= 0, got {self.open_px}")
         if self.min_area_px < 1:
             raise ValueError(f"min_area_px must be >= 1, got {self.min_area_px}")
+        if self.polarity not in POLARITIES:
+            raise ValueError(f"polarity must be one of {POLARITIES}, got {self.polarity!r}")
         if self.cls not in ("coarse", "sand"):
             raise ValueError(f"cls must be 'coarse' or 'sand', got {self.cls!r}")
 
@@ -83,10 +94,19 @@ class ClassicalRecogniser:
         smooth = cv2.GaussianBlur(image, (0, 0), s.blur_px) if s.blur_px > 0 else image
         grey = cv2.cvtColor(smooth, cv2.COLOR_RGB2GRAY)
         _, fg = cv2.threshold(grey, 0, 1, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
+        if self._darker(fg):
+            fg = 1 - fg
         if s.open_px > 0:
             disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * s.open_px + 1, 2 * s.open_px + 1))
             fg = cv2.morphologyEx(fg, cv2.MORPH_OPEN, disc)
         return smooth, ndimage.binary_fill_holes(fg.astype(bool))
+
+    def _darker(self, light: np.ndarray) -> bool:
+        """Whether particles are the dark side of the (H, W) 0/1 map ``light`` (module docstring)."""
+        if self.settings.polarity != "auto":
+            return self.settings.polarity == "darker"
+        border = np.concatenate([light[0], light[-1], light[1:-1, 0], light[1:-1, -1]])
+        return bool(border.mean() >= _AUTO_GROUND_BORDER)
 
     def recognise(self, image: np.ndarray) -> list[Particle]:
         """Particles of an (H, W, 3) uint8 RGB image, border-cut regions dropped."""

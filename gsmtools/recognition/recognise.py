@@ -3,8 +3,11 @@
 :class:`NeuralRecogniser` runs the YOLO-style detector (:mod:`~gsmtools.recognition.detector`)
 and then the U-Net (:mod:`~gsmtools.recognition.unet`) on each detected box. An image
 is first resampled to the scale the networks were trained at (``mm_per_px`` stored in
-the weights) and, when larger than the training images, cut into tiles of the
-training size that overlap by half; boxes that touch an inner tile edge are dropped
+the weights) or, given the range of grain sizes to find (``size_range_mm``), so that
+the geometric mean of that range takes the size of the median training particle
+(``particle_px`` in the weights: the networks know particle sizes in pixels, and real
+grains are rarely the size of the synthetic ones); when larger than the training
+images, it is cut into tiles of the training size that overlap by half; boxes that touch an inner tile edge are dropped
 (the particle is whole in a neighbouring tile) and one NMS over the image merges the
 rest. The classical baseline (:mod:`~gsmtools.recognition.classical`) sits behind the
 same ``recognise(image)`` interface.
@@ -58,15 +61,29 @@ class NeuralRecogniser:
         IoU above which NMS drops the lower-scoring of two boxes.
     mm_per_px : float, optional
         Scale of the images; default: the training scale (no resampling).
+    size_range_mm : (2,) sequence of float, optional
+        Smallest and largest equivalent diameter of the grains to find, mm (needs
+        ``mm_per_px``): the image is resampled so that their geometric mean becomes the
+        median training particle; default: resampled to the training scale. It does not
+        drop particles outside the range (:func:`within_sizes` does).
     """
 
     def __init__(self, detector_path: str | os.PathLike, unet_path: str | os.PathLike | None, score_threshold: float,
-                 nms_iou: float, mm_per_px: float | None = None) -> None:
+                 nms_iou: float, mm_per_px: float | None = None,
+                 size_range_mm: Sequence[float] | None = None) -> None:
         self.detector, det = load_detector(detector_path)
         self.unet = None if unet_path is None else load_unet(unet_path)
         self.train_mm_per_px = float(det["mm_per_px"])
         self.tile_px = int(det["image_px"])
         self.zoom = 1.0 if mm_per_px is None else mm_per_px / self.train_mm_per_px
+        if size_range_mm is not None:
+            lo, hi = _size_range(size_range_mm)
+            if mm_per_px is None:
+                raise ValueError("size_range_mm needs the scale mm_per_px of the images")
+            if "particle_px" not in det:
+                raise ValueError(f"{os.fspath(detector_path)} does not record its training particles' size "
+                                 "(particle_px); retrain it (make weights) to recognise by size range")
+            self.zoom = float(det["particle_px"]) * mm_per_px / np.sqrt(lo * hi)
         self.score_threshold = score_threshold
         self.nms_iou = nms_iou
 
@@ -131,6 +148,20 @@ class NeuralRecogniser:
     def recognise(self, image: np.ndarray) -> list[Particle]:
         """Particles of an (H, W, 3) uint8 RGB image."""
         return self.segment(image, *self.detect(image))
+
+
+def _size_range(size_range_mm: Sequence[float]) -> tuple[float, float]:
+    """A checked (smallest, largest) grain size, mm."""
+    lo, hi = (float(v) for v in size_range_mm)
+    if not 0 < lo < hi:
+        raise ValueError(f"a size range needs 0 < smallest < largest (mm), got {lo} and {hi}")
+    return lo, hi
+
+
+def within_sizes(parts: Sequence[Particle], mm_per_px: float, size_range_mm: Sequence[float]) -> list[Particle]:
+    """The particles whose equivalent diameter sqrt(4 A / pi) lies in ``size_range_mm`` (mm), at ``mm_per_px``."""
+    lo, hi = _size_range(size_range_mm)
+    return [p for p in parts if lo <= np.sqrt(4 * p.area_px / np.pi) * mm_per_px <= hi]
 
 
 def _starts(n: int, tile: int) -> list[int]:
@@ -234,7 +265,8 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
 
 
 def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, recogniser_for: Any, source: str,
-                     material: str, mm_per_px: float | None, settings: ContourSettings) -> tuple[int, int]:
+                     material: str, mm_per_px: float | None, settings: ContourSettings,
+                     size_range_mm: Sequence[float] | None = None) -> tuple[int, int]:
     """Recognise every image of a folder into one contours file U_m.
 
     Parameters
@@ -253,6 +285,8 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
         Scale of every image; ``None``: found from the calibration board in each image
         (particles on the board are dropped).
     settings : ContourSettings
+    size_range_mm : (2,) sequence of float, optional
+        Keep only the particles of equivalent diameter in this range, mm (:func:`within_sizes`).
 
     Returns
     -------
@@ -280,6 +314,8 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
             centre = board.points_rc.mean(axis=0)
             half = 0.5 * BOARD_MM / scale
             parts = [p for p in parts if np.max(np.abs(0.5 * (np.array(p.bbox[:2]) + p.bbox[2:]) - centre)) > half]
+        if size_range_mm is not None:
+            parts = within_sizes(parts, scale, size_range_mm)
         log.info("%s (%d/%d): %d particles in %.2f s", path.name, i + 1, len(paths), len(parts), time.perf_counter() - t0)
         per_image.append(parts)
         scales.append(scale)

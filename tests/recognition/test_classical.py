@@ -40,3 +40,18 @@ def test_empty_image_gives_no_particles_and_bad_input_raises():
         ClassicalRecogniser(ClassicalSettings()).recognise(np.zeros((64, 64)))
     with pytest.raises(ValueError, match="cls"):
         ClassicalSettings(cls="pebble")
+    with pytest.raises(ValueError, match="polarity"):
+        ClassicalSettings(polarity="brighter")
+
+
+def test_polarity_dark_discs_on_a_white_ground():
+    """The disc scene in negative (dark discs on a light ground, like grains on a sheet): ``darker``
+    and ``auto`` (the light side holds nearly all of the border) find the five whole discs; ``lighter``
+    takes the ground for one particle that touches the border, and reports nothing."""
+    image, _ = disc_scene()
+    negative = 255 - image
+    counts = {pol: len(ClassicalRecogniser(ClassicalSettings(polarity=pol)).recognise(negative))
+              for pol in ("lighter", "darker", "auto")}
+    assert counts == {"lighter": 0, "darker": 5, "auto": 5}
+    # on the original (dark ground all round the border) auto agrees with lighter
+    assert len(ClassicalRecogniser(ClassicalSettings(polarity="auto")).recognise(image)) == 5

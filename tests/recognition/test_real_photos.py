@@ -1,74 +1,69 @@
-"""Real photographs (not in the repository): no crash, plausible counts and sizes against hand masks.
+"""Real photographs (not in the repository): no crash, plausible counts and sizes against hand counts.
 
 The photos live in ``/work/shared/data/real`` (README there); the tests skip when it is absent.
 The FH photos are cobble-sand mixtures at 0.39 mm/px whose hand masks label every grain,
-sand-sized ones included. Both recognisers are told to ignore grains under 200 px (6.2 mm
-equivalent diameter; the baseline through ``min_area_px``, the networks by what they were
-trained on, synthetic cobble of about 30 mm), so they are compared with the hand-labelled
-whole grains of at least that size. Oracle for "plausible": neither should reproduce the
-hand count (they were not trained on these photos), but a recogniser that works finds some
-grains, does not invent more than three times as many as there are, and the grains it
-finds have a median equivalent diameter between a third of the hand median and the
-largest hand grain.
+sand-sized ones included; they are compared with the hand-labelled whole grains (touching no
+border) of at least 6.2 mm (200 px), and both recognisers keep only grains of 6.2-63 mm
+(the settings of ``bench/real_photos.py``: the networks look at the photo resampled to ISO
+14688-1 medium and coarse gravel, 6.3-63 mm). Nothing was trained on these photos.
+
+Oracle for "plausible" (bench/results/real_photos.md has the measured values): the count
+within a factor 2 of the hand count and the median equivalent diameter within a factor 1.5
+of the hand median. The weights before the photometric randomisation missed it by a factor
+of 5 in count (12 of 60, 5 of 26 grains); the hand's own quartiles lie a factor 1.4-1.5 from
+its median, so a factor 1.5 still asks for the right size class. Coins (24) and candies
+(12 whole) have no scale: they are read at a nominal 1 mm/px keeping objects of 30-90 px;
+the classical baseline (polarity auto: dark coins' ground, white candies' sheet) must count
+within 25 % of the truth (measured 22 and 10), the networks, trained on rock and not on
+discs, at least a third of them (measured 11 and 6), neither more than the truth plus 25 %.
 """
 
+import sys
 from pathlib import Path
 
 import cv2
 import numpy as np
 import pytest
-from scipy import ndimage
 
 from gsmtools.recognition import shipped_weights
-from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
-from gsmtools.recognition.recognise import NeuralRecogniser, read_image
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
+from real_photos import FH_MM_PER_PX, FH_SIZE_MM, MIN_MM, OBJECT_SIZE_PX, recognisers, whole_hand_labels  # noqa: E402
+
+from gsmtools.recognition.recognise import read_image, within_sizes  # noqa: E402
 
 REAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "real"
 if not REAL.is_dir():
     REAL = Path("/work/shared/data/real")
 FH = sorted((REAL / "imagegrains_FH").glob("*_[0-9].jpg")) if REAL.is_dir() else []
-FH_MM_PER_PX = 0.39
-MIN_AREA_PX = 200
-REAL_SCORE_THRESHOLD = 0.1  # the synthetic-trained detector is under-confident on real photos (README)
+WEIGHTS = shipped_weights("detector", "cobble").parent
 
-pytestmark = pytest.mark.skipif(not FH, reason=f"real photographs not found in {REAL} (see its README)")
-
-
-def recognisers():
-    out = {"classical": ClassicalRecogniser(ClassicalSettings(min_area_px=MIN_AREA_PX))}
-    det, unet = shipped_weights("detector", "cobble"), shipped_weights("unet", "cobble")
-    if det.exists() and unet.exists():
-        out["unet"] = NeuralRecogniser(det, unet, REAL_SCORE_THRESHOLD, 0.45, FH_MM_PER_PX)
-    return out
-
-
-def whole_grains_mm(mask: np.ndarray) -> np.ndarray:
-    """Equivalent diameters (mm) of the hand-labelled grains of >= MIN_AREA_PX not cut by the border."""
-    h, w = mask.shape
-    areas = np.bincount(mask.ravel())
-    keep = [k for k, sl in enumerate(ndimage.find_objects(mask), start=1)
-            if sl is not None and sl[0].start > 0 and sl[1].start > 0 and sl[0].stop < h and sl[1].stop < w]
-    keep = [k for k in keep if areas[k] >= MIN_AREA_PX]
-    return np.sqrt(4 * areas[keep] / np.pi) * FH_MM_PER_PX
+pytestmark = [pytest.mark.skipif(not FH, reason=f"real photographs not found in {REAL} (see its README)"),
+              pytest.mark.skipif(not shipped_weights("detector", "cobble").exists(),
+                                 reason="shipped cobble weights missing (make weights)")]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("photo", FH, ids=[p.stem for p in FH])
 def test_fh_counts_and_sizes_are_plausible(photo):
-    hand = whole_grains_mm(cv2.imread(str(photo.with_name(photo.stem + "_mask.tif")), cv2.IMREAD_UNCHANGED))
+    mask = cv2.imread(str(photo.with_name(photo.stem + "_mask.tif")), cv2.IMREAD_UNCHANGED)
+    hand = whole_hand_labels(mask, FH_MM_PER_PX, MIN_MM)
+    hand_mm = np.sqrt(4 * np.bincount(mask.ravel())[hand] / np.pi) * FH_MM_PER_PX
     image = read_image(photo)
-    for name, rec in recognisers().items():
-        parts = rec.recognise(image)
-        sizes = np.array([np.sqrt(4 * p.area_px / np.pi) * FH_MM_PER_PX for p in parts if p.area_px > 0])
-        assert 1 <= len(sizes) <= 3 * len(hand), name
-        assert np.median(hand) / 3 <= np.median(sizes) <= hand.max(), name
+    for name, rec in recognisers(WEIGHTS, FH_MM_PER_PX, FH_SIZE_MM).items():
+        parts = within_sizes(rec.recognise(image), FH_MM_PER_PX, (MIN_MM, FH_SIZE_MM[1]))
+        sizes = np.array([np.sqrt(4 * p.area_px / np.pi) * FH_MM_PER_PX for p in parts])
+        assert len(hand) / 2 <= len(sizes) <= 2 * len(hand), (name, len(sizes), len(hand))
+        assert np.median(hand_mm) / 1.5 <= np.median(sizes) <= 1.5 * np.median(hand_mm), name
 
 
-@pytest.mark.parametrize("name", ["skimage/coins.png", "opencv/smarties.png"])
-def test_other_photos_run(name):
+@pytest.mark.parametrize("name,count", [("skimage/coins.png", 24), ("opencv/smarties.png", 12)])
+def test_coins_and_candies_counts(name, count):
     if not (REAL / name).exists():
         pytest.skip(f"{REAL / name} not present")
     image = read_image(REAL / name)
-    for rec in recognisers().values():
-        for p in rec.recognise(image):
-            assert p.bbox[2] > p.bbox[0] and 0 <= p.score <= 1
+    least = {"classical": 0.75 * count, "unet": count / 3}
+    for method, rec in recognisers(WEIGHTS, 1.0, OBJECT_SIZE_PX).items():
+        parts = within_sizes(rec.recognise(image), 1.0, OBJECT_SIZE_PX)
+        assert all(p.bbox[2] > p.bbox[0] and 0 <= p.score <= 1 for p in parts)
+        assert least[method] <= len(parts) <= 1.25 * count, (method, len(parts))

@@ -146,3 +146,27 @@ def test_folder_scale_from_the_board(tmp_path):
     with pytest.raises(ValueError, match="board.png.*--mm-per-px"):
         cv2.imwrite(str(folder / "board.png"), np.full((100, 100, 3), 90, np.uint8))
         recognise_folder(folder, tmp_path / "o2.h5", lambda s: rec, "classical", "cobble", None, ContourSettings())
+
+
+def test_size_range_sets_the_zoom_and_filters(tmp_path, untrained_weights):
+    """Grains of 10-40 mm at 0.5 mm/px (geometric mean 20 mm = 40 px) against a median training
+    particle of 60 px: the photo is enlarged 1.5 times. Weights that do not record their
+    particles' size, a range without a scale and an empty range are refused."""
+    from gsmtools.recognition.particles import Particle
+    from gsmtools.recognition.recognise import within_sizes
+
+    det, unet = untrained_weights
+    payload = torch.load(det, weights_only=True)
+    sized = tmp_path / "sized.pt"
+    torch.save({**payload, "particle_px": 60.0}, sized)
+    assert NeuralRecogniser(sized, unet, 0.3, 0.45, 0.5, (10.0, 40.0)).zoom == pytest.approx(1.5)
+    with pytest.raises(ValueError, match="particle_px"):
+        NeuralRecogniser(det, unet, 0.3, 0.45, 0.5, (10.0, 40.0))
+    with pytest.raises(ValueError, match="mm_per_px"):
+        NeuralRecogniser(sized, unet, 0.3, 0.45, None, (10.0, 40.0))
+    with pytest.raises(ValueError, match="smallest < largest"):
+        NeuralRecogniser(sized, unet, 0.3, 0.45, 0.5, (40.0, 10.0))
+    # squares of 10 x 10 and 30 x 30 px: equivalent diameters 5.6 and 16.9 mm at 0.5 mm/px
+    parts = [Particle(bbox=(0, 0, n, n), score=0.9, cls="coarse", origin=(0, 0), prob=np.ones((n, n), np.float32))
+             for n in (10, 30)]
+    assert [p.bbox[2] for p in within_sizes(parts, 0.5, (10.0, 40.0))] == [30]
