@@ -49,6 +49,7 @@ FH_SIZE_MM = (6.3, 63.0)
 OBJECT_SIZE_PX = (30.0, 90.0)
 SCORE_THRESHOLD = 0.1
 NMS_IOU = 0.45
+FLIP_TTA = True  # as config/config.yaml ships (recognition.detector.flip_tta)
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
 
 
@@ -63,7 +64,7 @@ def whole_hand_labels(mask: np.ndarray, mm_per_px: float, min_mm: float) -> np.n
 
 def recognisers(weights: Path, mm_per_px: float, size_range_mm: tuple[float, float]) -> dict:
     det, unet = weights / "detector_cobble.pt", weights / "unet_cobble.pt"
-    return {"unet": NeuralRecogniser(det, unet, SCORE_THRESHOLD, NMS_IOU, mm_per_px, size_range_mm),
+    return {"unet": NeuralRecogniser(det, unet, SCORE_THRESHOLD, NMS_IOU, mm_per_px, size_range_mm, FLIP_TTA),
             "classical": ClassicalRecogniser(ClassicalSettings(min_area_px=1, polarity="auto"))}
 
 

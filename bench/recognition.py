@@ -114,7 +114,7 @@ def score(recognise, scenes, contour_settings: ContourSettings, threshold: float
 def neural(weights: Path, material: str, cfg: dict, mm_per_px: float, unet: Path | None = None) -> NeuralRecogniser:
     det = cfg["recognition"]["detector"]
     return NeuralRecogniser(weights / f"detector_{material}.pt", unet or weights / f"unet_{material}.pt",
-                            det["score_threshold"], det["nms_iou"], mm_per_px)
+                            det["score_threshold"], det["nms_iou"], mm_per_px, flip_tta=det["flip_tta"])
 
 
 def scale_checks(scene) -> dict:

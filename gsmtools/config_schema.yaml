@@ -110,12 +110,13 @@ properties:
       detector:
         type: object
         additionalProperties: false
-        required: [input_px, width, score_threshold, nms_iou]
+        required: [input_px, width, score_threshold, nms_iou, flip_tta]
         properties:
           input_px: {type: integer, minimum: 64, maximum: 4096, multipleOf: 32, description: "side of the square detector input, pixels (images are resized to it)"}
           width: {type: integer, minimum: 4, maximum: 256, description: "channels of the first backbone stage, count"}
           score_threshold: {type: number, minimum: 0, maximum: 1, description: "least detection score (objectness x class) kept, dimensionless"}
           nms_iou: {type: number, exclusiveMinimum: 0, maximum: 1, description: "box IoU above which non-maximum suppression drops the weaker box, dimensionless"}
+          flip_tta: {type: boolean, description: "test-time augmentation: detect on each image and its three mirror images, one NMS over all boxes (4x the detector's cost; validation mAP@0.5 of ballast 0.915 -> 0.921, cobble 0.939 -> 0.949, sand 0.976 -> 0.969)"}
       unet:
         type: object
         additionalProperties: false

@@ -134,7 +134,7 @@ def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg
     from gsmtools.recognition.recognise import detect_scenes
 
     n = detect_scenes(scenes_path, detector_path, detector_cfg["score_threshold"], detector_cfg["nms_iou"], out_path,
-                      {"detector": dict(detector_cfg), "weights": os.fspath(detector_path)})
+                      {"detector": dict(detector_cfg), "weights": os.fspath(detector_path)}, detector_cfg["flip_tta"])
     log.info("wrote %d boxes from %s to %s", n, scenes_path, out_path)
 
 
@@ -173,7 +173,7 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
             classical = {**rec_cfg["classical"], **({} if polarity is None else {"polarity": polarity})}
             return ClassicalRecogniser(ClassicalSettings(**classical, cls=cls))
         threshold = det["score_threshold"] if score_threshold is None else score_threshold
-        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm)
+        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm, det["flip_tta"])
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
     return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg),

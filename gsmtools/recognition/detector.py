@@ -17,7 +17,8 @@ parametrisation, anchor-free sizes). Targets: a ground-truth box (only fully vis
 particles) is assigned to its centre cell and to the two neighbouring cells nearest its
 centre (YOLOv5's rule). Loss = ``box_gain`` (1 - GIoU) over assigned cells + BCE of the
 objectness against the predicted box's IoU (detached) over all cells + BCE of the class
-over assigned cells. Scores are objectness times class probability; greedy NMS.
+over assigned cells. Scores are objectness times class probability; greedy NMS, optionally over the boxes of
+the image and its mirror images (``flips`` of :func:`predict`, test-time augmentation).
 
 Weights: :mod:`gsmtools.recognition.checkpoint` (kind ``"detector"``).
 """
@@ -251,13 +252,32 @@ def prepare(images: np.ndarray, input_px: int) -> tuple[torch.Tensor, np.ndarray
     return x, np.array(scales)
 
 
+_FLIPS = ((), (3,), (2,), (2, 3))
+"""Test-time flips of :func:`predict`: none, columns, rows, both (dims of a (B, C, S, S) batch)."""
+
+
 @torch.no_grad()
-def predict(model: YoloDetector, images: np.ndarray, score_threshold: float, nms_iou: float
+def predict(model: YoloDetector, images: np.ndarray, score_threshold: float, nms_iou: float, flips: bool = False
             ) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
-    """Detections of each image: (boxes (K, 4) in image pixels, scores (K,), class indices (K,))."""
+    """Detections of each image: (boxes (K, 4) in image pixels, scores (K,), class indices (K,)).
+
+    ``flips``: test-time augmentation; the boxes of the image and of its three mirror
+    images (columns, rows, both), mapped back, go through one NMS together (4x the cost).
+    """
     model.eval()
     x, scales = prepare(images, model.arch.input_px)
-    boxes, obj, cls = decode(model(x))
+    side = model.arch.input_px
+    all_boxes, all_obj, all_cls = [], [], []
+    for dims in _FLIPS if flips else _FLIPS[:1]:
+        boxes, obj, cls = decode(model(torch.flip(x, dims) if dims else x))
+        if 3 in dims:  # columns mirrored back
+            boxes = torch.stack([boxes[..., 0], side - boxes[..., 3], boxes[..., 2], side - boxes[..., 1]], -1)
+        if 2 in dims:  # rows mirrored back
+            boxes = torch.stack([side - boxes[..., 2], boxes[..., 1], side - boxes[..., 0], boxes[..., 3]], -1)
+        all_boxes.append(boxes)
+        all_obj.append(obj)
+        all_cls.append(cls)
+    boxes, obj, cls = torch.cat(all_boxes, 1), torch.cat(all_obj, 1), torch.cat(all_cls, 1)
     prob = torch.sigmoid(cls)
     score = (torch.sigmoid(obj)[..., None] * prob).max(-1)
     out = []

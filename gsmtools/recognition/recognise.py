@@ -66,11 +66,13 @@ class NeuralRecogniser:
         ``mm_per_px``): the image is resampled so that their geometric mean becomes the
         median training particle; default: resampled to the training scale. It does not
         drop particles outside the range (:func:`within_sizes` does).
+    flip_tta : bool
+        Detect on the image and its three mirror images, one NMS over all (4x the detector's cost).
     """
 
     def __init__(self, detector_path: str | os.PathLike, unet_path: str | os.PathLike | None, score_threshold: float,
                  nms_iou: float, mm_per_px: float | None = None,
-                 size_range_mm: Sequence[float] | None = None) -> None:
+                 size_range_mm: Sequence[float] | None = None, flip_tta: bool = False) -> None:
         self.detector, det = load_detector(detector_path)
         self.unet = None if unet_path is None else load_unet(unet_path)
         self.train_mm_per_px = float(det["mm_per_px"])
@@ -86,6 +88,7 @@ class NeuralRecogniser:
             self.zoom = float(det["particle_px"]) * mm_per_px / np.sqrt(lo * hi)
         self.score_threshold = score_threshold
         self.nms_iou = nms_iou
+        self.flip_tta = flip_tta
 
     def _resampled(self, image: np.ndarray) -> np.ndarray:
         """The image at the training scale."""
@@ -110,7 +113,8 @@ class NeuralRecogniser:
                 tiles.append(tile)
                 origins.append((r, c))
         boxes, scores, cls = [], [], []
-        for tile_out, (r, c) in zip(predict(self.detector, np.stack(tiles), self.score_threshold, self.nms_iou), origins):
+        for tile_out, (r, c) in zip(predict(self.detector, np.stack(tiles), self.score_threshold, self.nms_iou,
+                                                    self.flip_tta), origins):
             b, s, k = tile_out
             inner = np.ones(len(b), dtype=bool)
             if len(rows) > 1 or len(cols) > 1:  # drop boxes cut by an inner tile edge
@@ -197,10 +201,11 @@ def _read_scene_images(scenes_path: str | os.PathLike) -> tuple[str, float, np.n
 
 
 def detect_scenes(scenes_path: str | os.PathLike, detector_path: str | os.PathLike, score_threshold: float,
-                  nms_iou: float, out_path: str | os.PathLike, provenance: Mapping[str, Any] | None = None) -> int:
+                  nms_iou: float, out_path: str | os.PathLike, provenance: Mapping[str, Any] | None = None,
+                  flip_tta: bool = False) -> int:
     """Detections file D_m of every image of a scenes file; returns the box count."""
     material, mm_per_px, images = _read_scene_images(scenes_path)
-    rec = NeuralRecogniser(detector_path, None, score_threshold, nms_iou, mm_per_px)
+    rec = NeuralRecogniser(detector_path, None, score_threshold, nms_iou, mm_per_px, flip_tta=flip_tta)
     t0 = time.perf_counter()
     per_image = []
     for i, img in enumerate(images):

@@ -140,3 +140,21 @@ def test_weight_average_follows_the_model_at_zero_decay_and_lags_it_otherwise():
 def test_recipe_rejects_a_weight_average_that_never_moves():
     with pytest.raises(ValueError, match="ema_decay"):
         Recipe(4, 2, 1, 20, 2, 1e-2, 1000, 1.0, ema_decay=1.0)
+
+
+def test_flipped_predictions_mirror_with_the_image(tiny_scenes):
+    """The four test-time flips form a group: with ``flips`` the detections of a column-mirrored
+    image are the mirror images of the original's (same scores), which a wrong back-mapping breaks."""
+    from gsmtools.recognition.detector import predict
+
+    torch.manual_seed(3)
+    model = YoloDetector(TINY).eval()
+    image = tiny_scenes[0].image
+    w = image.shape[1]
+    (b, s, _), = predict(model, image[None], 0.001, 0.45, flips=True)
+    (bm, sm, _), = predict(model, image[None, :, ::-1].copy(), 0.001, 0.45, flips=True)
+    assert len(b) > 0 and len(b) == len(bm)
+    mirrored = np.column_stack([b[:, 0], w - b[:, 3], b[:, 2], w - b[:, 1]])
+    key = lambda boxes: np.lexsort(np.round(boxes, 2).T[::-1])  # noqa: E731
+    assert np.allclose(mirrored[key(mirrored)], bm[key(bm)], atol=0.05)
+    assert np.allclose(np.sort(s), np.sort(sm), atol=1e-4)

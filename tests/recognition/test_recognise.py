@@ -44,7 +44,7 @@ def untrained_weights(tmp_path_factory):
 
 def test_detections_then_unet_contours(tmp_path, scenes_file, untrained_weights):
     det, unet = untrained_weights
-    make_detections(scenes_file, det, {"score_threshold": 0.0, "nms_iou": 0.3}, tmp_path / "det.h5")
+    make_detections(scenes_file, det, {"score_threshold": 0.0, "nms_iou": 0.3, "flip_tta": True}, tmp_path / "det.h5")
     boxes = read_detections(tmp_path / "det.h5")
     assert boxes["boxes_px"].shape[1] == 4 and len(boxes["scores"]) == len(boxes["scene"]) > 0
     assert set(boxes["scene"]) <= {0, 1}
