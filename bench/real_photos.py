@@ -14,11 +14,13 @@ equivalent diameters sqrt(4 A / pi), and, matched to the hand masks (each recogn
 grain to the hand grain it overlaps most), the median mask IoU and the share of hand
 grains found with IoU >= 0.5.
 
-Settings, stated before looking at the scores: the cobble weights at score threshold
-``SCORE_THRESHOLD`` and the size range of ``FH_SIZE_MM`` (ISO 14688-1 medium and coarse
-gravel, 6.3-63 mm); coins and candies have no scale, so they are read at a nominal
-1 mm/px with a size range of ``OBJECT_SIZE_PX`` (objects 30-90 px across, by eye). The
-classical baseline runs with ``polarity auto`` and the same size ranges.
+Settings: the cobble weights with the shipped config's score threshold and flips
+(``SCORE_THRESHOLD``, ``FLIP_TTA``; nothing is tuned on these photos) and the size range
+``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-63 mm); coins and candies have
+no scale, so they are read at a nominal 1 mm/px with the size range ``OBJECT_SIZE_PX``
+(objects 30-90 px across, by eye). The classical baseline runs with ``polarity auto``
+and the same size ranges. The networks' count on the FH photos is also given at the
+score thresholds ``SWEEP`` (the count is the knob a user can turn).
 """
 
 from __future__ import annotations
@@ -47,9 +49,10 @@ FH_MM_PER_PX = 0.39
 MIN_MM = float(np.sqrt(4 * 200 / np.pi) * FH_MM_PER_PX)
 FH_SIZE_MM = (6.3, 63.0)
 OBJECT_SIZE_PX = (30.0, 90.0)
-SCORE_THRESHOLD = 0.1
+SCORE_THRESHOLD = 0.3  # as config/config.yaml ships (recognition.detector.score_threshold)
 NMS_IOU = 0.45
 FLIP_TTA = True  # as config/config.yaml ships (recognition.detector.flip_tta)
+SWEEP = (0.1, 0.2, 0.3, 0.4)
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
 
 
@@ -114,6 +117,13 @@ def run(real: Path, weights: Path) -> dict:
                          "hand_quartiles_mm": [float(v) for v in np.percentile(hand_mm, [25, 75])],
                          "median_iou": iou, "hand_found": recall, "seconds": seconds})
             print(rows[-1], flush=True)
+            if method == "unet":
+                rows[-1]["sweep"] = {}
+                for th in SWEEP:
+                    rec.score_threshold = th
+                    d = sizes_mm(within_sizes(rec.recognise(image), FH_MM_PER_PX, (MIN_MM, FH_SIZE_MM[1])), FH_MM_PER_PX)
+                    rows[-1]["sweep"][str(th)] = [len(d), float(np.median(d)) if len(d) else None]
+                rec.score_threshold = SCORE_THRESHOLD
     for name, count in OTHERS.items():
         if not (real / name).exists():
             continue
@@ -151,6 +161,12 @@ def markdown(result: dict) -> str:
         lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['hand_count']} | {_f(r['median_mm'])} {q} | "
                      f"{r['hand_median_mm']:.1f} {hq} | {r['median_iou']:.2f} | {r['hand_found']:.2f} | "
                      f"{r['seconds']:.1f} |")
+    lines += ["", "Detector + U-Net on the FH photos at other score thresholds: count / hand count, median mm.", "",
+              "| photo | " + " | ".join(f"score >= {th}" for th in SWEEP) + " |", "|---|" + "---:|" * len(SWEEP)]
+    for r in result["rows"]:
+        if "sweep" in r:
+            cells = [f"{r['sweep'][str(th)][0]} / {r['hand_count']}, {_f(r['sweep'][str(th)][1])}" for th in SWEEP]
+            lines.append(f"| {r['photo']} | " + " | ".join(cells) + " |")
     lines += ["", f"Objects without a scale, read at a nominal 1 mm/px, size range {result['object_size_px'][0]:.0f}-"
               f"{result['object_size_px'][1]:.0f} px:", "", "| photo | method | count | true count | median px |",
               "|---|---|---:|---:|---:|"]
