@@ -9,9 +9,10 @@ border) of at least 6.2 mm (200 px), and both recognisers keep only grains of 6.
 
 Oracle for "plausible" (bench/results/real_photos.md has the measured values): the count
 within a factor 2 of the hand count and the median equivalent diameter within a factor 1.5
-of the hand median. The weights before the photometric randomisation missed it by a factor
-of 5 in count (12 of 60, 5 of 26 grains); the hand's own quartiles lie a factor 1.4-1.5 from
-its median, so a factor 1.5 still asks for the right size class. Coins (24) and candies
+of the hand median. The cobble detector trained without the photometric randomisation
+misses it by a factor 5-15 at the same settings (4 of 60, 4 of 26 grains); the hand's own
+quartiles lie a factor 1.4-1.5 from its median, so a factor 1.5 still asks for the right
+size class. Coins (24) and candies
 (12 whole) have no scale: they are read at a nominal 1 mm/px keeping objects of 30-90 px;
 the classical baseline (polarity auto: dark coins' ground, white candies' sheet) must count
 within 25 % of the truth (measured 22 and 10), the networks, trained on rock and not on
