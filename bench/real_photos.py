@@ -38,9 +38,9 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
+from bench_io import save
 from scipy import ndimage
 
-from bench_io import save
 from gsmtools.recognition import WEIGHTS_DIR
 from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
 from gsmtools.recognition.recognise import NeuralRecogniser, read_image, within_sizes

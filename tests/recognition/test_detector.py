@@ -155,6 +155,8 @@ def test_flipped_predictions_mirror_with_the_image(tiny_scenes):
     (bm, sm, _), = predict(model, image[None, :, ::-1].copy(), 0.001, 0.45, flips=True)
     assert len(b) > 0 and len(b) == len(bm)
     mirrored = np.column_stack([b[:, 0], w - b[:, 3], b[:, 2], w - b[:, 1]])
-    key = lambda boxes: np.lexsort(np.round(boxes, 2).T[::-1])  # noqa: E731
-    assert np.allclose(mirrored[key(mirrored)], bm[key(bm)], atol=0.05)
+    def in_order(boxes):
+        return boxes[np.lexsort(np.round(boxes, 2).T[::-1])]
+
+    assert np.allclose(in_order(mirrored), in_order(bm), atol=0.05)
     assert np.allclose(np.sort(s), np.sort(sm), atol=1e-4)

@@ -29,9 +29,9 @@ import pytest
 from gsmtools.recognition import shipped_weights
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
-from real_photos import FH_MM_PER_PX, FH_SIZE_MM, MIN_MM, OBJECT_SIZE_PX, recognisers, whole_hand_labels  # noqa: E402
+from real_photos import FH_MM_PER_PX, FH_SIZE_MM, MIN_MM, OBJECT_SIZE_PX, recognisers, whole_hand_labels
 
-from gsmtools.recognition.recognise import read_image, within_sizes  # noqa: E402
+from gsmtools.recognition.recognise import read_image, within_sizes
 
 REAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "real"
 if not REAL.is_dir():
