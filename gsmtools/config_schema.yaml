@@ -56,8 +56,8 @@ $defs:
       lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
       lr_decay_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor of each decay, dimensionless"}
       ema_decay: {type: number, minimum: 0, exclusiveMaximum: 1, description: "decay per optimiser step of the moving average of the detector's weights that is validated and kept, dimensionless; 0: no average (paper: none)"}
-      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel in the detector's training images (the offset's is half of it), dimensionless; 0: none (paper: none)"}
-      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images shown in grey levels, dimensionless (paper: 0)"}
+      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel of the detector's and the U-Net's training inputs (the offset's is half of it), dimensionless; 0: none (paper: none)"}
+      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images and the U-Net's training windows shown in grey levels, dimensionless (paper: 0)"}
   box:
     type: object
     additionalProperties: false

@@ -6,11 +6,12 @@ Scenes ``0 .. n_train-1`` of that seed train, the next ``n_val`` validate (the e
 the best validation mAP@0.5, or mask IoU, is kept, as YOLOv5 keeps its "best" weights),
 the next ``n_test`` are the held-out test split that only ``bench/recognition.py`` reads.
 Only fully visible particles are targets. Augmentation: the eight flips and quarter
-turns (exact symmetries of a scene except for the direction of the light); for the
-detector also photometric randomisation (:func:`_photometric`): a gain per colour channel
-of ``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)`` and, for a
-fraction ``grey_fraction`` of the images, grey levels instead of colour, so that it
-leans less on the scenes' palette (real photographs differ from it; bench/real_photos.py).
+turns (exact symmetries of a scene except for the direction of the light), and
+photometric randomisation (:func:`_photometric`) of both networks' inputs: a gain per
+colour channel of ``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)``
+and, for a fraction ``grey_fraction`` of the images (detector) or windows (U-Net), grey
+levels instead of colour, so that they lean less on the scenes' palette (real
+photographs differ from it; bench/real_photos.py).
 
 Optimiser: Adam at ``lr``, multiplied by ``lr_decay_factor`` every ``lr_decay_steps``
 optimiser steps (the paper's recipe: 1e-3, decayed every 1000 steps, 80 epochs, batch 8,
@@ -80,9 +81,9 @@ class Recipe:
         Decay of the detector's weight average per optimiser step, in [0, 1); 0: no
         average (the U-Net never averages).
     colour_jitter : float
-        Standard deviation of the detector's log channel gains, >= 0; 0: none.
+        Standard deviation of the log channel gains of the training inputs, >= 0; 0: none.
     grey_fraction : float
-        Fraction of the detector's training images shown in grey levels, in [0, 1].
+        Fraction of the training inputs shown in grey levels, in [0, 1].
     """
 
     train_scenes: int
@@ -322,6 +323,7 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
             x, y = torch.rot90(x_train[idx], turns, (2, 3)), torch.rot90(y_train[idx], turns, (2, 3))
             if flip:
                 x, y = torch.flip(x, (3,)), torch.flip(y, (3,))
+            x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
             losses.append(_step(opt, sched, weighted_bce(model(x), y)))
         model.eval()
         with torch.no_grad():
