@@ -56,8 +56,8 @@ $defs:
       lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
       lr_decay_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor of each decay, dimensionless"}
       ema_decay: {type: number, minimum: 0, exclusiveMaximum: 1, description: "decay per optimiser step of the moving average of the detector's weights that is validated and kept, dimensionless; 0: no average (paper: none)"}
-      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel of the detector's and the U-Net's training inputs (the offset's is half of it), dimensionless; 0: none (paper: none)"}
-      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images and the U-Net's training windows shown in grey levels, dimensionless (paper: 0)"}
+      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel of the detector's training images, and of the U-Net's windows for unet.photometric_materials (the offset's is half of it), dimensionless; 0: none (paper: none)"}
+      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images, and of the U-Net's windows for unet.photometric_materials, shown in grey levels, dimensionless (paper: 0)"}
   box:
     type: object
     additionalProperties: false
@@ -120,13 +120,14 @@ properties:
       unet:
         type: object
         additionalProperties: false
-        required: [input_px, base, depth, margin, epochs]
+        required: [input_px, base, depth, margin, epochs, photometric_materials]
         properties:
           input_px: {type: integer, minimum: 16, maximum: 1024, description: "side of the square U-Net window, pixels (a multiple of 2**depth)"}
           base: {type: integer, minimum: 2, maximum: 256, description: "channels of the first U-Net level, count"}
           depth: {type: integer, minimum: 1, maximum: 6, description: "2x2 max-pools of the contracting path, count"}
           margin: {type: number, minimum: 0, maximum: 1, description: "growth of a detected box on each side before segmentation, fraction of its longer side"}
           epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net training epochs (batch, lr and decay from the recipe), count"}
+          photometric_materials: {type: array, uniqueItems: true, items: {enum: [ballast, cobble, sand]}, description: "materials whose U-Net trains with the recipe's photometric randomisation (colour_jitter, grey_fraction); chosen on validation IoU: cobble 0.960 -> 0.966 with it, ballast 0.951 -> 0.914"}
       classical:
         type: object
         additionalProperties: false

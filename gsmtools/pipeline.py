@@ -224,8 +224,9 @@ def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognitio
     recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
     unet = dict(recognition_cfg["unet"])
     epochs = unet.pop("epochs")
+    photometric = material in unet.pop("photometric_materials")
     arch = UNetArch(**unet)
-    model, history = train_unet(train, val, arch, recipe, epochs, seed)
+    model, history = train_unet(train, val, arch, recipe, epochs, seed, photometric=photometric)
     save_weights(out_weights, "unet", arch, model.state_dict(), history,
                  {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
                   "seed": seed, "recipe": recognition_cfg["recipe"]})

@@ -7,11 +7,12 @@ the best validation mAP@0.5, or mask IoU, is kept, as YOLOv5 keeps its "best" we
 the next ``n_test`` are the held-out test split that only ``bench/recognition.py`` reads.
 Only fully visible particles are targets. Augmentation: the eight flips and quarter
 turns (exact symmetries of a scene except for the direction of the light), and
-photometric randomisation (:func:`_photometric`) of both networks' inputs: a gain per
-colour channel of ``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)``
-and, for a fraction ``grey_fraction`` of the images (detector) or windows (U-Net), grey
-levels instead of colour, so that they lean less on the scenes' palette (real
-photographs differ from it; bench/real_photos.py).
+photometric randomisation (:func:`_photometric`) of the detector's inputs, and of the
+U-Net's where asked (``photometric`` of :func:`train_unet`): a gain per colour channel of
+``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)`` and, for a
+fraction ``grey_fraction`` of the images (detector) or windows (U-Net), grey levels
+instead of colour, so that they lean less on the scenes' palette (real photographs
+differ from it; bench/real_photos.py).
 
 Optimiser: Adam at ``lr``, multiplied by ``lr_decay_factor`` every ``lr_decay_steps``
 optimiser steps (the paper's recipe: 1e-3, decayed every 1000 steps, 80 epochs, batch 8,
@@ -294,10 +295,12 @@ def mask_iou(prob: torch.Tensor, target: torch.Tensor) -> np.ndarray:
 
 
 def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, recipe: Recipe, epochs: int, seed: int,
-               jitter: float = 0.06) -> tuple[UNet, dict[str, list[float]]]:
+               jitter: float = 0.06, photometric: bool = False) -> tuple[UNet, dict[str, list[float]]]:
     """Train a U-Net for ``epochs`` of at most :data:`UNET_EPOCH_WINDOWS` windows each.
 
-    Returns the best-validation-IoU model and the per-epoch history.
+    ``photometric``: randomise the windows' colours with the recipe's ``colour_jitter``
+    and ``grey_fraction`` (module docstring). Returns the best-validation-IoU model and
+    the per-epoch history.
 
     History keys: ``train_loss``, ``val_loss``, ``val_iou`` (median mask IoU of the
     validation windows), ``seconds``.
@@ -323,7 +326,8 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
             x, y = torch.rot90(x_train[idx], turns, (2, 3)), torch.rot90(y_train[idx], turns, (2, 3))
             if flip:
                 x, y = torch.flip(x, (3,)), torch.flip(y, (3,))
-            x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
+            if photometric:
+                x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
             losses.append(_step(opt, sched, weighted_bce(model(x), y)))
         model.eval()
         with torch.no_grad():
