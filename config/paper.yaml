@@ -39,7 +39,7 @@ recognition:                     # paper 2.2; DESIGN.md section 2; README "Recog
     paper: {train_scenes: 400, val_scenes: 100, test_scenes: 100, epochs: 80, batch: 8, lr: 1.0e-3, lr_decay_steps: 1000, lr_decay_factor: 0.1, ema_decay: 0.0, colour_jitter: 0.0, grey_fraction: 0.0}
     demo: {train_scenes: 48, val_scenes: 12, test_scenes: 40, epochs: 60, batch: 8, lr: 2.0e-3, lr_decay_steps: 150, lr_decay_factor: 0.5, ema_decay: 0.99, colour_jitter: 0.25, grey_fraction: 0.3}
   detector: {input_px: 256, width: 12, score_threshold: 0.3, nms_iou: 0.45, flip_tta: true}
-  unet: {input_px: 64, base: 8, depth: 3, margin: 0.15, epochs: 30, photometric_materials: [cobble]}   # epochs at the recipe's batch, lr and decay
+  unet: {input_px: 64, base: 8, depth: 3, margin: 0.15, epochs: 30, photometric_materials: [cobble, sand]}   # epochs at the recipe's batch, lr and decay
   classical: {blur_px: 1.5, open_px: 3, min_area_px: 60, polarity: lighter}
 
 shapes:                          # shape indexes, paper Eqs. 3-12

@@ -127,7 +127,7 @@ properties:
           depth: {type: integer, minimum: 1, maximum: 6, description: "2x2 max-pools of the contracting path, count"}
           margin: {type: number, minimum: 0, maximum: 1, description: "growth of a detected box on each side before segmentation, fraction of its longer side"}
           epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net training epochs (batch, lr and decay from the recipe), count"}
-          photometric_materials: {type: array, uniqueItems: true, items: {enum: [ballast, cobble, sand]}, description: "materials whose U-Net trains with the recipe's photometric randomisation (colour_jitter, grey_fraction); chosen on validation IoU: cobble 0.960 -> 0.966 with it, ballast 0.951 -> 0.914"}
+          photometric_materials: {type: array, uniqueItems: true, items: {enum: [ballast, cobble, sand]}, description: "materials whose U-Net trains with the recipe's photometric randomisation (colour_jitter, grey_fraction); chosen on validation IoU: with it cobble 0.960 -> 0.966, sand 0.970 -> 0.978, ballast 0.951 -> 0.914"}
       classical:
         type: object
         additionalProperties: false
