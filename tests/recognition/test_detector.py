@@ -160,3 +160,16 @@ def test_flipped_predictions_mirror_with_the_image(tiny_scenes):
 
     assert np.allclose(in_order(mirrored), in_order(bm), atol=0.05)
     assert np.allclose(np.sort(s), np.sort(sm), atol=1e-4)
+
+
+def test_photometric_randomisation():
+    """No jitter and no grey leave a batch as it is; grey_fraction 1 makes the three channels equal
+    (their mean); a jitter keeps values in [0, 1] and changes them."""
+    from gsmtools.recognition.training import _photometric
+
+    x = torch.rand(4, 3, 8, 8)
+    assert torch.equal(_photometric(np.random.default_rng(0), x, 0.0, 0.0), x)
+    grey = _photometric(np.random.default_rng(0), x, 0.0, 1.0)
+    assert torch.allclose(grey, x.mean(1, keepdim=True).expand(-1, 3, -1, -1))
+    jittered = _photometric(np.random.default_rng(0), x, 0.3, 0.0)
+    assert jittered.min() >= 0 and jittered.max() <= 1 and not torch.allclose(jittered, x)

@@ -8,15 +8,17 @@ border) of at least 6.2 mm (200 px), and both recognisers keep only grains of 6.
 14688-1 medium and coarse gravel, 6.3-63 mm). Nothing was trained on these photos.
 
 Oracle for "plausible" (bench/results/real_photos.md has the measured values): the count
-within a factor 2 of the hand count and the median equivalent diameter within a factor 1.5
-of the hand median. The cobble detector trained without the photometric randomisation
-misses it by a factor 5-15 at the same settings (4 of 60, 4 of 26 grains); the hand's own
-quartiles lie a factor 1.4-1.5 from its median, so a factor 1.5 still asks for the right
-size class. Coins (24) and candies
-(12 whole) have no scale: they are read at a nominal 1 mm/px keeping objects of 30-90 px;
-the classical baseline (polarity auto: dark coins' ground, white candies' sheet) must count
-within 25 % of the truth (measured 22 and 10), the networks, trained on rock and not on
-discs, at least a third of them (measured 11 and 6), neither more than the truth plus 25 %.
+within a factor 2 of the hand count and the median equivalent diameter within a factor 2
+of the hand median. The count is what tells a working recogniser from one that is not:
+the cobble detector trained without the photometric randomisation misses it by a factor
+5-15 at the same settings (4 of 60, 4 of 26 grains). The size bound asks for the size class:
+the hand's own 10th and 90th percentiles lie a factor 0.6-0.7 and 2.1-2.4 from its median,
+so a median within a factor 2 is a typical hand grain, while grains at the synthetic
+cobble's size (30 mm, a factor 3) or the sand's (1 mm) are not (measured: 1.1-1.5 for the
+networks, 0.75-0.9 for the baseline). Coins (24) and candies (12 whole) have no scale: they
+are read at a nominal 1 mm/px keeping objects of 30-90 px, and both recognisers must count
+within 25 % of the truth (measured: 23 and 22 coins, 10 and 10 candies; the classical
+baseline with polarity auto, which takes the candies to be darker than their white sheet).
 """
 
 import sys
@@ -55,7 +57,7 @@ def test_fh_counts_and_sizes_are_plausible(photo):
         parts = within_sizes(rec.recognise(image), FH_MM_PER_PX, (MIN_MM, FH_SIZE_MM[1]))
         sizes = np.array([np.sqrt(4 * p.area_px / np.pi) * FH_MM_PER_PX for p in parts])
         assert len(hand) / 2 <= len(sizes) <= 2 * len(hand), (name, len(sizes), len(hand))
-        assert np.median(hand_mm) / 1.5 <= np.median(sizes) <= 1.5 * np.median(hand_mm), name
+        assert np.median(hand_mm) / 2 <= np.median(sizes) <= 2 * np.median(hand_mm), name
 
 
 @pytest.mark.parametrize("name,count", [("skimage/coins.png", 24), ("opencv/smarties.png", 12)])
@@ -63,8 +65,7 @@ def test_coins_and_candies_counts(name, count):
     if not (REAL / name).exists():
         pytest.skip(f"{REAL / name} not present")
     image = read_image(REAL / name)
-    least = {"classical": 0.75 * count, "unet": count / 3}
     for method, rec in recognisers(WEIGHTS, 1.0, OBJECT_SIZE_PX).items():
         parts = within_sizes(rec.recognise(image), 1.0, OBJECT_SIZE_PX)
         assert all(p.bbox[2] > p.bbox[0] and 0 <= p.score <= 1 for p in parts)
-        assert least[method] <= len(parts) <= 1.25 * count, (method, len(parts))
+        assert 0.75 * count <= len(parts) <= 1.25 * count, (method, len(parts))
