@@ -196,7 +196,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
     p.add_argument("--score-threshold", type=float, help="least detection score kept (default: the config's "
-                   "recognition.detector.score_threshold; real photos may want a lower one, README)")
+                   "recognition.detector.score_threshold; on real photos the count follows it, README)")
     p.add_argument("--size-mm", type=float, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
                    "to this range, and only particles in it are kept (README: real photographs)")

@@ -7,10 +7,11 @@ the weights) or, given the range of grain sizes to find (``size_range_mm``), so 
 the geometric mean of that range takes the size of the median training particle
 (``particle_px`` in the weights: the networks know particle sizes in pixels, and real
 grains are rarely the size of the synthetic ones); when larger than the training
-images, it is cut into tiles of the training size that overlap by half; boxes that touch an inner tile edge are dropped
-(the particle is whole in a neighbouring tile) and one NMS over the image merges the
-rest. The classical baseline (:mod:`~gsmtools.recognition.classical`) sits behind the
-same ``recognise(image)`` interface.
+images, it is cut into tiles of the training size that overlap by half; boxes that
+touch an inner tile edge are dropped (the particle is whole in a neighbouring tile) and
+one NMS over the image merges the rest. The classical baseline
+(:mod:`~gsmtools.recognition.classical`) sits behind the same ``recognise(image)``
+interface.
 
 The file-level functions write the detections file D_m
 (:mod:`~gsmtools.recognition.particles`) and the contours file U_m
@@ -113,8 +114,8 @@ class NeuralRecogniser:
                 tiles.append(tile)
                 origins.append((r, c))
         boxes, scores, cls = [], [], []
-        for tile_out, (r, c) in zip(predict(self.detector, np.stack(tiles), self.score_threshold, self.nms_iou,
-                                                    self.flip_tta), origins):
+        found = predict(self.detector, np.stack(tiles), self.score_threshold, self.nms_iou, self.flip_tta)
+        for tile_out, (r, c) in zip(found, origins):
             b, s, k = tile_out
             inner = np.ones(len(b), dtype=bool)
             if len(rows) > 1 or len(cols) > 1:  # drop boxes cut by an inner tile edge
