@@ -45,7 +45,7 @@ $defs:
     type: object
     description: How the detector and the U-Net are trained (gsmtools.recognition.training).
     additionalProperties: false
-    required: [train_scenes, val_scenes, test_scenes, epochs, batch, lr, lr_decay_steps, lr_decay_factor]
+    required: [train_scenes, val_scenes, test_scenes, epochs, batch, lr, lr_decay_steps, lr_decay_factor, ema_decay, colour_jitter, grey_fraction]
     properties:
       train_scenes: {type: integer, minimum: 1, maximum: 100000, description: "training scenes per material, count (paper: 400)"}
       val_scenes: {type: integer, minimum: 1, maximum: 100000, description: "validation scenes (best epoch kept), count (paper: 100)"}
@@ -55,6 +55,9 @@ $defs:
       lr: {type: number, exclusiveMinimum: 0, maximum: 1, description: "initial learning rate of Adam, dimensionless (paper: 1e-3)"}
       lr_decay_steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps between learning-rate decays, count (paper: 1000)"}
       lr_decay_factor: {type: number, exclusiveMinimum: 0, maximum: 1, description: "factor of each decay, dimensionless"}
+      ema_decay: {type: number, minimum: 0, exclusiveMaximum: 1, description: "decay per optimiser step of the moving average of the detector's weights that is validated and kept, dimensionless; 0: no average (paper: none)"}
+      colour_jitter: {type: number, minimum: 0, maximum: 2, description: "standard deviation of the log gain of each colour channel of the detector's training images, and of the U-Net's windows for unet.photometric_materials (the offset's is half of it), dimensionless; 0: none (paper: none)"}
+      grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the detector's training images, and of the U-Net's windows for unet.photometric_materials, shown in grey levels, dimensionless (paper: 0)"}
   box:
     type: object
     additionalProperties: false
@@ -107,30 +110,33 @@ properties:
       detector:
         type: object
         additionalProperties: false
-        required: [input_px, width, score_threshold, nms_iou]
+        required: [input_px, width, score_threshold, nms_iou, flip_tta]
         properties:
           input_px: {type: integer, minimum: 64, maximum: 4096, multipleOf: 32, description: "side of the square detector input, pixels (images are resized to it)"}
           width: {type: integer, minimum: 4, maximum: 256, description: "channels of the first backbone stage, count"}
           score_threshold: {type: number, minimum: 0, maximum: 1, description: "least detection score (objectness x class) kept, dimensionless"}
           nms_iou: {type: number, exclusiveMinimum: 0, maximum: 1, description: "box IoU above which non-maximum suppression drops the weaker box, dimensionless"}
+          flip_tta: {type: boolean, description: "test-time augmentation: detect on each image and its three mirror images, one NMS over all boxes (4x the detector's cost; validation mAP@0.5 of ballast 0.915 -> 0.921, cobble 0.939 -> 0.949, sand 0.976 -> 0.969)"}
       unet:
         type: object
         additionalProperties: false
-        required: [input_px, base, depth, margin, epochs]
+        required: [input_px, base, depth, margin, epochs, photometric_materials]
         properties:
           input_px: {type: integer, minimum: 16, maximum: 1024, description: "side of the square U-Net window, pixels (a multiple of 2**depth)"}
           base: {type: integer, minimum: 2, maximum: 256, description: "channels of the first U-Net level, count"}
           depth: {type: integer, minimum: 1, maximum: 6, description: "2x2 max-pools of the contracting path, count"}
           margin: {type: number, minimum: 0, maximum: 1, description: "growth of a detected box on each side before segmentation, fraction of its longer side"}
           epochs: {type: integer, minimum: 1, maximum: 10000, description: "U-Net training epochs (batch, lr and decay from the recipe), count"}
+          photometric_materials: {type: array, uniqueItems: true, items: {enum: [ballast, cobble, sand]}, description: "materials whose U-Net trains with the recipe's photometric randomisation (colour_jitter, grey_fraction); chosen on validation IoU: with it cobble 0.960 -> 0.966, sand 0.970 -> 0.978, ballast 0.951 -> 0.914"}
       classical:
         type: object
         additionalProperties: false
-        required: [blur_px, open_px, min_area_px]
+        required: [blur_px, open_px, min_area_px, polarity]
         properties:
           blur_px: {type: number, minimum: 0, maximum: 50, description: "Gaussian smoothing before Otsu's threshold, pixels"}
           open_px: {type: integer, minimum: 0, maximum: 50, description: "radius of the opening that removes specks of fines, pixels"}
           min_area_px: {type: integer, minimum: 1, maximum: 10000000, description: "smallest region kept, pixels"}
+          polarity: {enum: [lighter, darker, auto], description: "particles are lighter or darker than the ground, or auto: the side of Otsu's threshold holding two thirds of the border pixels is the ground (else lighter)"}
 
   shapes:
     type: object

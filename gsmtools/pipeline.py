@@ -134,17 +134,22 @@ def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg
     from gsmtools.recognition.recognise import detect_scenes
 
     n = detect_scenes(scenes_path, detector_path, detector_cfg["score_threshold"], detector_cfg["nms_iou"], out_path,
-                      {"detector": dict(detector_cfg), "weights": os.fspath(detector_path)})
+                      {"detector": dict(detector_cfg), "weights": os.fspath(detector_path)}, detector_cfg["flip_tta"])
     log.info("wrote %d boxes from %s to %s", n, scenes_path, out_path)
 
 
 def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material: str, mm_per_px: float | None,
-                     cfg: Mapping[str, Any], score_threshold: float | None = None) -> tuple[int, int]:
+                     cfg: Mapping[str, Any], score_threshold: float | None = None,
+                     size_range_mm: tuple[float, float] | None = None, polarity: str | None = None) -> tuple[int, int]:
     """``gsm recognise``: contours of the particles in a folder of photographs; returns (images, contours).
 
     ``mm_per_px`` None: each photo's scale comes from its calibration board. ``method``
     ``unet`` uses the shipped weights of ``material``; ``classical`` the baseline with
-    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``.
+    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``;
+    ``polarity`` overrides ``recognition.classical.polarity``. ``size_range_mm`` (smallest,
+    largest equivalent diameter, mm): the networks see each photo resampled so that the
+    range's geometric mean is their median training particle, and only particles in the
+    range are kept (gsmtools.recognition.recognise.within_sizes).
     """
     _progress()
     from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
@@ -165,12 +170,14 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
     def recogniser_for(scale: float):
         """The recogniser for photos of ``scale`` mm/px (the networks resample to their training scale)."""
         if method == "classical":
-            return ClassicalRecogniser(ClassicalSettings(**rec_cfg["classical"], cls=cls))
+            classical = {**rec_cfg["classical"], **({} if polarity is None else {"polarity": polarity})}
+            return ClassicalRecogniser(ClassicalSettings(**classical, cls=cls))
         threshold = det["score_threshold"] if score_threshold is None else score_threshold
-        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale)
+        return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm, det["flip_tta"])
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
-    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg))
+    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg),
+                            size_range_mm)
 
 
 def _recipe_scenes(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any], seed: int):
@@ -191,7 +198,7 @@ def make_detector_weights(material: str, material_cfg: Mapping[str, Any], recogn
     _progress()
     from gsmtools.recognition.checkpoint import save_weights
     from gsmtools.recognition.detector import DetectorArch
-    from gsmtools.recognition.training import plot_history, train_detector
+    from gsmtools.recognition.training import median_particle_px, plot_history, train_detector
 
     recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
     det = recognition_cfg["detector"]
@@ -199,7 +206,7 @@ def make_detector_weights(material: str, material_cfg: Mapping[str, Any], recogn
     model, history = train_detector(train, val, arch, recipe, seed, det["score_threshold"], det["nms_iou"])
     save_weights(out_weights, "detector", arch, model.state_dict(), history,
                  {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
-                  "seed": seed, "recipe": recognition_cfg["recipe"]})
+                  "particle_px": median_particle_px(train), "seed": seed, "recipe": recognition_cfg["recipe"]})
     plot_history(history, [("loss", ("train_loss", "val_loss"))], f"detector {material}: loss", out_loss_png)
     plot_history(history, [("validation", ("precision", "recall", "map50"))], f"detector {material}: precision, "
                  "recall, mAP@0.5", out_map_png)
@@ -217,8 +224,9 @@ def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognitio
     recipe, settings, train, val = _recipe_scenes(material, material_cfg, recognition_cfg, seed)
     unet = dict(recognition_cfg["unet"])
     epochs = unet.pop("epochs")
+    photometric = material in unet.pop("photometric_materials")
     arch = UNetArch(**unet)
-    model, history = train_unet(train, val, arch, recipe, epochs, seed)
+    model, history = train_unet(train, val, arch, recipe, epochs, seed, photometric=photometric)
     save_weights(out_weights, "unet", arch, model.state_dict(), history,
                  {"material": material, "mm_per_px": settings.mm_per_px, "image_px": settings.image_size_px,
                   "seed": seed, "recipe": recognition_cfg["recipe"]})

@@ -6,15 +6,27 @@ Scenes ``0 .. n_train-1`` of that seed train, the next ``n_val`` validate (the e
 the best validation mAP@0.5, or mask IoU, is kept, as YOLOv5 keeps its "best" weights),
 the next ``n_test`` are the held-out test split that only ``bench/recognition.py`` reads.
 Only fully visible particles are targets. Augmentation: the eight flips and quarter
-turns (exact symmetries of a scene except for the direction of the light).
+turns (exact symmetries of a scene except for the direction of the light), and
+photometric randomisation (:func:`_photometric`) of the detector's inputs, and of the
+U-Net's where asked (``photometric`` of :func:`train_unet`): a gain per colour channel of
+``exp(N(0, colour_jitter))``, an offset of ``N(0, colour_jitter / 2)`` and, for a
+fraction ``grey_fraction`` of the images (detector) or windows (U-Net), grey levels
+instead of colour, so that they lean less on the scenes' palette (real photographs
+differ from it; bench/real_photos.py).
 
 Optimiser: Adam at ``lr``, multiplied by ``lr_decay_factor`` every ``lr_decay_steps``
 optimiser steps (the paper's recipe: 1e-3, decayed every 1000 steps, 80 epochs, batch 8,
-400/100/100 scenes). Both run on one CPU thread (``torch.set_num_threads(1)``).
+400/100/100 scenes). The detector is validated, and kept, as an exponential moving
+average of its weights when ``ema_decay`` > 0 (YOLOv5's "EMA" model; the decay ramps up
+as ``ema_decay (1 - exp(-step / 50))`` so the first steps are not frozen in): on ballast
+it smooths the validation mAP@0.5 from epoch to epoch, which makes keeping the best
+epoch less of a lottery on a small validation split. Both run on one CPU thread
+(``torch.set_num_threads(1)``).
 """
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import logging
 import time
@@ -66,6 +78,13 @@ class Recipe:
         Optimiser steps between learning-rate decays.
     lr_decay_factor : float
         Factor of each decay, in (0, 1].
+    ema_decay : float
+        Decay of the detector's weight average per optimiser step, in [0, 1); 0: no
+        average (the U-Net never averages).
+    colour_jitter : float
+        Standard deviation of the log channel gains of the training inputs, >= 0; 0: none.
+    grey_fraction : float
+        Fraction of the training inputs shown in grey levels, in [0, 1].
     """
 
     train_scenes: int
@@ -76,12 +95,19 @@ class Recipe:
     lr: float
     lr_decay_steps: int
     lr_decay_factor: float
+    ema_decay: float = 0.0
+    colour_jitter: float = 0.0
+    grey_fraction: float = 0.0
 
     def __post_init__(self) -> None:
         if min(self.train_scenes, self.val_scenes, self.test_scenes, self.epochs, self.batch, self.lr_decay_steps) < 1:
             raise ValueError(f"scene counts, epochs, batch and lr_decay_steps must be >= 1: {self}")
         if not self.lr > 0 or not 0 < self.lr_decay_factor <= 1:
             raise ValueError(f"need lr > 0 and lr_decay_factor in (0, 1]: {self}")
+        if not 0 <= self.ema_decay < 1:
+            raise ValueError(f"ema_decay must be in [0, 1): {self}")
+        if not self.colour_jitter >= 0 or not 0 <= self.grey_fraction <= 1:
+            raise ValueError(f"need colour_jitter >= 0 and grey_fraction in [0, 1]: {self}")
 
 
 def split_scenes(material: str, settings: SceneSettings, seed: int, recipe: Recipe, split: str) -> list[Scene]:
@@ -102,6 +128,15 @@ def visible_boxes(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     return np.array(boxes, dtype=np.float64).reshape(-1, 4), np.array(labels, dtype=np.int64)
 
 
+def median_particle_px(scenes: Sequence[Scene]) -> float:
+    """Median equivalent diameter sqrt(4 A / pi) of the fully visible particles of ``scenes``, pixels."""
+    areas = [np.bincount(sc.labels.ravel(), minlength=len(sc.fully_visible) + 1)[1:][sc.fully_visible] for sc in scenes]
+    areas = np.concatenate(areas) if areas else np.zeros(0)
+    if not areas.size:
+        raise ValueError("no fully visible particle in the training scenes")
+    return float(np.median(np.sqrt(4 * areas / np.pi)))
+
+
 def _augment(rng: np.random.Generator, x: torch.Tensor, boxes: list[np.ndarray]) -> tuple[torch.Tensor, list[np.ndarray]]:
     """One random flip/quarter turn of a square batch (B, C, S, S) and its boxes (input pixels)."""
     s = x.shape[-1]
@@ -118,6 +153,20 @@ def _augment(rng: np.random.Generator, x: torch.Tensor, boxes: list[np.ndarray])
     return (torch.flip(x, (3,)) if flip else x), out
 
 
+def _photometric(rng: np.random.Generator, x: torch.Tensor, colour_jitter: float, grey_fraction: float) -> torch.Tensor:
+    """Random channel gains and offset, and grey levels for some images, of a batch (B, 3, S, S) in [0, 1]."""
+    b = x.shape[0]
+    if colour_jitter > 0:
+        gain = torch.from_numpy(np.exp(rng.normal(0.0, colour_jitter, (b, 3, 1, 1)))).float()
+        offset = torch.from_numpy(rng.normal(0.0, colour_jitter / 2, (b, 1, 1, 1))).float()
+        x = (x * gain + offset).clamp(0, 1)
+    grey = torch.from_numpy(rng.random(b) < grey_fraction)
+    if grey.any():
+        x = x.clone()
+        x[grey] = x[grey].mean(1, keepdim=True).expand(-1, 3, -1, -1)
+    return x
+
+
 def _optimiser(model: torch.nn.Module, recipe: Recipe) -> tuple[torch.optim.Optimizer, torch.optim.lr_scheduler.StepLR]:
     opt = torch.optim.Adam(model.parameters(), lr=recipe.lr)
     return opt, torch.optim.lr_scheduler.StepLR(opt, recipe.lr_decay_steps, recipe.lr_decay_factor)
@@ -132,11 +181,34 @@ def _step(opt: torch.optim.Optimizer, sched: torch.optim.lr_scheduler.StepLR, lo
     return float(loss.detach())
 
 
+class _WeightAverage:
+    """Exponential moving average of a model's floating-point weights (batch-norm statistics
+    included); integer buffers are copied. ``decay`` 0 makes it follow the model exactly."""
+
+    RAMP_STEPS = 50
+
+    def __init__(self, model: torch.nn.Module, decay: float) -> None:
+        self.model = copy.deepcopy(model).eval()
+        self.decay = decay
+        self.steps = 0
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module) -> None:
+        self.steps += 1
+        d = self.decay * (1 - np.exp(-self.steps / self.RAMP_STEPS))
+        for avg, new in zip(self.model.state_dict().values(), model.state_dict().values()):
+            if avg.is_floating_point():
+                avg.mul_(d).add_(new.detach(), alpha=1 - d)
+            else:
+                avg.copy_(new)
+
+
 def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorArch, recipe: Recipe, seed: int,
                    score_threshold: float = 0.25, nms_iou: float = 0.45) -> tuple[YoloDetector, dict[str, list[float]]]:
     """Train a detector; returns the best-validation-mAP model and the per-epoch history.
 
-    History keys: ``train_loss``, ``val_loss``, ``precision`` (at ``score_threshold``),
+    With ``recipe.ema_decay`` > 0 the validated and returned model is the weight average
+    (module docstring). History keys: ``train_loss``, ``val_loss``, ``precision`` (at ``score_threshold``),
     ``recall``, ``map50`` (validation mAP@0.5), ``seconds``.
     """
     torch.set_num_threads(1)
@@ -150,6 +222,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
     truth_val = [visible_boxes(s)[0] for s in val]
     cls_id = CLASSES.index(train[0].classes[0]) if len(train[0].classes) else 0
     opt, sched = _optimiser(model, recipe)
+    average = _WeightAverage(model, recipe.ema_decay)
     history: dict[str, list[float]] = {k: [] for k in ("train_loss", "val_loss", "precision", "recall", "map50",
                                                        "seconds")}
     best, best_state = -1.0, None
@@ -162,11 +235,13 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
         for k in range(0, len(order), recipe.batch):
             idx = order[k : k + recipe.batch]
             x, boxes = _augment(rng, x_train[idx], [t_train[i] for i in idx])
+            x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
             losses.append(_step(opt, sched, detection_loss(model(x), boxes, [np.full(len(b), cls_id) for b in boxes])))
-        model.eval()
+            average.update(model)
+        net = average.model
         with torch.no_grad():
-            val_loss = float(detection_loss(model(x_val), t_val, [np.full(len(b), cls_id) for b in t_val]))
-        preds = predict(model, images_val, 0.001, nms_iou)
+            val_loss = float(detection_loss(net(x_val), t_val, [np.full(len(b), cls_id) for b in t_val]))
+        preds = predict(net, images_val, 0.001, nms_iou)
         ap, _, _ = average_precision([(b, s) for b, s, _ in preds], truth_val)
         confident = [(b[s >= score_threshold], s[s >= score_threshold]) for b, s, _ in preds]
         _, precision, recall = average_precision(confident, truth_val)
@@ -177,7 +252,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
                  "(%.1f s)", epoch + 1, recipe.epochs, history["train_loss"][-1], val_loss, precision, recall, ap,
                  history["seconds"][-1])
         if ap > best:
-            best, best_state = ap, {k: v.clone() for k, v in model.state_dict().items()}
+            best, best_state = ap, {k: v.clone() for k, v in net.state_dict().items()}
     model.load_state_dict(best_state)
     return model.eval(), history
 
@@ -220,10 +295,12 @@ def mask_iou(prob: torch.Tensor, target: torch.Tensor) -> np.ndarray:
 
 
 def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, recipe: Recipe, epochs: int, seed: int,
-               jitter: float = 0.06) -> tuple[UNet, dict[str, list[float]]]:
+               jitter: float = 0.06, photometric: bool = False) -> tuple[UNet, dict[str, list[float]]]:
     """Train a U-Net for ``epochs`` of at most :data:`UNET_EPOCH_WINDOWS` windows each.
 
-    Returns the best-validation-IoU model and the per-epoch history.
+    ``photometric``: randomise the windows' colours with the recipe's ``colour_jitter``
+    and ``grey_fraction`` (module docstring). Returns the best-validation-IoU model and
+    the per-epoch history.
 
     History keys: ``train_loss``, ``val_loss``, ``val_iou`` (median mask IoU of the
     validation windows), ``seconds``.
@@ -249,6 +326,8 @@ def train_unet(train: Sequence[Scene], val: Sequence[Scene], arch: UNetArch, rec
             x, y = torch.rot90(x_train[idx], turns, (2, 3)), torch.rot90(y_train[idx], turns, (2, 3))
             if flip:
                 x, y = torch.flip(x, (3,)), torch.flip(y, (3,))
+            if photometric:
+                x = _photometric(rng, x, recipe.colour_jitter, recipe.grey_fraction)
             losses.append(_step(opt, sched, weighted_bce(model(x), y)))
         model.eval()
         with torch.no_grad():

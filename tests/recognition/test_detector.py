@@ -115,3 +115,61 @@ def test_visible_boxes_are_the_fully_visible_particles(tiny_scenes):
     for box, k in zip(boxes, labels):
         rows, cols = np.nonzero(sc.labels == k)
         assert tuple(box) == (rows.min(), cols.min(), rows.max() + 1, cols.max() + 1)
+
+
+def test_weight_average_follows_the_model_at_zero_decay_and_lags_it_otherwise():
+    """Decay 0 copies the model exactly; decay 0.9 after one step (ramped decay
+    0.9 (1 - exp(-1/50)) = 0.0178) keeps that fraction of the starting weights."""
+    from gsmtools.recognition.training import _WeightAverage
+
+    model = YoloDetector(TINY)
+    start = {k: v.clone() for k, v in model.state_dict().items()}
+    follow, lag = _WeightAverage(model, 0.0), _WeightAverage(model, 0.9)
+    with torch.no_grad():
+        for p in model.parameters():
+            p.add_(1.0)
+    follow.update(model)
+    lag.update(model)
+    d = 0.9 * (1 - np.exp(-1 / 50))
+    for name, value in model.state_dict().items():
+        assert torch.equal(follow.model.state_dict()[name], value)
+        if value.is_floating_point():
+            assert torch.allclose(lag.model.state_dict()[name], d * start[name] + (1 - d) * value, atol=1e-6)
+
+
+def test_recipe_rejects_a_weight_average_that_never_moves():
+    with pytest.raises(ValueError, match="ema_decay"):
+        Recipe(4, 2, 1, 20, 2, 1e-2, 1000, 1.0, ema_decay=1.0)
+
+
+def test_flipped_predictions_mirror_with_the_image(tiny_scenes):
+    """The four test-time flips form a group: with ``flips`` the detections of a column-mirrored
+    image are the mirror images of the original's (same scores), which a wrong back-mapping breaks."""
+    from gsmtools.recognition.detector import predict
+
+    torch.manual_seed(3)
+    model = YoloDetector(TINY).eval()
+    image = tiny_scenes[0].image
+    w = image.shape[1]
+    (b, s, _), = predict(model, image[None], 0.001, 0.45, flips=True)
+    (bm, sm, _), = predict(model, image[None, :, ::-1].copy(), 0.001, 0.45, flips=True)
+    assert len(b) > 0 and len(b) == len(bm)
+    mirrored = np.column_stack([b[:, 0], w - b[:, 3], b[:, 2], w - b[:, 1]])
+    def in_order(boxes):
+        return boxes[np.lexsort(np.round(boxes, 2).T[::-1])]
+
+    assert np.allclose(in_order(mirrored), in_order(bm), atol=0.05)
+    assert np.allclose(np.sort(s), np.sort(sm), atol=1e-4)
+
+
+def test_photometric_randomisation():
+    """No jitter and no grey leave a batch as it is; grey_fraction 1 makes the three channels equal
+    (their mean); a jitter keeps values in [0, 1] and changes them."""
+    from gsmtools.recognition.training import _photometric
+
+    x = torch.rand(4, 3, 8, 8)
+    assert torch.equal(_photometric(np.random.default_rng(0), x, 0.0, 0.0), x)
+    grey = _photometric(np.random.default_rng(0), x, 0.0, 1.0)
+    assert torch.allclose(grey, x.mean(1, keepdim=True).expand(-1, 3, -1, -1))
+    jittered = _photometric(np.random.default_rng(0), x, 0.3, 0.0)
+    assert jittered.min() >= 0 and jittered.max() <= 1 and not torch.allclose(jittered, x)
