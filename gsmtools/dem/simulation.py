@@ -132,25 +132,27 @@ class Simulation:
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
         }
         decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]
-        self._commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
-        self._commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
+        self.commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         # mean wall forces over each servo interval (the servo and the records use these, not the
         # noisy value of one step); defined after the set-up so that it never averages unset arrays
         every = max(1, physics.servo_steps // 10)  # 10 samples an interval: sampling each step costs 3x a step
-        self._commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
-                       "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
-        self._started = False  # the next run sets up again, with the new fix
+        self.commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
+                      "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
         # one interval at rest, so that the first wall forces read are a mean and not the unset
         # value (0): a shearing servo that read it drove the lateral walls in to 20 times the target
         self.run(physics.servo_steps)
 
     # ---- running ------------------------------------------------------------------------
-    def _commands(self, text: str) -> None:
+    def commands(self, text: str) -> None:
+        """Run LAMMPS input ``text`` (numbers and checked paths only); the next run sets up again,
+        so that new fixes, styles or a new decomposition take effect."""
         try:
             self.lmp.commands_string(text)
         except Exception as exc:  # LAMMPS raises a bare Exception carrying its message and input line
             raise StageError(f"LAMMPS refused the deck: {exc}") from None
+        self._started = False
 
     def run(self, steps: int) -> None:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
@@ -178,8 +180,7 @@ class Simulation:
         """Move the cuts between the ranks' sub-domains to where the discs are now (the walls
         have moved them); nothing on one rank."""
         if self.comm.Get_size() > 1:
-            self._commands("balance 1.0 shift xy 20 1.0")
-            self._started = False  # discs changed ranks: the next run sets up again
+            self.commands("balance 1.0 shift xy 20 1.0")  # discs change ranks: the next run sets up again
 
     def _select_near_walls(self, steps: int) -> None:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.
@@ -236,12 +237,11 @@ class Simulation:
         """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
         :meth:`set_lateral_servo` gives it gains."""
-        self._commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}))
+        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}))
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
             self.lmp.numpy.extract_atom("d_bodymass")[:nlocal] = self._body_mass[ids - 1]
-        self._started = False  # the next run sets up again: a new fix is initialised only then
 
     def set_lateral_servo(self, gains: np.ndarray, target_Pa: float) -> None:
         """From now on the xlo and xhi walls move at ``gains`` (m/s per Pa) times their stress error
