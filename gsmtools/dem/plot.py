@@ -23,12 +23,16 @@ def plot_run(shear_path: str | os.PathLike, out_png: str | os.PathLike, title: s
     fig = Figure(figsize=(10, 4), layout="constrained")
     ax1, ax2 = fig.subplots(1, 2)
     ax1.plot(100 * strain, stress[:, 2:].mean(axis=1) / 1e3, label="axial (top and bottom walls)")
-    ax1.plot(100 * strain, stress[:, :2].mean(axis=1) / 1e3, label="lateral (servo walls)")
+    window, single = (summary.get(k, float("nan")) for k in ("worst_wall_deviation_per_1pct_strain",
+                                                               "worst_lateral_deviation_after_1pct"))
+    ax1.plot(100 * strain, stress[:, :2].mean(axis=1) / 1e3,
+             label=f"lateral (servo walls: each within {100 * window:.1f} % over every 1 % of strain,\n"
+                   f"{100 * single:.1f} % in the worst servo interval)")
     ax1.set(xlabel="axial strain (%)", ylabel="wall stress (kPa)", title=title or "biaxial shearing")
-    ax1.legend()
+    ax1.set_ylim(bottom=0.0)  # room under the lateral line for the legend
+    ax1.legend(loc="lower center", fontsize=8)
     ax2.plot(100 * strain, 100 * volumetric)
-    ax2.set(xlabel="axial strain (%)", ylabel="volumetric strain (%, compression +)",
-            title=f"worst lateral deviation {100 * summary['worst_lateral_deviation_after_1pct']:.1f} % after 1 %")
+    ax2.set(xlabel="axial strain (%)", ylabel="volumetric strain (%, compression +)", title="volumetric strain")
     for ax in (ax1, ax2):
         ax.grid(alpha=0.3)
     with atomic_path(out_png) as tmp:
