@@ -27,8 +27,9 @@ from __future__ import annotations
 
 import os
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ.setdefault(_var, "1")  # one core, set before numpy and torch load
+if __name__ == "__main__":  # run as the benchmark; tests import its settings and must not change their env
+    for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_var, "1")  # one core, set before numpy and torch load
 
 import argparse
 import platform

@@ -40,7 +40,7 @@ install_packages() {
 
 write_conf() {
     local cpus memory
-    cpus=$(nproc)
+    cpus=$(env -u OMP_NUM_THREADS -u OMP_THREAD_LIMIT nproc)  # nproc obeys these; a caller's 1 made a 1-CPU node
     memory=$(slurmd -C | sed -n 's/.*RealMemory=\([0-9]*\).*/\1/p')
     [ -n "$memory" ] || die "slurmd -C reported no RealMemory"
     if [ -f "$CONF" ] && ! grep -qx "$MARK" "$CONF"; then
