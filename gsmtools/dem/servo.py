@@ -59,11 +59,10 @@ def servo_velocities(
     tau_s: float,
     v_max: float,
     alpha: float = 0.5,
-    active: np.ndarray | None = None,
     stiffness: np.ndarray | None = None,
     approach: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Velocities (m/s, along +x or +y) of the walls that ``active`` marks (others 0).
+    """Velocities (m/s, along +x or +y) of the four walls.
 
     Parameters
     ----------
@@ -84,7 +83,6 @@ def servo_velocities(
     approach : (2,) ndarray of bool, optional
         Axes whose walls close in at ``v_max`` while below ``APPROACH`` of the target (all if not given).
     """
-    active = np.ones(4, dtype=bool) if active is None else np.asarray(active, dtype=bool)
     sigma = np.asarray(forces, dtype=np.float64) / wall_lengths(walls)
     sigma = np.repeat([sigma[:2].mean(), sigma[2:].mean()], 2)
     if stiffness is None:
@@ -94,7 +92,7 @@ def servo_velocities(
         speed = np.clip(alpha * (sigma - target_Pa) / (stiffness * tau_s), -v_max, v_max)
     approach = np.ones(4, dtype=bool) if approach is None else np.repeat(np.asarray(approach, dtype=bool), 2)
     speed = np.where(approach & (sigma < APPROACH * target_Pa), -v_max, speed)  # far below target: full speed
-    return np.where(active, OUTWARD * speed, 0.0)
+    return OUTWARD * speed
 
 
 ADAPT_UP = 2.0  # factor on S after an overshoot
@@ -126,7 +124,7 @@ class AdaptiveServo:
         self.engaged = np.zeros(2, dtype=bool)  # axes that have reached APPROACH of the target once
 
     def velocities(self, forces: np.ndarray, contacts: np.ndarray, walls: np.ndarray, target_Pa: float,
-                   tau_s: float, v_max: float, active: np.ndarray | None = None) -> np.ndarray:
+                   tau_s: float, v_max: float) -> np.ndarray:
         """Wall velocities (m/s), as :func:`servo_velocities`, after adapting the stiffness."""
         sigma = wall_stresses(forces, walls)
         error = np.array([sigma[:2].mean(), sigma[2:].mean()]) / target_Pa - 1.0
@@ -148,7 +146,7 @@ class AdaptiveServo:
             s = np.where(upper > 0, np.clip(s, ADAPT_FLOOR * upper, ADAPT_CEILING * upper), s)
         self.stiffness = s
         return servo_velocities(forces, contacts, walls, target_Pa, self.k_wall, self.modulus, tau_s, v_max,
-                                active=active, stiffness=s, approach=~self.engaged)
+                                stiffness=s, approach=~self.engaged)
 
 
 LATERAL_RESPONSE = 0.6  # shearing: fraction of a lateral wall's stress error that the servo removes in one step

@@ -35,12 +35,6 @@ def test_clipped_and_full_speed_when_far_below_target():
     np.testing.assert_allclose(np.abs(v), 0.5)
 
 
-def test_inactive_walls_stay():
-    v = servo_velocities(np.zeros(4), np.zeros(4), WALLS, 2e5, 1e9, 1e8, 1e-4, 0.5,
-                         active=np.array([True, True, False, False]))
-    assert v[2] == v[3] == 0.0 and v[0] > 0
-
-
 def _spring_axis_run(servo, true_stiffness: float, intervals: int, lag: int = 1) -> list[float]:
     """Drive ``servo`` on a model sample whose x-axis stress grows as ``true_stiffness`` (Pa/m) times
     the closure of its walls, seen ``lag`` intervals late (a wave needs time to cross a sample);
