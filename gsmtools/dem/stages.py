@@ -330,11 +330,11 @@ def lateral_deviations(wall_stress: np.ndarray, strain: np.ndarray, target: floa
     """
     lateral = wall_stress[:, :2] / target - 1.0
     settled = strain >= min(0.01, final / 2)
-    if not settled.any():
-        return dict.fromkeys(("worst_lateral_deviation", "worst_lateral_deviation_after_1pct",
-                              "mean_abs_lateral_deviation_after_1pct", "mean_abs_wall_deviation_after_1pct",
-                              "worst_lateral_deviation_per_1pct_strain", "worst_wall_deviation_per_1pct_strain"),
-                             float(np.abs(lateral).max()) if len(lateral) else float("nan"))
+    if not settled.any():  # too short a run for the figures after 1 %
+        return {"worst_lateral_deviation": float(np.abs(lateral).max()) if len(lateral) else float("nan"),
+                **dict.fromkeys(("worst_lateral_deviation_after_1pct", "mean_abs_lateral_deviation_after_1pct",
+                                 "mean_abs_wall_deviation_after_1pct", "worst_lateral_deviation_per_1pct_strain",
+                                 "worst_wall_deviation_per_1pct_strain"), float("nan"))}
     late = lateral[settled]
     end = min(float(strain.max()), final)  # the final strain (the last run may pass it by round-off) closes
     last = np.floor(max(end - 1e-6, 0.0) / 0.01)  # the last window
