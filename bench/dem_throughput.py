@@ -58,8 +58,8 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
 
     def set_gains() -> None:
         _, contacts = sim.wall_forces()
-        sim.set_lateral_servo(lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), physics.kn_wall,
-                                            physics.gamma_n, physics.timestep, v_max, params.confining_stress_Pa),
+        sim.set_lateral_servo(lateral_gains(contacts, sim.lateral_dashpots(), sim.walls(), physics.kn_wall,
+                                            physics.timestep, v_max, params.confining_stress_Pa),
                               params.confining_stress_Pa)
 
     def shearing_loop() -> None:  # what shearing does between two runs: read, set gains, move, run, record

@@ -33,7 +33,8 @@ from bench_io import save
 
 from gsmtools.config import derived_seed, load_config
 from gsmtools.dem import lammps_env
-from gsmtools.pipeline import dem_knobs, make_sample, stage_params
+from gsmtools.dem.params import dem_knobs, stage_params
+from gsmtools.pipeline import make_sample
 
 RATES = (1.0, 2.0, 5.0, 10.0)
 

@@ -18,7 +18,7 @@ from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
 from gsmtools.dem.state import ATOM_FIELDS, BODY_FIELDS, AssemblyState
 
 FRICTION = 0.5  # the paper's shearing friction
-GAMMA_N = 1.0e4  # viscous normal contact damping, 1/s: the same in every benchmarked setting
+LOCAL_DAMPING = 0.7  # the paper's local damping, the same in every benchmarked setting unless a bench varies it
 
 
 TILE_GAP = 1e-3  # gap between tiles, fraction of the box: discs of neighbouring tiles start apart
@@ -45,9 +45,10 @@ def tiled(state: AssemblyState, tiles: int) -> AssemblyState:
     return AssemblyState(atoms, bodies, walls, state.time)
 
 
-def shearing_start(pack_path: Path, tiles: int = 1) -> tuple[AssemblyState, dict, Physics]:
+def shearing_start(pack_path: Path, tiles: int = 1, local_damping: float = LOCAL_DAMPING,
+                   contact_damping_ratio: float = 0.0) -> tuple[AssemblyState, dict, Physics]:
     """Final state of a packing run file (tiled ``tiles`` x ``tiles``), its stage parameters,
-    and the physics of shearing.
+    and the physics of shearing (with the damping given).
 
     The timestep is shearing's, from ``shear.json`` beside the run file (packing may run
     with heavier fines and a larger timestep).
@@ -60,6 +61,8 @@ def shearing_start(pack_path: Path, tiles: int = 1) -> tuple[AssemblyState, dict
     if not shear_json.exists():
         raise SystemExit(f"{shear_json} is missing: run the demo's shear_params rule for this sample first")
     timestep = json.loads(shear_json.read_text())["timestep_s"]
-    physics = Physics(params["kn_particle_N_m"], params["kn_wall_N_m"], params["kn_ks_ratio"], FRICTION, 0.0, 0.0,
-                      timestep, float(state.atoms["radius"].min()), SERVO_INTERVAL_STEPS, GAMMA_N)
+    physics = Physics(kn_particle=params["kn_particle_N_m"], kn_wall=params["kn_wall_N_m"],
+                      kn_ks_ratio=params["kn_ks_ratio"], friction=FRICTION, wall_friction=0.0,
+                      local_damping=local_damping, contact_damping_ratio=contact_damping_ratio, timestep=timestep,
+                      skin=float(state.atoms["radius"].min()), servo_steps=SERVO_INTERVAL_STEPS)
     return state, params, physics

@@ -64,8 +64,8 @@ dem:                             # paper Tables 1-2, SI units
   kn_particle_N_m: 1.0e+8
   kn_wall_N_m: 1.0e+9
   kn_ks_ratio: 1.25
-  local_damping: 0.0             # Cundall local damping of lone discs; PFC's 0.7 keeps packings from equilibrium here (README)
-  contact_damping_ratio: 0.3     # viscous contact damping, the damping that reaches equilibrium (unbalanced ratio 3e-5)
+  local_damping: 0.7             # PFC local damping of every body's net force and moment (the paper's 0.7)
+  contact_damping_ratio: 0.0     # viscous dashpots, same ratio on every contact; 0: none, as in the paper
   friction_packing: 0.0
   friction_shearing: 0.5
   wall_friction_shearing: 0.0
@@ -82,7 +82,8 @@ dem:                             # paper Tables 1-2, SI units
   packed_solid_fraction: 0.80
   loose_factor: 1.8
   max_stage_steps: 3000000
-  packing_fines_mass_scaling: true  # packing only: fines as heavy as the gravel, 5x larger timestep (README)
+  packing_fines_mass_scaling: true   # packing: fines as heavy as the lightest gravel body, 5x larger timestep
+  shearing_fines_mass_scaling: true  # shearing too (a simplification; bench/results/quasi_static.md measures it)
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}

@@ -139,7 +139,8 @@ def cmd_clumps(args: argparse.Namespace) -> int:
 
 
 def cmd_sample(args: argparse.Namespace) -> int:
-    from gsmtools.pipeline import dem_knobs, make_sample
+    from gsmtools.dem.params import dem_knobs
+    from gsmtools.pipeline import make_sample
 
     cfg = _config(args)
     sample = _entry(cfg, "samples", args.name, args.config)

@@ -175,7 +175,7 @@ properties:
                confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
                max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
                checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps,
-               packing_fines_mass_scaling]
+               packing_fines_mass_scaling, shearing_fines_mass_scaling]
     properties:
       scale: {enum: [demo, paper], description: "which box of `boxes` the samples use"}
       boxes:
@@ -191,8 +191,8 @@ properties:
       kn_particle_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "particle normal stiffness, N/m (paper: 1e8)"}
       kn_wall_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "wall normal stiffness, N/m (paper: 1e9)"}
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
-      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping of lone discs (fix damping/cundall), dimensionless (paper: 0.7 in PFC; with LAMMPS it holds packings off equilibrium, see README)"}
-      contact_damping_ratio: {type: number, minimum: 0, maximum: 1, description: "viscous normal damping of contacts as a fraction of critical for a pair of mean rigid bodies; damps the rigid bodies, which local damping cannot (dimensionless)"}
+      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "PFC local (Cundall) damping coefficient of every body, rigid clump or lone disc: F_d = -alpha |F| sign(v) on its net force and moment, dimensionless, [0, 1) (paper: 0.7)"}
+      contact_damping_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, description: "viscous dashpots on every contact (particle and wall, normal and tangential) as a fraction of critical damping, the same ratio whatever the masses, dimensionless, [0, 1); 0 = none (the paper's PFC set-up)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}
       wall_friction_shearing: {type: number, minimum: 0, maximum: 10, description: "wall friction during shearing, dimensionless"}
@@ -208,7 +208,8 @@ properties:
       mpi_tasks: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each LAMMPS run, count"}
       packed_solid_fraction: {type: number, exclusiveMinimum: 0.3, maximum: 0.95, description: "estimate of the solid area fraction after packing; sets the number of bodies for the box, dimensionless"}
       loose_factor: {type: number, minimum: 1.2, maximum: 10, description: "area of the generation box over W x H: bodies are placed loose, then the walls pack them, dimensionless"}
-      packing_fines_mass_scaling: {type: boolean, description: "packing only: sand bodies take the mass of the lightest coarse body, so that the timestep follows the gravel (the packed equilibrium does not depend on masses; shearing uses the true masses)"}
+      packing_fines_mass_scaling: {type: boolean, description: "packing: sand bodies take the mass of the lightest coarse body, so that the timestep follows the gravel (the packed equilibrium does not depend on masses)"}
+      shearing_fines_mass_scaling: {type: boolean, description: "shearing: the same density scaling of the sand bodies (a simplification: the timestep grows about 5x for sand of 1.5 mm among gravel of 7.5 mm; the sand's inertial number stays at or below the gravel's; bench/quasi_static.py measures what it changes)"}
       max_stage_steps: {type: integer, minimum: 1000, maximum: 1000000000, description: "most timesteps a packing or shearing stage may take before it is stopped as not converging, count"}
 
   samples:

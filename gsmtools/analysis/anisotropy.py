@@ -23,9 +23,19 @@ deviatoric stress: positive when the anisotropy lines up with the major principa
 Under this model q/p = (a_c + a_n + a_t + a_dn + a_dt) / 2 (Eq. 28), neglecting the cross
 products of the coefficients; the check reports both sides and the residual.
 
-Subsets (GG, GS, SS) are fitted on their own contacts; Eq. 27 weights their sums by
-eps_m = alpha_m f_m / sum_k alpha_k f_k, with alpha_m the subset's share of the contacts and
-f_m its mean normal force (the paper's gamma_m = f_m / f_0 with the common f_0 cancelled).
+Eq. 25's sign keeps only whether a tensor lines up with the stress. Rothenburg and
+Bathurst's form keeps the angle: with theta_k the major principal direction of tensor k and
+theta_sigma that of the stress, q/p = sum_k |a_k| cos 2(theta_k - theta_sigma) / 2
+(:meth:`Anisotropy.directional_half_sum`); it equals Eq. 28 when every tensor is coaxial
+with the stress and shows how far the fabric has turned away from it otherwise.
+
+Subsets (GG, GS, SS) are fitted on their own contacts. Eq. 27 weights their sums by each
+subset's share of the mean stress, eps_m = alpha_m f_m d_m / sum_k alpha_k f_k d_k, with
+alpha_m the subset's share of the contacts, f_m its mean normal force and d_m its mean
+normal branch length (the fits' f_0 and d_0): a subset's stress is N_m f_m d_m (1 + ...) / 2V
+(Eq. 26). The paper's gamma_m = f_m / f_0 leaves out d_m, which is exact only when every
+subset has the same mean branch length; here GG branches are about five times the SS ones
+(7.5 mm gravel, 1.5 mm sand).
 """
 
 from __future__ import annotations
@@ -78,6 +88,37 @@ class Anisotropy:
         """(a_c + a_n + a_t + a_dn + a_dt) / 2, the right side of Eq. 28."""
         return 0.5 * sum(self.coefficients[s] for s in SOURCES)
 
+    @property
+    def directions(self) -> dict[str, float]:
+        """Major principal direction of each tensor, degrees in (-90, 90] (:func:`major_direction`)."""
+        return {s: major_direction(t) for s, t in self.tensors.items()}
+
+    def directional_half_sum(self, stress_direction_deg: float) -> float:
+        """sum_k |a_k| cos 2(theta_k - theta_sigma) / 2 over the five sources (see the module docstring).
+
+        ``stress_direction_deg``: the major principal direction of the stress, degrees.
+        """
+        total = 0.0
+        for s in SOURCES:
+            magnitude, theta = abs(self.coefficients[s]), self.directions[s]
+            if magnitude > 0:
+                total += magnitude * np.cos(2.0 * np.radians(theta - stress_direction_deg))
+        return 0.5 * float(total)
+
+
+def major_direction(a: np.ndarray) -> float:
+    """Direction of the major principal axis of a symmetric (2, 2) tensor, degrees in (-90, 90].
+
+    For a deviatoric tensor ``a = m [[cos 2t, sin 2t], [sin 2t, -cos 2t]]`` (m >= 0) it is t;
+    NaN for a tensor with no major axis (isotropic, or NaN entries).
+    """
+    a = np.asarray(a, dtype=np.float64)
+    c, s = 0.5 * (a[0, 0] - a[1, 1]), 0.5 * (a[0, 1] + a[1, 0])
+    if not np.isfinite(c + s) or np.hypot(c, s) == 0:
+        return float("nan")
+    theta = 0.5 * np.degrees(np.arctan2(s, c))
+    return float(theta + 180.0 if theta <= -90.0 else theta)
+
 
 def signed_magnitude(a: np.ndarray, deviator: np.ndarray) -> float:
     """Eq. 25: sign(a : s) sqrt(a : a / 2) for a (2, 2) anisotropy tensor and deviatoric stress."""
@@ -123,16 +164,25 @@ def network_anisotropy(contacts: BodyContacts, deviator: np.ndarray) -> dict[str
     return fits
 
 
-def weighted_half_sum(contacts: BodyContacts, fits: dict[str, Anisotropy]) -> float:
-    """Eq. 27: sum_m eps_m (a_c^m + ... + a_dt^m) / 2 over the type subsets present."""
-    shares, sums = [], []
+def subset_weights(contacts: BodyContacts, fits: dict[str, Anisotropy]) -> dict[str, float]:
+    """Eq. 27's eps_m of each type subset present: alpha_m f_m d_m / sum_k alpha_k f_k d_k.
+
+    alpha_m is the subset's share of the contacts, f_m and d_m its fit's f_0 (N/m) and d_0 (m);
+    the weights are the subsets' shares of the mean stress (see the module docstring).
+    """
+    shares = {}
     for k, name in enumerate(TYPES):
         of_type = contacts.kind == k
         if of_type.any():
-            shares.append(of_type.mean() * contacts.fn[of_type].mean())
-            sums.append(fits[name].half_sum)
-    shares = np.asarray(shares)
-    return float(np.dot(shares / shares.sum(), sums)) if len(shares) else float("nan")
+            shares[name] = of_type.mean() * fits[name].f0 * fits[name].d0
+    total = sum(shares.values())
+    return {name: float(v / total) for name, v in shares.items()} if total else {}
+
+
+def weighted_half_sum(contacts: BodyContacts, fits: dict[str, Anisotropy]) -> float:
+    """Eq. 27: sum_m eps_m (a_c^m + ... + a_dt^m) / 2 over the type subsets present."""
+    weights = subset_weights(contacts, fits)
+    return float(sum(w * fits[name].half_sum for name, w in weights.items())) if weights else float("nan")
 
 
 def angular_histogram(normal: np.ndarray, fn: np.ndarray, bins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -11,8 +11,11 @@ two bodies become one contact with
 - branch vector = centre of mass of body 1 minus that of body 2, m (Eq. 13's d);
 - contact point = the mean of the disc contact points weighted by max(fn, 0) (plain mean
   when none pushes);
-- sliding (Eq. 22) when any of its disc contacts has |f_t| > threshold mu f_n (a contact
-  of a frictionless run never slides: the ratio is undefined there).
+- sliding (Eq. 22) when it bears (merged f_n > 0) and any of its disc contacts bears and has
+  |f_t| > threshold mu f_n (a contact of a frictionless run never slides: the ratio is
+  undefined there; nor does one whose f_n is zero or tensile, which only a viscous dashpot
+  pulling apart can make: its Coulomb limit is 0, and counting it would call every
+  separating contact sliding).
 
 Each contact is typed GG, GS or SS from the classes of its two bodies (G = "coarse",
 S = "sand"). Wall contacts are not merged with them: they stay disc-wall records, used by
@@ -103,7 +106,7 @@ class BodyContacts:
     point : (C, 2) ndarray of float
         Contact point, m.
     sliding : (C,) ndarray of bool
-        Eq. 22's sliding test passed by any of the disc contacts.
+        Eq. 22's sliding test passed by any of the bearing disc contacts of a bearing contact.
     n_discs : (C,) ndarray of int
         Disc contacts merged into each.
     """
@@ -174,7 +177,7 @@ def merge_contacts(bodies: Bodies, contacts: dict[str, np.ndarray], mu: float, s
     point = np.asarray(contacts["point"], dtype=np.float64).reshape(-1, 2)
     if np.any(b1 == b2):
         raise ValueError("a disc contact joins two discs of the same body (intra-body pairs must be excluded)")
-    slides = (np.hypot(ft[:, 0], ft[:, 1]) > sliding_threshold * mu * fn) & (mu > 0)
+    slides = (np.hypot(ft[:, 0], ft[:, 1]) > sliding_threshold * mu * fn) & (fn > 0) & (mu > 0)
     sign = np.where(b1 > b2, -1.0, 1.0)[:, None]  # make body 1 the smaller id: normal and force flip
     normal, ft = normal * sign, ft * sign
     i1 = bodies.index(np.minimum(b1, b2))
@@ -201,7 +204,7 @@ def merge_contacts(bodies: Bodies, contacts: dict[str, np.ndarray], mu: float, s
         i1=j1, i2=j2, kind=bodies.sand[j1].astype(np.int64) + bodies.sand[j2],
         normal=merged_normal, force=total, fn=fn_merged, ft=total - fn_merged[:, None] * merged_normal,
         branch=bodies.xy[j1] - bodies.xy[j2], point=merged_point,
-        sliding=_group_sum(inverse, slides.astype(np.float64), m) > 0,
+        sliding=(_group_sum(inverse, slides.astype(np.float64), m) > 0) & (fn_merged > 0),
         n_discs=np.bincount(inverse, minlength=m),
     )
 

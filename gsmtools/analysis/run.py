@@ -15,13 +15,17 @@ from typing import Any
 
 import numpy as np
 
-from gsmtools.analysis.anisotropy import SOURCES, network_anisotropy, weighted_half_sum
+from gsmtools.analysis.anisotropy import SOURCES, major_direction, network_anisotropy, weighted_half_sum
 from gsmtools.analysis.contacts import TYPES, Bodies, BodyContacts, WallContacts, merge_contacts, rattlers
 from gsmtools.analysis.frames import Frame, RunFileError, read_run
 from gsmtools.analysis.micro import coordination, force_statistics
-from gsmtools.analysis.stress import (contact_stress, dilatancy_angle_deg, friction_angle_deg, p_q,
+from gsmtools.analysis.quasistatic import quasi_static_evidence
+from gsmtools.analysis.stress import (binned_peak, contact_stress, dilatancy_angle_deg, friction_angle_deg, p_q,
                                       peak_and_residual, principal_stresses, residual_mask, strains_from_walls,
                                       wall_stress_tensor)
+
+PEAK_RESOLUTION = 0.001
+"""Axial strain over which the wall-history friction angle is averaged before its peak is taken."""
 
 
 @dataclass(frozen=True)
@@ -52,7 +56,10 @@ def _units() -> dict[str, str]:
              "stress_difference_xx": "1", "stress_difference_yy": "1", "unbalanced_force_ratio": "1",
              "n_gravel": "1", "n_sand": "1", "n_rattlers": "1", "fn_mean": "N/m", "n_contacts": "1", "S_CP": "%",
              "strong_fraction": "1", "eq28_half_sum": "1", "eq27_weighted_half_sum": "1", "eq28_residual": "1",
-             "eq28_relative_residual": "1", "f0": "N/m", "d0": "m", "dilatancy_angle": "deg"}
+             "eq28_relative_residual": "1", "f0": "N/m", "d0": "m", "dilatancy_angle": "deg", "n_tensile": "1",
+             "theta_sigma": "deg", "eq28_directional_half_sum": "1", "eq28_directional_residual": "1"}
+    for s in ("c", "n", "t"):
+        units.update({f"theta_{s}": "deg", f"dtheta_{s}": "deg"})
     for suffix in ("", "_nr"):
         units[f"Z{suffix}"] = "1"
         for t in TYPES:
@@ -82,7 +89,12 @@ def wall_stress_of_frame(walls: WallContacts, box: np.ndarray) -> np.ndarray:
 
 
 def unbalanced_force_ratio(bodies: Bodies, contacts: BodyContacts, walls: WallContacts) -> float:
-    """Mean |net contact force| over the bodies that touch anything, over the mean contact force magnitude."""
+    """Mean |net contact force| over the bodies that touch anything, over the mean contact force magnitude.
+
+    Body-level: the net force of a body sums its body contacts and its wall contacts; the
+    mean contact force is over the same contacts (body contacts and disc-wall contacts).
+    The one definition of the ratio: packing's equilibrium criterion uses it too.
+    """
     n = len(bodies.id)
     net = np.zeros((n, 2))
     for k in range(2):
@@ -97,23 +109,56 @@ def unbalanced_force_ratio(bodies: Bodies, contacts: BodyContacts, walls: WallCo
     return float(np.hypot(*net[touching].T).mean() / magnitude.mean())
 
 
-def analyse_frame(frame: Frame, mu: float, sliding_threshold: float) -> dict[str, float]:
-    """Every per-frame quantity of :data:`FRAME_UNITS` (except the strains) for one frame."""
+def _wrap(angle_deg: float) -> float:
+    """An angle between two axes, degrees in (-90, 90]."""
+    return float(-((90.0 - angle_deg) % 180.0) + 90.0) if np.isfinite(angle_deg) else float("nan")
+
+
+def frame_balance(frame: Frame, mu: float, sliding_threshold: float = 0.9999) -> dict[str, float]:
+    """The equilibrium figures of one frame: contact and wall stress, their gap, the unbalanced-force ratio.
+
+    Keys ``sigma_xx``, ``sigma_yy``, ``sigma_xy`` (Eq. 13, every contact, Pa), ``wall_sigma_xx``,
+    ``wall_sigma_yy`` (Pa), ``stress_difference_xx``, ``stress_difference_yy`` (contact / wall
+    - 1) and ``unbalanced_force_ratio``; what :mod:`gsmtools.analysis.quasistatic` judges.
+    """
     bodies = Bodies.from_table(frame.bodies)
     contacts = merge_contacts(bodies, frame.contacts, mu, sliding_threshold)
     walls = WallContacts.from_table(frame.wall_contacts, bodies)
-    sigma = contact_stress(bodies, contacts, walls, frame.walls)
+    return _balance(bodies, contacts, walls, frame.walls)[0]
+
+
+def _balance(bodies: Bodies, contacts: BodyContacts, walls: WallContacts, box: np.ndarray) -> tuple[dict, np.ndarray]:
+    sigma = contact_stress(bodies, contacts, walls, box)
     sym = 0.5 * (sigma + sigma.T)
-    p, q = p_q(sigma)
-    s1, s2 = principal_stresses(sigma)
-    wall = wall_stress_tensor(wall_stress_of_frame(walls, frame.walls))
-    out = {"time": frame.time, "area": float(np.prod(np.diff(frame.walls.reshape(2, 2), axis=1))),
-           "sigma_xx": sym[0, 0], "sigma_yy": sym[1, 1], "sigma_xy": sym[0, 1], "sigma_1": s1, "sigma_2": s2,
-           "p": p, "q": q, "q_over_p": q / p, "friction_angle": float(friction_angle_deg(p, q)),
+    wall = wall_stress_tensor(wall_stress_of_frame(walls, box))
+    out = {"sigma_xx": sym[0, 0], "sigma_yy": sym[1, 1], "sigma_xy": sym[0, 1],
            "wall_sigma_xx": wall[0, 0], "wall_sigma_yy": wall[1, 1],
            "stress_difference_xx": sym[0, 0] / wall[0, 0] - 1.0, "stress_difference_yy": sym[1, 1] / wall[1, 1] - 1.0,
-           "unbalanced_force_ratio": unbalanced_force_ratio(bodies, contacts, walls),
-           "n_gravel": float(bodies.n_gravel), "n_sand": float(bodies.n_sand)}
+           "unbalanced_force_ratio": unbalanced_force_ratio(bodies, contacts, walls)}
+    return {k: float(v) for k, v in out.items()}, sym
+
+
+def analyse_frame(frame: Frame, mu: float, sliding_threshold: float) -> dict[str, float]:
+    """Every per-frame quantity of :data:`FRAME_UNITS` (except the strains) for one frame.
+
+    The stress (Eq. 13) and the unbalanced-force ratio take every contact. The micro
+    quantities (coordination, strong and weak contacts, sliding, force statistics,
+    anisotropy) take the bearing contacts only, f_n > 0: a contact whose merged normal force
+    is zero or tensile (only a viscous dashpot in a fast separation makes one) transmits no
+    compression and would bias the counts and the fits; their number is ``n_tensile``.
+    """
+    bodies = Bodies.from_table(frame.bodies)
+    every = merge_contacts(bodies, frame.contacts, mu, sliding_threshold)
+    walls = WallContacts.from_table(frame.wall_contacts, bodies)
+    balance, sym = _balance(bodies, every, walls, frame.walls)
+    bearing = every.fn > 0
+    contacts = every.subset(bearing)
+    p, q = p_q(sym)
+    s1, s2 = principal_stresses(sym)
+    out = {"time": frame.time, "area": float(np.prod(np.diff(frame.walls.reshape(2, 2), axis=1))), **balance,
+           "sigma_1": s1, "sigma_2": s2, "p": p, "q": q, "q_over_p": q / p,
+           "friction_angle": float(friction_angle_deg(p, q)), "n_gravel": float(bodies.n_gravel),
+           "n_sand": float(bodies.n_sand), "n_tensile": float(np.count_nonzero(~bearing))}
     loose = rattlers(bodies, contacts, walls)
     out["n_rattlers"] = float(np.count_nonzero(loose))
     out.update(coordination(bodies, contacts))
@@ -123,16 +168,25 @@ def analyse_frame(frame: Frame, mu: float, sliding_threshold: float) -> dict[str
     for subset, result in fits.items():
         tag = "" if subset == "all" else f"_{subset}"
         out.update({f"a_{s}{tag}": result.coefficients[s] for s in SOURCES})
+    theta_sigma = major_direction(sym)
+    out["theta_sigma"] = theta_sigma
+    for s in ("c", "n", "t"):
+        out[f"theta_{s}"] = fits["all"].directions[s]
+        out[f"dtheta_{s}"] = _wrap(fits["all"].directions[s] - theta_sigma)
     out.update(f0=fits["all"].f0, d0=fits["all"].d0, eq28_half_sum=fits["all"].half_sum,
-               eq27_weighted_half_sum=weighted_half_sum(contacts, fits))
+               eq27_weighted_half_sum=weighted_half_sum(contacts, fits),
+               eq28_directional_half_sum=fits["all"].directional_half_sum(theta_sigma))
     out["eq28_residual"] = out["eq28_half_sum"] - out["q_over_p"]
+    out["eq28_directional_residual"] = out["eq28_directional_half_sum"] - out["q_over_p"]
     out["eq28_relative_residual"] = out["eq28_residual"] / out["q_over_p"] if out["q_over_p"] > 0 else float("nan")
     return {k: float(v) for k, v in out.items()}
 
 
 SUMMARY_MEANS = ("Z", "Z_nr", "Z_GG", "Z_GS", "Z_SS", "Z_GG_strong", "Z_GG_weak", "Z_SS_strong", "Z_SS_weak",
                  "fn_mean", "fn_GG", "fn_GS", "fn_SS", "a_c", "a_n", "a_t", "a_dn", "a_dt", "q_over_p",
-                 "eq28_half_sum", "eq27_weighted_half_sum", "eq28_residual", "eq28_relative_residual", "p")
+                 "eq28_half_sum", "eq27_weighted_half_sum", "eq28_residual", "eq28_relative_residual",
+                 "eq28_directional_half_sum", "eq28_directional_residual", "dtheta_c", "dtheta_n", "dtheta_t",
+                 "n_tensile", "p")
 """Frame series whose mean over the critical state goes into the summary (suffix ``_cs``)."""
 
 
@@ -150,10 +204,15 @@ class RunAnalysis:
         ``wall_sigma_yy`` (Pa) and ``friction_angle`` (deg, from the wall stresses) at every
         servo interval, the first frame prepended.
     summary : dict of str to float
-        phi_p, phi_c (deg, Eq. 13 stress), psi_max (deg), volumetric_strain_end, S_CP_peak,
-        S_CP_residual (%), the critical-state means of :data:`SUMMARY_MEANS` (suffix ``_cs``),
-        the largest stress difference over all frames (``max_stress_difference``) and at the
-        first, packed frame (``packed_stress_difference``).
+        phi_p (deg: the peak of the wall-stress friction angle averaged over bins of
+        :data:`PEAK_RESOLUTION` of axial strain, what a laboratory reads from its platens,
+        at ``phi_p_strain``; ``phi_p_frames`` is the peak over the frames' Eq. 13 stress,
+        ``output_strain_interval`` apart), phi_c (deg, Eq. 13 stress, mean over the critical
+        state), psi_max (deg), volumetric_strain_end, S_CP_peak, S_CP_residual (%), the
+        critical-state means of :data:`SUMMARY_MEANS` (suffix ``_cs``), the largest stress
+        difference over all frames (``max_stress_difference``) and at the first, packed frame
+        (``packed_stress_difference``), and the quasi-static evidence of
+        :func:`gsmtools.analysis.quasistatic.quasi_static_evidence` (prefix ``qs_``).
     run : dict
         ``params`` and ``summary`` of the run file (and ``pack_summary`` when given).
     """
@@ -186,6 +245,11 @@ def analyse_run(shear_path: str | os.PathLike, settings: AnalysisSettings,
     history = _history(run.history, walls[0], frames, settings)
     frames["dilatancy_angle"] = np.interp(frames["axial_strain"], history["axial_strain"], history["dilatancy_angle"])
     summary = _summary(frames, history, settings)
+    evidence = quasi_static_evidence(frames["axial_strain"], frames["stress_difference_xx"],
+                                     frames["stress_difference_yy"], frames["unbalanced_force_ratio"],
+                                     run.history["axial_strain"], run.history["wall_stress"],
+                                     run.params.get("inertial_number", float("nan")))
+    summary.update({f"qs_{k}": v for k, v in evidence.items()})
     info = {"params": run.params, "summary": run.summary}
     if pack_summary is not None:
         info["pack_summary"] = pack_summary
@@ -209,11 +273,12 @@ def _history(h: dict[str, np.ndarray], reference: np.ndarray, frames: dict[str, 
 
 def _summary(frames: dict[str, np.ndarray], history: dict[str, np.ndarray], settings: AnalysisSettings) -> dict[str, float]:
     axial = frames["axial_strain"]
-    phi_p, phi_c = peak_and_residual(axial, frames["friction_angle"], settings.residual_window)
+    phi_p_frames, phi_c = peak_and_residual(axial, frames["friction_angle"], settings.residual_window)
+    phi_p, phi_p_strain = binned_peak(history["axial_strain"], history["friction_angle"], PEAK_RESOLUTION)
     s_peak, s_res = peak_and_residual(axial, frames["S_CP"], settings.residual_window)
     critical = residual_mask(axial, settings.residual_window)
     difference = np.maximum(np.abs(frames["stress_difference_xx"]), np.abs(frames["stress_difference_yy"]))
-    out = {"phi_p": phi_p, "phi_c": phi_c, "psi_max": float(np.nanmax(history["dilatancy_angle"])),
+    out = {"phi_p": phi_p, "phi_p_strain": phi_p_strain, "phi_p_frames": phi_p_frames, "phi_c": phi_c, "psi_max": float(np.nanmax(history["dilatancy_angle"])),
            "volumetric_strain_end": float(history["volumetric_strain"][-1]), "S_CP_peak": s_peak,
            "S_CP_residual": s_res, "final_axial_strain": float(axial[-1]),
            "critical_state_from": float(axial[critical][0]), "critical_state_frames": float(critical.sum()),

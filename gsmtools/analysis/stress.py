@@ -134,3 +134,24 @@ def peak_and_residual(axial: np.ndarray, values: np.ndarray, window: float) -> t
     """Peak (maximum) and residual (mean over :func:`residual_mask`) of a series."""
     values = np.asarray(values, dtype=np.float64)
     return float(np.nanmax(values)), float(np.nanmean(values[residual_mask(axial, window)]))
+
+
+def binned_peak(axial: np.ndarray, values: np.ndarray, width: float) -> tuple[float, float]:
+    """Peak of a densely sampled series after averaging it over bins of ``width`` in axial strain.
+
+    Returns the largest bin mean and the bin's centre (axial strain). The wall history is
+    sampled every servo interval (2e-4 of strain or less); averaging over 1e-3 takes out
+    the servo's interval-to-interval jitter while keeping the peak to 0.1 % of strain.
+    NaN values are left out; (NaN, NaN) when none is left.
+    """
+    axial, values = np.asarray(axial, dtype=np.float64), np.asarray(values, dtype=np.float64)
+    keep = np.isfinite(values) & np.isfinite(axial)
+    if not keep.any():
+        return float("nan"), float("nan")
+    bins = np.floor(axial[keep] / width).astype(np.int64)
+    bins -= bins.min()
+    counts = np.bincount(bins)
+    means = np.bincount(bins, values[keep]) / np.maximum(counts, 1)
+    means[counts == 0] = -np.inf
+    best = int(np.argmax(means))
+    return float(means[best]), float((best + np.floor(axial[keep].min() / width) + 0.5) * width)

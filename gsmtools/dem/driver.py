@@ -41,16 +41,6 @@ def _start(stage: str, path: Path) -> tuple:
     return read_final_state(path)
 
 
-def contact_damping(state, kn: float, ratio: float) -> float:
-    """Normal contact damping gamma_n (1/s) giving damping ratio ``ratio`` to a typical pair.
-
-    The typical pair is two rigid bodies of the mean rigid-body mass (effective mass M/2),
-    or two lone discs when there are no rigid bodies: gamma_n = 2 ratio sqrt(kn / m_eff).
-    """
-    masses = state.bodies["mass"] if len(state.bodies["mass"]) else state.atoms["mass"]
-    return 2.0 * ratio * float(np.sqrt(kn / (0.5 * float(np.mean(masses)))))
-
-
 def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, checkpoint_dir: Path) -> dict:
     """Run a stage on the ranks of ``comm``; return its summary (all ranks)."""
     params_json = params_path.read_text()
@@ -69,11 +59,10 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
             log.info("%s: resuming from %s at t = %.4g s", stage, ckpt, state.time)
     else:
         recorder = Recorder(body_class)
-    skin = float(state.atoms["radius"].min())
-    gamma_n = contact_damping(state, params.kn_particle_N_m, params.contact_damping_ratio)
-    physics = Physics(params.kn_particle_N_m, params.kn_wall_N_m, params.kn_ks_ratio, params.friction,
-                      params.wall_friction, params.local_damping, params.timestep_s, skin, servo_interval_steps(params),
-                      gamma_n)
+    physics = Physics(kn_particle=params.kn_particle_N_m, kn_wall=params.kn_wall_N_m, kn_ks_ratio=params.kn_ks_ratio,
+                      friction=params.friction, wall_friction=params.wall_friction, local_damping=params.local_damping,
+                      contact_damping_ratio=params.contact_damping_ratio, timestep=params.timestep_s,
+                      skin=float(state.atoms["radius"].min()), servo_steps=servo_interval_steps(params))
 
     mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
     with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps", mass_scale) as sim:

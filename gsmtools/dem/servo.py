@@ -156,25 +156,25 @@ LATERAL_INTEGRAL = 0.6  # shearing: the lateral servo's integral rate, in units 
 # response 0.8: SC0B 0.9 %, 1.1 %). The Python servo of 10-100-step intervals it replaced: 4-9 % and 5-29 %.
 
 
-def lateral_gains(contacts: np.ndarray, contact_mass: np.ndarray, walls: np.ndarray, k_wall: float,
-                  damping: float, timestep_s: float, max_speed: float, target_Pa: float) -> np.ndarray:
+def lateral_gains(contacts: np.ndarray, dashpots: np.ndarray, walls: np.ndarray, k_wall: float,
+                  timestep_s: float, max_speed: float, target_Pa: float) -> np.ndarray:
     """Gains ``g`` (m/s per Pa) of the lateral walls' servo inside LAMMPS, (xlo, xhi).
 
     A wall moving at ``v`` changes the force of its ``n`` contacts in one step by
-    ``k_wall n v dt`` (springs) and at once by ``damping M v`` (the viscous part, ``M`` the
-    summed body masses of the discs touching it, kg/m; ``damping`` the contacts' gamma_n,
-    1/s). Moving at ``g (sigma - sigma_0)`` with
+    ``k_wall n v dt`` (springs) and at once by ``eta v`` (``eta`` the summed dashpots of its
+    contacts, N s/m per m; 0 without viscous contact damping). Moving at
+    ``g (sigma - sigma_0)`` with
 
-        g = LATERAL_RESPONSE L / (k_wall n dt + damping M)
+        g = LATERAL_RESPONSE L / (k_wall n dt + eta)
 
     removes ``LATERAL_RESPONSE`` of the stress error through both in one step; more makes the
-    wall chatter from step to step. Measured on the demo samples at 5 /s, where the damping
-    term is 0.5-2.3 times the spring term: the spring-only gain at 0.4 blew up the samples
-    with sand (SC10C, SC20B) and held SC0B's walls within 1.1 % on average. A wall without
-    contacts counts one; no gain exceeds ``max_speed / target_Pa``, so that a wall that has
-    lost its contacts closes in no faster than ``max_speed`` (m/s).
+    wall chatter from step to step. The dashpot term matters where dashpots are used: with
+    the viscous damping of earlier versions it was 0.5-2.3 times the spring term in the
+    samples with sand, and a spring-only gain at 0.4 blew them up. A wall without contacts
+    counts one; no gain exceeds ``max_speed / target_Pa``, so that a wall that has lost its
+    contacts closes in no faster than ``max_speed`` (m/s).
     """
     n = np.maximum(np.asarray(contacts, dtype=np.float64)[:2], 1.0)
-    mass = np.asarray(contact_mass, dtype=np.float64)[:2]
-    gains = LATERAL_RESPONSE * wall_lengths(walls)[:2] / (k_wall * n * timestep_s + damping * mass)
+    eta = np.asarray(dashpots, dtype=np.float64)[:2]
+    gains = LATERAL_RESPONSE * wall_lengths(walls)[:2] / (k_wall * n * timestep_s + eta)
     return np.minimum(gains, max_speed / target_Pa)

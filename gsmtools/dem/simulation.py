@@ -7,6 +7,7 @@ rank 0 and ``None`` elsewhere, unless a method says otherwise.
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,10 +15,13 @@ from pathlib import Path
 import numpy as np
 
 from gsmtools.dem import lammps_env
+from gsmtools.dem.damping import RigidBodyDamping
 from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
+from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
+log = logging.getLogger("gsmtools")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
 
 
@@ -25,9 +29,20 @@ class StageError(RuntimeError):
     """A DEM stage that crashed, blew up or did not converge; the message says what to change."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Physics:
-    """Contact law and integration settings of a stage (SI units, per metre of thickness)."""
+    """Contact law, damping and integration settings of a stage (SI units, per metre of thickness).
+
+    kn_particle, kn_wall : normal contact stiffness of disc-disc and disc-wall contacts, N/m
+    kn_ks_ratio : normal over tangential stiffness, dimensionless
+    friction, wall_friction : Coulomb friction coefficients, dimensionless
+    local_damping : Cundall local damping coefficient of every body, in [0, 1)
+    contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
+        (0: no dashpots, the paper's PFC set-up)
+    timestep : s
+    skin : neighbour-list skin, m
+    servo_steps : timesteps between two servo updates
+    """
 
     kn_particle: float
     kn_wall: float
@@ -35,10 +50,27 @@ class Physics:
     friction: float
     wall_friction: float
     local_damping: float
+    contact_damping_ratio: float
     timestep: float
     skin: float
     servo_steps: int
-    gamma_n: float  # viscous normal damping of particle and wall contacts, 1/s (on the effective mass)
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.local_damping < 1.0:
+            raise ValueError(f"local damping must lie in [0, 1), got {self.local_damping!r}")
+        if not 0.0 <= self.contact_damping_ratio < 1.0:
+            raise ValueError(f"contact damping ratio must lie in [0, 1), got {self.contact_damping_ratio!r}")
+
+    @property
+    def restitution(self) -> float:
+        """Coefficient of restitution of a contact with :attr:`contact_damping_ratio` (1 without dashpots)."""
+        zeta = self.contact_damping_ratio
+        return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+
+    def wall_dashpot(self, body_mass: np.ndarray) -> np.ndarray:
+        """Dashpot of a disc-wall contact, N s/m per m: 2 zeta sqrt(kn_wall m) for a disc of a body of
+        mass ``body_mass`` (kg/m); zeros without dashpots."""
+        return 2.0 * self.contact_damping_ratio * np.sqrt(self.kn_wall * np.asarray(body_mass, dtype=np.float64))
 
 
 def ghost_cutoff(state: AssemblyState, skin: float) -> float:
@@ -68,6 +100,21 @@ def processor_grid(ranks: int, width: float, height: float) -> tuple[int, int]:
     return min(grids, key=lambda g: (width / g[0] + height / g[1], g[0]))
 
 
+def stage_deck(values: dict, physics: Physics, forces: str = "") -> str:
+    """The LAMMPS input of a stage: the templates filled with ``values``, in the order they must run.
+
+    ``forces``: further commands that add forces (numbers only), placed before the damping so
+    that it damps them too (the tests' constant forces). Without local damping the damping
+    fixes are left out; the clumps are damped by the compiled plugin when ``values`` names
+    its ``plugin_file``, else by the Python callback.
+    """
+    pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
+    clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
+    damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
+    decks = [fill(name, values) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp")]
+    return "\n".join([*decks, forces, *(fill(name, values) for name in (*damping, "bodies.lmp"))])
+
+
 def body_mass_of_atoms(state: AssemblyState) -> np.ndarray:
     """Mass (kg/m) of the body each atom belongs to, by atom index: its rigid body's, or its own."""
     a, b = state.atoms, state.bodies
@@ -93,10 +140,12 @@ class Simulation:
     mass_scale : (B,) ndarray, optional
         Factor on the mass and inertia LAMMPS integrates body ``b`` with (``mass_scale[b - 1]``);
         the snapshots and frames keep reporting the true masses of ``state``.
+    forces : str, optional
+        LAMMPS commands that add forces (numbers only), run before the damping (see :func:`stage_deck`).
     """
 
     def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path,
-                 mass_scale: np.ndarray | None = None) -> None:
+                 mass_scale: np.ndarray | None = None, forces: str = "") -> None:
         self.comm, self.physics = comm, physics
         self.rank = comm.Get_rank()
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
@@ -128,11 +177,24 @@ class Simulation:
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
             "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
-            "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
+            "friction": physics.friction, "kn_wall": physics.kn_wall, "restitution": physics.restitution,
+            "xgammat": math.sqrt(1.0 / physics.kn_ks_ratio),
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
         }
-        decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]
-        self.commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        plugin = None
+        if physics.local_damping > 0:
+            built = damping_plugin() if self.rank == 0 else None
+            plugin, note = comm.bcast(built, root=0)
+            if self.rank == 0:
+                log.info("%s", note)
+        if plugin is not None:
+            values["plugin_file"] = plugin
+        self.commands(stage_deck(values, physics, forces) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self.clump_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
+        """How the clumps are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
+        if self.clump_damping == "python":
+            self._damping = RigidBodyDamping(self.lmp, comm, physics.local_damping, self.atom_body, self.atom_type)
+            self._damping.attach("clumpdamping")
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         # mean wall forces over each servo interval (the servo and the records use these, not the
@@ -241,7 +303,7 @@ class Simulation:
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
-            self.lmp.numpy.extract_atom("d_bodymass")[:nlocal] = self._body_mass[ids - 1]
+            self.lmp.numpy.extract_atom("d_walldashpot")[:nlocal] = self.physics.wall_dashpot(self._body_mass[ids - 1])
 
     def set_lateral_servo(self, gains: np.ndarray, target_Pa: float) -> None:
         """From now on the xlo and xhi walls move at ``gains`` (m/s per Pa) times their stress error
@@ -252,9 +314,9 @@ class Simulation:
         self.lmp.set_internal_variable("gain_xhi", float(gains[1]) / height)
         self.lmp.set_internal_variable("force0", target_Pa * height)
 
-    def lateral_contact_masses(self) -> np.ndarray:
-        """Summed body masses (kg/m) of the discs touching the xlo and xhi walls (lateral servo only)."""
-        return np.array([float(self.lmp.extract_compute(f"contactmass_{w}", 0, 0)) for w in ("xlo", "xhi")])
+    def lateral_dashpots(self) -> np.ndarray:
+        """Summed dashpots (N s/m per m) of the contacts of the xlo and xhi walls (lateral servo only)."""
+        return np.array([float(self.lmp.extract_compute(f"dashpot_{w}", 0, 0)) for w in ("xlo", "xhi")])
 
     def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""

@@ -73,9 +73,10 @@ class StageParams:
     checkpoint_strain_interval: float
     timestep_s: float
     max_steps: int
-    fines_mass_scale: float = 1.0  # packing: factor on the mass of sand bodies (1 in shearing)
+    fines_mass_scale: float = 1.0  # factor on the mass and inertia of sand bodies (dem.*_fines_mass_scaling)
     solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
     fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
+    inertial_number: float = 0.0  # shearing: I of the loading rate for the coarse size (0 in packing)
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):
@@ -128,8 +129,8 @@ class Recorder:
         self.count += 1
         if sim.rank != 0:
             return None
-        limit = mu * np.abs(contacts["fn"]) * (1.0 - 1e-9)  # fn is damped: tensile in a fast separation
-        contacts["sliding"] = (np.linalg.norm(contacts["ft"], axis=1) >= limit) & (mu > 0)
+        limit = mu * contacts["fn"] * (1.0 - 1e-9)  # a dashpot can make fn tensile: its Coulomb limit is 0, no slip
+        contacts["sliding"] = (np.linalg.norm(contacts["ft"], axis=1) >= limit) & (contacts["fn"] > 0) & (mu > 0)
         frame = {"strain": strain, "time": state.time, "walls": np.asarray(state.walls),
                  "bodies": frame_bodies(state, self.body_class), "contacts": contacts, "wall_contacts": walls}
         self.frames.append(frame)
@@ -291,8 +292,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         next_frame = params.output_strain_interval
     while strain < params.final_axial_strain - 1e-12:
         forces, contacts = sim.wall_forces()
-        gains = lateral_gains(contacts, sim.lateral_contact_masses(), sim.walls(), params.kn_wall_N_m,
-                              sim.physics.gamma_n, dt, v_max, target)
+        gains = lateral_gains(contacts, sim.lateral_dashpots(), sim.walls(), params.kn_wall_N_m, dt, v_max, target)
         sim.set_lateral_servo(gains, target)
         ramp = min(1.0, (strain + 0.05 * AXIAL_RAMP_STRAIN) / AXIAL_RAMP_STRAIN)
         velocities[2], velocities[3] = ramp * v_axial, -ramp * v_axial

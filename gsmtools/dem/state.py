@@ -75,7 +75,7 @@ def with_body_mass_scale(state: AssemblyState, scale: np.ndarray) -> AssemblySta
     """``state`` with the mass (and polar inertia) of body ``b`` multiplied by ``scale[b - 1]``.
 
     Positions and velocities are kept. Packing uses it to make the fines heavier (see
-    :func:`gsmtools.pipeline.stage_params`); shearing always runs with the true masses.
+    :func:`gsmtools.dem.params.stage_params`), and shearing may (``dem.shearing_fines_mass_scaling``).
     """
     scale = np.asarray(scale, dtype=np.float64)
     atoms, bodies = dict(state.atoms), dict(state.bodies)

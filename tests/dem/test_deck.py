@@ -29,9 +29,9 @@ def test_unsafe_paths_are_refused(bad):
 
 def test_fill_refuses_text_and_missing_values():
     with pytest.raises(TypeError):
-        fill("contacts.lmp", {"kn_particle": "1e8; shell ls", "kt_particle": 1.0, "gamma_n": 0.0, "friction": 0.0})
+        fill("pair_elastic.lmp", {"kn_particle": "1e8; shell ls", "kt_particle": 1.0, "friction": 0.0})
     with pytest.raises(KeyError, match="needs a value"):
-        fill("contacts.lmp", {"kn_particle": 1e8})
+        fill("pair_elastic.lmp", {"kn_particle": 1e8})
 
 
 def _clump_state() -> tuple[AssemblyState, float, float]:
@@ -117,15 +117,23 @@ def test_templates_and_schema_ship_as_package_data(repo_root):
 
 
 def test_each_disc_carries_its_body_mass_for_the_lateral_servo():
-    """The servo's damping term needs the mass the wall damping acts on: a rigid body's, for each of its
-    discs (LAMMPS uses the body mass at a wall contact), scaled as LAMMPS integrates it."""
-    from gsmtools.dem.simulation import body_mass_of_atoms
+    """The servo's dashpot term needs the mass a wall dashpot acts on: a rigid body's, for each of its
+    discs (LAMMPS uses the body mass at a wall contact), scaled as LAMMPS integrates it; the dashpot of
+    damping ratio zeta on the wall stiffness k is 2 zeta sqrt(k m), none without viscous damping."""
+    from gsmtools.dem.simulation import Physics, body_mass_of_atoms
     from gsmtools.dem.state import with_body_mass_scale
 
     state, mass, _ = _clump_state()
     np.testing.assert_allclose(body_mass_of_atoms(state), np.full(6, mass))
     np.testing.assert_allclose(body_mass_of_atoms(with_body_mass_scale(state, np.array([1.0, 3.0]))),
                                [mass] * 3 + [3 * mass] * 3)
+    common = dict(kn_particle=1e8, kn_wall=1e9, kn_ks_ratio=1.25, friction=0.5, wall_friction=0.0, local_damping=0.7,
+                  timestep=1e-7, skin=1e-4, servo_steps=10)
+    viscous = Physics(contact_damping_ratio=0.3, **common)
+    np.testing.assert_allclose(viscous.wall_dashpot(np.array([mass])), 2 * 0.3 * np.sqrt(1e9 * mass))
+    assert viscous.restitution == pytest.approx(np.exp(-np.pi * 0.3 / np.sqrt(1 - 0.09)))
+    elastic = Physics(contact_damping_ratio=0.0, **common)
+    assert elastic.restitution == 1.0 and elastic.wall_dashpot(np.array([mass]))[0] == 0.0
 
 
 def test_ranks_cut_a_tall_sample_into_slabs():

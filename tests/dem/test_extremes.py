@@ -16,7 +16,7 @@ import yaml
 from test_stages import ELONGATED, ROUND, driver
 
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
-from gsmtools.pipeline import dem_knobs, stage_params
+from gsmtools.dem.params import dem_knobs, stage_params
 
 pytestmark = pytest.mark.slow
 

@@ -6,7 +6,7 @@ import sys
 
 from gsmtools.config import ConfigError, derived_seed, validate_config
 from gsmtools.dem.lammps_env import mpirun
-from gsmtools.pipeline import dem_knobs
+from gsmtools.dem.params import dem_knobs
 from gsmtools.report.figures import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 

@@ -1,0 +1,241 @@
+// gsmtools: fix gsm/damping/clump, PFC local (Cundall) damping of rigid clumps as bodies.
+//
+//   fix ID group gsm/damping/clump alpha centres
+//
+//   alpha   = damping coefficient in [0, 1)
+//   centres = ID of a `compute rigid/local ... bodies mol x y` of the fix rigid/small that
+//             integrates the group (columns: body id, centre of mass x, y)
+//
+// Each step (post_force, after every force fix defined before it) the net force F and the
+// net moment M about the centre of mass X of every clump of the group are summed over its
+// discs (disc torques included, as fix rigid/small adds them), and the clump gets
+//
+//   F_d,k = -alpha |F_k| sign(V_k),   M_d = -alpha |M| sign(omega)
+//
+// with V the velocity of its centre of mass and omega its angular velocity. F_d is shared
+// equally by the discs; disc torques make the moment of the shares about X exactly M_d.
+// V follows from any disc: v_i = V + omega z x (r_i - X) (fix rigid/small sets the discs'
+// velocities and omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X.
+// Quasi-2D only (z forces and torques are left alone), x and y not periodic.
+//
+// Clumps whose discs lie on several MPI ranks have their partial sums, and the centre of
+// mass that only the owning rank's compute rigid/local lists, added up in one MPI_Allreduce
+// over those clumps only. The same law as gsmtools.dem.damping.RigidBodyDamping, which is
+// the fallback when this plugin cannot be compiled.
+
+#include "atom.h"
+#include "comm.h"
+#include "compute.h"
+#include "domain.h"
+#include "error.h"
+#include "fix.h"
+#include "lammps.h"
+#include "modify.h"
+#include "update.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+namespace LAMMPS_NS {
+
+namespace {
+constexpr int NSUM = 9;    // fx fy moment-about-origin sum(x) sum(y) sum(vx + w y) sum(vy - w x) sum(w) count
+
+double sign(double v) { return (v > 0.0) - (v < 0.0); }
+}    // namespace
+
+class FixDampingClump : public Fix {
+ public:
+  FixDampingClump(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
+  {
+    if (narg != 5) error->all(FLERR, "Illegal fix gsm/damping/clump command: fix ID group gsm/damping/clump alpha centres");
+    alpha = std::stod(arg[3]);
+    if (!(alpha >= 0.0 && alpha < 1.0)) error->all(FLERR, "fix gsm/damping/clump: alpha must lie in [0, 1)");
+    centres_id = arg[4];
+  }
+
+  int setmask() override { return FixConst::POST_FORCE; }
+
+  void init() override
+  {
+    centres = modify->get_compute_by_id(centres_id);
+    if (!centres || !centres->local_flag || centres->size_local_cols < 3)
+      error->all(FLERR, "fix gsm/damping/clump: compute {} must be a rigid/local compute of mol x y", centres_id);
+    if (!atom->molecule || !atom->torque_flag || !atom->omega_flag)
+      error->all(FLERR, "fix gsm/damping/clump needs molecule ids, per-atom torque and omega");
+    if (domain->xperiodic || domain->yperiodic) error->all(FLERR, "fix gsm/damping/clump: x and y must not be periodic");
+    // bodies are indexed by molecule id; count the discs of each over all ranks
+    tagint local_max = 0;
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) local_max = std::max(local_max, atom->molecule[i]);
+    tagint global_max = 0;
+    MPI_Allreduce(&local_max, &global_max, 1, MPI_LMP_TAGINT, MPI_MAX, world);
+    nbody = (int) global_max + 1;
+    std::vector<double> local_count(nbody, 0.0);
+    for (int i = 0; i < atom->nlocal; i++)
+      if (atom->mask[i] & groupbit) local_count[atom->molecule[i]] += 1.0;
+    ndiscs.assign(nbody, 0.0);
+    MPI_Allreduce(local_count.data(), ndiscs.data(), nbody, MPI_DOUBLE, MPI_SUM, world);
+    sums.assign((size_t) nbody * NSUM, 0.0);
+    com.assign((size_t) nbody * 2, 0.0);
+    owned.assign(nbody, 0);
+  }
+
+  void setup(int vflag) override { post_force(vflag); }
+
+  void post_force(int) override
+  {
+    if (alpha == 0.0) return;
+    double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
+    int *mask = atom->mask;
+    tagint *molecule = atom->molecule;
+    const int nlocal = atom->nlocal;
+
+    // reset what the last step touched
+    for (int b : touched) {
+      std::fill_n(&sums[(size_t) b * NSUM], NSUM, 0.0);
+      com[2 * b] = com[2 * b + 1] = 0.0;
+      owned[b] = 0;
+    }
+    touched.clear();
+
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      const int b = (int) molecule[i];
+      double *s = &sums[(size_t) b * NSUM];
+      if (s[8] == 0.0) touched.push_back(b);
+      const double w = omega[i][2];
+      s[0] += f[i][0];
+      s[1] += f[i][1];
+      s[2] += x[i][0] * f[i][1] - x[i][1] * f[i][0] + torque[i][2];
+      s[3] += x[i][0];
+      s[4] += x[i][1];
+      s[5] += v[i][0] + w * x[i][1];
+      s[6] += v[i][1] - w * x[i][0];
+      s[7] += w;
+      s[8] += 1.0;
+    }
+
+    if (centres->invoked_local != update->ntimestep) centres->compute_local();
+    centres->invoked_flag |= Compute::INVOKED_LOCAL;
+    for (int r = 0; r < centres->size_local_rows; r++) {
+      const double *row = centres->array_local[r];
+      const int b = (int) row[0];
+      if (b <= 0 || b >= nbody) continue;
+      com[2 * b] = row[1];
+      com[2 * b + 1] = row[2];
+      owned[b] = 1;
+    }
+
+    if (comm->nprocs > 1) share_split_bodies();
+
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      const int b = (int) molecule[i];
+      const double *s = &sums[(size_t) b * NSUM];
+      const double n = ndiscs[b], here = s[8];
+      const double cx = com[2 * b], cy = com[2 * b + 1];
+      const double w = s[7] / here;
+      const double vx = s[5] / here - w * cy, vy = s[6] / here + w * cx;
+      const double fx = s[0], fy = s[1];
+      const double moment = s[2] - (cx * fy - cy * fx);
+      const double dx = -alpha * std::fabs(fx) * sign(vx);
+      const double dy = -alpha * std::fabs(fy) * sign(vy);
+      const double dm = -alpha * std::fabs(moment) * sign(w);
+      const double lever_x = s[3] / n - cx, lever_y = s[4] / n - cy;
+      f[i][0] += dx / n;
+      f[i][1] += dy / n;
+      torque[i][2] += (dm - (lever_x * dy - lever_y * dx)) / n;
+    }
+  }
+
+ private:
+  // bodies with discs on this rank but not all of them: add their sums (and the owner's
+  // centre of mass) over the ranks that hold them
+  void share_split_bodies()
+  {
+    std::vector<int> split;
+    for (int b : touched)
+      if (sums[(size_t) b * NSUM + 8] < ndiscs[b]) split.push_back(b);
+    int nsplit = (int) split.size();
+    std::vector<int> counts(comm->nprocs), offsets(comm->nprocs, 0);
+    MPI_Allgather(&nsplit, 1, MPI_INT, counts.data(), 1, MPI_INT, world);
+    int total = 0;
+    for (int p = 0; p < comm->nprocs; p++) {
+      offsets[p] = total;
+      total += counts[p];
+    }
+    if (total == 0) return;
+    std::vector<int> all(total);
+    MPI_Allgatherv(split.data(), nsplit, MPI_INT, all.data(), counts.data(), offsets.data(), MPI_INT, world);
+    std::sort(all.begin(), all.end());
+    all.erase(std::unique(all.begin(), all.end()), all.end());
+    const int width = NSUM + 2;
+    std::vector<double> block(all.size() * width, 0.0), sum(all.size() * width, 0.0);
+    for (size_t k = 0; k < all.size(); k++) {
+      const int b = all[k];
+      std::copy_n(&sums[(size_t) b * NSUM], NSUM, &block[k * width]);
+      if (owned[b]) {
+        block[k * width + NSUM] = com[2 * b];
+        block[k * width + NSUM + 1] = com[2 * b + 1];
+      }
+    }
+    MPI_Allreduce(block.data(), sum.data(), (int) block.size(), MPI_DOUBLE, MPI_SUM, world);
+    for (size_t k = 0; k < all.size(); k++) {
+      const int b = all[k];
+      if (sums[(size_t) b * NSUM + 8] == 0.0) continue;    // not held here: nothing to apply
+      std::copy_n(&sum[k * width], NSUM, &sums[(size_t) b * NSUM]);
+      com[2 * b] = sum[k * width + NSUM];
+      com[2 * b + 1] = sum[k * width + NSUM + 1];
+    }
+  }
+
+  double alpha = 0.0;
+  std::string centres_id;
+  Compute *centres = nullptr;
+  int nbody = 0;
+  std::vector<double> ndiscs, sums, com;
+  std::vector<char> owned;
+  std::vector<int> touched;
+};
+
+}    // namespace LAMMPS_NS
+
+// ---- the plugin interface of LAMMPS (the layout of its lammpsplugin.h, which the wheel does not ship)
+extern "C" {
+typedef void *(lammpsplugin_factory2)(void *, int, char **);
+typedef struct {
+  const char *version;
+  const char *style;
+  const char *name;
+  const char *info;
+  const char *author;
+  union {
+    void *(*v1)(void *);
+    lammpsplugin_factory2 *v2;
+  } creator;
+  void *handle;
+} lammpsplugin_t;
+typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
+
+static void *create_fix(void *lmp, int argc, char **argv)
+{
+  return new LAMMPS_NS::FixDampingClump((LAMMPS_NS::LAMMPS *) lmp, argc, argv);
+}
+
+void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
+{
+  lammpsplugin_t plugin;
+  plugin.version = ((LAMMPS_NS::LAMMPS *) lmp)->version;    // built against this very library
+  plugin.style = "fix";
+  plugin.name = "gsm/damping/clump";
+  plugin.info = "gsmtools: PFC local damping of rigid clumps as bodies";
+  plugin.author = "gsmtools";
+  plugin.creator.v2 = &create_fix;
+  plugin.handle = handle;
+  ((lammpsplugin_regfunc) regfunc)(&plugin, lmp);
+}
+}
