@@ -7,6 +7,7 @@ rank 0 and ``None`` elsewhere, unless a method says otherwise.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from dataclasses import dataclass
@@ -100,6 +101,14 @@ def processor_grid(ranks: int, width: float, height: float) -> tuple[int, int]:
     return min(grids, key=lambda g: (width / g[0] + height / g[1], g[0]))
 
 
+def law_values(physics: Physics) -> dict[str, float]:
+    """The numbers of the contact-law templates (pair and wall law) for ``physics``."""
+    return {"kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
+            "friction": physics.friction, "restitution": physics.restitution,
+            "xgammat": math.sqrt(1.0 / physics.kn_ks_ratio), "kn_wall": physics.kn_wall,
+            "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction}
+
+
 def stage_deck(values: dict, physics: Physics, forces: str = "") -> str:
     """The LAMMPS input of a stage: the templates filled with ``values``, in the order they must run.
 
@@ -111,7 +120,8 @@ def stage_deck(values: dict, physics: Physics, forces: str = "") -> str:
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
     clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
     damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
-    decks = [fill(name, values) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp")]
+    decks = [fill(name, values) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
+                                             "wall_forces.lmp")]
     return "\n".join([*decks, forces, *(fill(name, values) for name in (*damping, "bodies.lmp"))])
 
 
@@ -176,10 +186,7 @@ class Simulation:
             "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
-            "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
-            "friction": physics.friction, "kn_wall": physics.kn_wall, "restitution": physics.restitution,
-            "xgammat": math.sqrt(1.0 / physics.kn_ks_ratio),
-            "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
+            **law_values(physics),
         }
         plugin = None
         if physics.local_damping > 0:
@@ -190,6 +197,9 @@ class Simulation:
         if plugin is not None:
             values["plugin_file"] = plugin
         self.commands(stage_deck(values, physics, forces) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
+        """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
+        self._plugin = plugin
         self.clump_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
         """How the clumps are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
         if self.clump_damping == "python":
@@ -237,6 +247,33 @@ class Simulation:
         vmax = self.max_speed()
         if not math.isfinite(vmax):
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+
+    def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
+        """From now on the bodies' local damping is ``local_damping`` and every contact, disc-disc and
+        disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+
+        The pair law is replaced (``pair_elastic.lmp`` / ``pair_viscous.lmp``) and the wall and
+        damping fixes in place (``wall_law.lmp``, ``damping*.lmp``), which drops the contacts'
+        tangential history: meant for frictionless packing, where it holds none. Local damping
+        can only be changed where the stage has it (the fixes must come before the rigid
+        integrator's). The lateral servo's dashpot term (``d_walldashpot``) is not updated:
+        not for shearing.
+        """
+        if local_damping > 0 and self.physics.local_damping == 0:
+            raise ValueError("local damping can only be switched on in a stage that has it")
+        physics = dataclasses.replace(self.physics, local_damping=float(local_damping),
+                                      contact_damping_ratio=float(contact_damping_ratio))
+        values = {**law_values(physics), "local_damping": physics.local_damping}
+        decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values),
+                 fill("wall_law.lmp", values)]
+        if self.physics.local_damping > 0:
+            decks.append(fill("damping.lmp", values))
+            if self.clump_damping == "plugin":
+                decks.append(fill("damping_clumps.lmp", {**values, "plugin_file": self._plugin}))
+        self.commands("\n".join(decks))
+        if self.clump_damping == "python":
+            self._damping.alpha = physics.local_damping
+        self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
 
     def rebalance(self) -> None:
         """Move the cuts between the ranks' sub-domains to where the discs are now (the walls

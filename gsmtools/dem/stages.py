@@ -3,7 +3,8 @@
 **Packing** (friction 0): all four walls are servo-controlled (:mod:`gsmtools.dem.servo`)
 until the stress on every wall is within ``stress_tolerance`` of the confining stress and
 the sample is in equilibrium: the unbalanced-force ratio (mean over bodies of the magnitude
-of the net contact force, over the mean contact force) is below ``unbalanced_force_ratio``.
+of the net contact force, over the mean contact force; body-level, as the analysis defines it:
+:func:`gsmtools.analysis.run.unbalanced_force_ratio`) is below ``unbalanced_force_ratio``.
 Opposite walls move together on their mean stress; they settle apart only while the sample
 is out of equilibrium (a net force on it), so checking each wall costs little more time.
 
@@ -17,7 +18,8 @@ them only with a standing stress error.
 
 Both record the walls every servo interval and a full frame (bodies and contacts) at
 fixed strain intervals (shearing) or at the start and end (packing), and write
-checkpoints from which an interrupted stage resumes.
+checkpoints from which an interrupted stage resumes. A finished shearing stage reports its
+quasi-static evidence (:mod:`gsmtools.analysis.quasistatic`) in its summary.
 """
 
 from __future__ import annotations
@@ -32,6 +34,9 @@ from typing import Any
 
 import numpy as np
 
+from gsmtools.analysis.frames import Frame
+from gsmtools.analysis.quasistatic import quasi_static_evidence
+from gsmtools.analysis.run import frame_balance
 from gsmtools.dem.servo import LATERAL_INTEGRAL, OUTWARD, AdaptiveServo, lateral_gains, wall_stresses
 from gsmtools.dem.simulation import Simulation, StageError
 from gsmtools.dem.state import AssemblyState
@@ -48,6 +53,8 @@ PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoin
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
 FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
 FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
+APPROACH_DAMPING_RATIO = 0.3  # packing: contact dashpots (fraction of critical) until the walls hold the target
+SETTLED_INTERVALS = 10  # ... for this many servo intervals in a row: then the stage's own damping takes over
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -159,19 +166,22 @@ def frame_bodies(state: AssemblyState, body_class: np.ndarray) -> dict[str, np.n
     return table
 
 
-def unbalanced_force_ratio(state: AssemblyState, contacts: dict, wall_contacts: dict) -> float:
-    """Mean |net contact force| over bodies, divided by the mean contact force magnitude."""
-    n_bodies = int(state.atoms["atom_body"].max())
-    net = np.zeros((n_bodies + 1, 2))
-    f1 = contacts["fn"][:, None] * contacts["normal"] + contacts["ft"]
-    np.add.at(net, contacts["body1"], f1)
-    np.add.at(net, contacts["body2"], -f1)
-    np.add.at(net, wall_contacts["body"], wall_contacts["force"])
-    magnitudes = np.concatenate([np.linalg.norm(f1, axis=1), np.linalg.norm(wall_contacts["force"], axis=1)])
-    if magnitudes.size == 0 or magnitudes.mean() == 0:
-        return float("inf")
-    present = np.unique(state.atoms["atom_body"])
-    return float(np.linalg.norm(net[present], axis=1).mean() / magnitudes.mean())
+def frame_balance_of(recorder: Recorder, frame: dict[str, Any], mu: float) -> dict[str, float]:
+    """Contact vs wall stress and the unbalanced-force ratio of a frame of ``recorder`` (rank 0), as
+    the analysis computes them (:func:`gsmtools.analysis.run.frame_balance`): one definition of each."""
+    record = Frame(index=0, axial_strain=frame["strain"], time=frame["time"], walls=np.asarray(frame["walls"]),
+                   bodies=frame["bodies"], contacts=frame["contacts"], wall_contacts=frame["wall_contacts"])
+    return frame_balance(record, mu)
+
+
+def current_balance(sim: Simulation, recorder: Recorder, mu: float) -> dict[str, float] | None:
+    """:func:`frame_balance_of` the state now (collective; the figures on rank 0, None elsewhere)."""
+    state, contacts, walls = sim.snapshot(), sim.contacts(), sim.wall_contacts()
+    if sim.rank != 0:
+        return None
+    frame = {"strain": 0.0, "time": state.time, "walls": np.asarray(state.walls),
+             "bodies": frame_bodies(state, recorder.body_class), "contacts": contacts, "wall_contacts": walls}
+    return frame_balance_of(recorder, frame, mu)
 
 
 def smallest_body_radius(state: AssemblyState) -> float:
@@ -217,24 +227,47 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     ``FAST_APPROACH_SPEEDUP`` times faster than the servo's top speed: in a loose sample
     they only sweep up sparse bodies (a wall hit at that speed overlaps a disc by about 1 %
     of the smallest diameter), and the approach is most of the travel.
+
+    Until every wall has held the target within ``stress_tolerance`` for
+    ``SETTLED_INTERVALS`` intervals in a row, the bodies are damped by contact dashpots of
+    ``APPROACH_DAMPING_RATIO`` of critical (or the stage's own, if stronger) instead of local
+    damping; from there on the stage's own damping alone acts (the paper's: local damping,
+    no dashpots), and it alone brings the sample to equilibrium: the unbalanced-force ratio
+    is checked only then. Local damping opposes each body's velocity in the lab frame, so it
+    resists the bulk motion of a sample swept together by moving walls. Measured on the
+    demo's SC20C (6,068 bodies) with local damping throughout: the walls read 0.3-3 MPa in
+    bursts at a solid fraction of 0.5 (walls at the fast speed), 100-250 kPa from 0.74 to
+    0.87 over 100,000 steps at the servo's top speed, and after reaching the target the
+    sample crept on (rearrangements) with the unbalanced-force ratio near 2e-3 at 86,000
+    steps. With dashpots until the target is held, then local damping alone: equilibrium
+    (ratio 6.6e-4) in 50,100 steps, as dashpots alone (53,100).
     """
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_max = _max_wall_speed(state, params)
     if recorder.count == 0:
         recorder.frame(sim, 0.0, params.friction)
     started, cycle, ratio = time.perf_counter(), 0, float("inf")
+    forces, _ = sim.wall_forces()
+    stresses = wall_stresses(forces, sim.walls())
+    approaching, jammed_for = not np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance), 0
+    if approaching:
+        sim.set_damping(0.0, max(params.contact_damping_ratio, APPROACH_DAMPING_RATIO))
     servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
     while True:
         forces, contacts = sim.wall_forces()
         walls = sim.walls()
         stresses = wall_stresses(forces, walls)
         fraction = params.solid_area_m2 / ((walls[1] - walls[0]) * (walls[3] - walls[2]))
-        fast = fraction < params.fast_approach_solid_fraction and stresses.max() < FAST_APPROACH_STRESS * target
+        loose = fraction < params.fast_approach_solid_fraction
+        fast = loose and stresses.max() < FAST_APPROACH_STRESS * target
         within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))  # every wall
-        if within and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
-            snap, pairs, wall_pairs = sim.snapshot(), sim.contacts(), sim.wall_contacts()
-            ratio = unbalanced_force_ratio(snap, pairs, wall_pairs) if sim.rank == 0 else None
-            ratio = sim.comm.bcast(ratio, root=0)
+        jammed_for = jammed_for + 1 if within else 0
+        if approaching and jammed_for >= SETTLED_INTERVALS:
+            sim.set_damping(params.local_damping, params.contact_damping_ratio)  # held: the stage's own damping
+            approaching = False
+        if within and not approaching and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
+            balance = current_balance(sim, recorder, params.friction)
+            ratio = sim.comm.bcast(None if balance is None else balance["unbalanced_force_ratio"], root=0)
             if ratio <= params.unbalanced_force_ratio:
                 recorder.record(sim, 0.0, forces, contacts)
                 break
@@ -316,8 +349,24 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if sim.step > params.max_steps:
             raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "
                              f"dem.max_stage_steps or dem.axial_strain_rate_per_s")
-    return {**lateral_deviations(np.array(recorder.history["wall_stress"]), np.array(recorder.history["axial_strain"]),
-                                 target, params.final_axial_strain), "servo_interval_steps": interval, "steps": sim.step}
+    summary = {**lateral_deviations(np.array(recorder.history["wall_stress"]), np.array(recorder.history["axial_strain"]),
+                                    target, params.final_axial_strain), "servo_interval_steps": interval, "steps": sim.step}
+    if sim.rank == 0:
+        summary["quasi_static"] = quasi_static_summary(recorder, params)
+        log.info("shear: quasi-static evidence %s", summary["quasi_static"])
+    return summary
+
+
+def quasi_static_summary(recorder: Recorder, params: StageParams) -> dict[str, float]:
+    """The quasi-static evidence of a finished shearing stage (rank 0):
+    :func:`gsmtools.analysis.quasistatic.quasi_static_evidence` over its frames and wall history."""
+    rows = [frame_balance_of(recorder, frame, params.friction) for frame in recorder.frames]
+    return quasi_static_evidence(np.array([f["strain"] for f in recorder.frames]),
+                                 np.array([r["stress_difference_xx"] for r in rows]),
+                                 np.array([r["stress_difference_yy"] for r in rows]),
+                                 np.array([r["unbalanced_force_ratio"] for r in rows]),
+                                 np.array(recorder.history["axial_strain"]), np.array(recorder.history["wall_stress"]),
+                                 params.inertial_number)
 
 
 def lateral_deviations(wall_stress: np.ndarray, strain: np.ndarray, target: float, final: float) -> dict[str, float]:

@@ -137,7 +137,8 @@ class FixDampingClump : public Fix {
       const int b = (int) molecule[i];
       const double *s = &sums[(size_t) b * NSUM];
       const double n = ndiscs[b], here = s[8];
-      const double cx = com[2 * b], cy = com[2 * b + 1];
+      const bool lone = n == 1.0;    // a lone disc is its own body: its centre, no rigid-body row
+      const double cx = lone ? x[i][0] : com[2 * b], cy = lone ? x[i][1] : com[2 * b + 1];
       const double w = s[7] / here;
       const double vx = s[5] / here - w * cy, vy = s[6] / here + w * cx;
       const double fx = s[0], fy = s[1];
