@@ -2,6 +2,7 @@
 #
 #   snakemake --cores 2                     the embedded demo study (config/config.yaml)
 #   snakemake --cores 2 --configfile my.yaml   a study of your own (a complete config: copy the demo's)
+#   snakemake --cores 2 --config 'dem={mpi_tasks: 2}'   the demo study with some values changed
 #   snakemake --profile profiles/slurm      the same DAG on a SLURM cluster
 #
 # The config is validated against config/schema.yaml before any rule runs.
@@ -11,7 +12,7 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
-if not config:  # the demo study, unless --configfile gave a study of its own
+if not workflow.overwrite_configfiles:  # the demo study (and any --config on top), unless --configfile gave one
 
 
     configfile: f"{workflow.basedir}/config/config.yaml"

@@ -18,12 +18,17 @@
     gsm analyse NAME SHEAR.h5 [--pack PACK.h5] --out ANALYSIS.h5 [--config CONFIG]
 
 Every verb that takes ``--config`` validates the whole config before it does any work.
-Errors are printed as one message (no traceback) and give exit status 2.
+Numeric options are checked by the argument parser (``--mm-per-px 0``, ``nan`` or ``-1`` are
+refused). Errors are printed as one message (no traceback) and give exit status 2; an
+unexpected one names the verb and the exception's type, and ``GSM_DEBUG=1`` shows its
+traceback.
 """
 
 from __future__ import annotations
 
 import argparse
+import math
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -31,6 +36,44 @@ from pathlib import Path
 from gsmtools.config import ConfigError, derived_seed, load_config
 
 DEFAULT_CONFIG = Path("config/config.yaml")
+
+
+def _number(text: str) -> float:
+    """argparse type: a finite number."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def _positive(text: str) -> float:
+    """argparse type: a finite number > 0."""
+    value = _number(text)
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number > 0")
+    return value
+
+
+def _fraction(text: str) -> float:
+    """argparse type: a number in [0, 1]."""
+    value = _number(text)
+    if not 0 <= value <= 1:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a number from 0 to 1")
+    return value
+
+
+def _count(text: str) -> int:
+    """argparse type: a whole number >= 1."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a whole number") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text} is not allowed; give a whole number >= 1")
+    return value
 
 
 def _config(args: argparse.Namespace) -> dict:
@@ -188,16 +231,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = verbs.add_parser("recognise", help="contours (mm) of the particles in a folder of photographs")
     p.add_argument("folder", type=Path, help="folder of .png/.jpg/.tif photographs")
-    p.add_argument("--mm-per-px", type=float, help="scale of the photographs, mm per pixel")
+    p.add_argument("--mm-per-px", type=_positive, help="scale of the photographs, mm per pixel (> 0)")
     p.add_argument("--board", action="store_true", help="find the scale from the calibration board in each photo")
     p.add_argument("--out", type=Path, required=True, help="contours file U_m (HDF5) for `gsm library build`")
     p.add_argument("--method", choices=["unet", "classical"], default="unet",
                    help="detector + U-Net (shipped weights), or the classical watershed baseline")
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
-    p.add_argument("--score-threshold", type=float, help="least detection score kept (default: the config's "
+    p.add_argument("--score-threshold", type=_fraction, help="least detection score kept (default: the config's "
                    "recognition.detector.score_threshold; on real photos the count follows it, README)")
-    p.add_argument("--size-mm", type=float, nargs=2, metavar=("MIN", "MAX"),
+    p.add_argument("--size-mm", type=_positive, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
                    "to this range, and only particles in it are kept (README: real photographs)")
     p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
@@ -223,7 +266,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("libraries", type=Path, nargs="+")
     p.add_argument("--png", type=Path, required=True)
     p.add_argument("--json", type=Path, required=True)
-    p.add_argument("--bins", type=int, default=20)
+    p.add_argument("--bins", type=_count, default=20, help="histogram bins (default: %(default)s)")
     p.set_defaults(func=cmd_library_stats)
 
     shapes = verbs.add_parser("shapes", help="shape indexes").add_subparsers(dest="action", required=True)
@@ -262,10 +305,17 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``gsm`` console script."""
     args = build_parser().parse_args(argv)
+    verb = " ".join(v for v in (args.verb, getattr(args, "action", None)) if v)
     try:
         return args.func(args)
-    except (ConfigError, ValueError, FileNotFoundError, OSError) as exc:
-        print(f"gsm: error: {exc}", file=sys.stderr)
+    except Exception as exc:  # one message and exit status 2; the traceback on request
+        if os.environ.get("GSM_DEBUG", "") not in ("", "0"):
+            raise
+        if isinstance(exc, (ConfigError, ValueError, OSError)):  # the errors that name their file or key
+            print(f"gsm {verb}: error: {exc}", file=sys.stderr)
+        else:
+            print(f"gsm {verb}: unexpected error: {type(exc).__name__}: {exc}; rerun with GSM_DEBUG=1 for the "
+                  "traceback (and report it, with the input, if the input looks right)", file=sys.stderr)
         return 2
 
 

@@ -4,11 +4,25 @@ The schema (``gsmtools/config_schema.yaml``, also reachable as ``config/schema.y
 and ranges every knob and forbids unknown keys; :func:`validate_config` adds the checks that
 span several keys. Every failure raises :class:`ConfigError` whose message names the key,
 the value, and what is allowed.
+
+Stricter than YAML and JSON Schema alone:
+
+- a number must be finite (``.nan`` and ``.inf`` are refused) and an integer key takes
+  only integers (``2.0`` is refused, although JSON Schema counts it as an integer);
+- a key given twice in one mapping of a file is refused with both line numbers (YAML
+  itself lets the last one win);
+- a file larger than :data:`MAX_CONFIG_BYTES`, or a config that expands to more than
+  :data:`MAX_CONFIG_VALUES` values (YAML aliases can make a small file expand
+  exponentially, the "billion laughs"), is refused before it is walked;
+- a sample whose box and body sizes imply more than :data:`MAX_BODIES` bodies is refused
+  before anything is allocated.
 """
 
 from __future__ import annotations
 
 import copy
+import math
+import reprlib
 import zlib
 from collections.abc import Mapping
 from importlib import resources
@@ -17,12 +31,124 @@ from typing import Any
 
 import yaml
 from numpy.random import SeedSequence
-from jsonschema import Draft202012Validator
+from jsonschema import Draft202012Validator, validators
 from jsonschema.exceptions import ValidationError
+
+MAX_CONFIG_BYTES = 1_000_000
+"""Largest config file read, bytes (the demo's is 6 kB)."""
+
+MAX_CONFIG_VALUES = 100_000
+"""Most values (mappings, lists and scalars, aliases counted as often as they are used) a
+config may expand to; the demo's holds about 300."""
+
+MAX_BODIES = 10_000_000
+"""Most bodies one sample may hold (estimate: :func:`estimated_bodies`). The
+paper's largest samples (0.60 m x 1.20 m, SC = 30 %) hold about 1.1e5; a box or size that
+gives more than 1e7 is almost always a typo (a box in mm, a size in m too small)."""
 
 
 class ConfigError(ValueError):
     """A config value that is not allowed; the message names the key and the fix."""
+
+
+class _ConfigLoader(yaml.SafeLoader):
+    """YAML's safe loader, refusing a key given twice in one mapping (naming both lines)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        first_line: dict[tuple[str, str], int] = {}
+        for key_node, _ in node.value:
+            if not isinstance(key_node, yaml.ScalarNode) or key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            line = key_node.start_mark.line + 1
+            key = (key_node.tag, key_node.value)
+            if key in first_line:
+                raise ConfigError(f"key {key_node.value!r} is given twice in one mapping, at lines "
+                                  f"{first_line[key]} and {line}; keep one of them")
+            first_line[key] = line
+        return super().construct_mapping(node, deep=deep)
+
+
+def read_yaml(path: str | Path) -> Any:
+    """The data of a YAML file, read with the checks of the module docstring.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file: missing, too large, not YAML, a key given twice, or expanding to
+        too many values.
+    """
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"config file {path} has {size} bytes, more than the {MAX_CONFIG_BYTES} a config may "
+                              "have; is it the right file?")
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ConfigError(f"config file {path} does not exist") from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ConfigError(f"config file {path} cannot be read ({exc})") from None
+    try:
+        data = yaml.load(text, Loader=_ConfigLoader)  # noqa: S506 (a SafeLoader subclass)
+    except ConfigError as exc:
+        raise ConfigError(f"config file {path}: {exc}") from None
+    except yaml.YAMLError as exc:
+        raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+    except RecursionError:
+        raise ConfigError(f"config file {path} is nested too deeply to be a config") from None
+    _check_expansion(data, f"config file {path}")
+    return data
+
+
+def _check_expansion(data: Any, where: str) -> None:
+    """Refuse ``data`` when it expands to more than MAX_CONFIG_VALUES values, or holds itself.
+
+    Shared parts (YAML aliases) are counted each time they are used, but each is walked once,
+    so the check takes time in proportion to the file, however much it expands.
+    """
+    size: dict[int, int] = {}
+    open_: set[int] = set()
+    stack = [(data, False)]
+    while stack:
+        obj, done = stack.pop()
+        if not isinstance(obj, (dict, list)):
+            continue
+        children = [*obj.keys(), *obj.values()] if isinstance(obj, dict) else obj
+        if done:
+            open_.discard(id(obj))
+            size[id(obj)] = 1 + sum(size.get(id(c), 1) for c in children)
+            if size[id(obj)] > MAX_CONFIG_VALUES:
+                raise ConfigError(f"{where} expands to more than {MAX_CONFIG_VALUES} values (YAML aliases * repeating "
+                                  "large parts?); a study config holds a few hundred: write the values out")
+        elif id(obj) in open_:
+            raise ConfigError(f"{where} contains itself (a YAML alias * inside its own anchor &)")
+        elif id(obj) not in size:
+            open_.add(id(obj))
+            stack.append((obj, True))
+            stack.extend((c, False) for c in children)
+
+
+def _finite_number(checker: Any, instance: Any) -> bool:
+    return isinstance(instance, (int, float)) and not isinstance(instance, bool) and math.isfinite(instance)
+
+
+def _strict_integer(checker: Any, instance: Any) -> bool:
+    return isinstance(instance, int) and not isinstance(instance, bool)
+
+
+_Validator = validators.extend(
+    Draft202012Validator,
+    type_checker=Draft202012Validator.TYPE_CHECKER.redefine_many(
+        {"number": _finite_number, "integer": _strict_integer}),
+)
+"""JSON Schema validation where a number is finite and an integer is written as one."""
+
+_REPR = reprlib.Repr()
+_REPR.maxstring = _REPR.maxother = 60
+_REPR.maxlist = _REPR.maxdict = 4
+_REPR.maxlevel = 2
+_short = _REPR.repr
+"""repr of a value, cut short (a value in a message is never longer than a line)."""
 
 
 def load_schema() -> dict[str, Any]:
@@ -34,12 +160,7 @@ def load_schema() -> dict[str, Any]:
 def load_config(path: str | Path) -> dict[str, Any]:
     """Read a YAML config file and validate it; return the validated dictionary."""
     path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        raise ConfigError(f"config file {path} does not exist") from None
-    except yaml.YAMLError as exc:
-        raise ConfigError(f"config file {path} is not valid YAML: {exc}") from None
+    data = read_yaml(path)
     if not isinstance(data, dict):
         raise ConfigError(f"config file {path} must hold a mapping of keys, not {type(data).__name__}")
     try:
@@ -66,8 +187,8 @@ def _schema_hint(error: ValidationError) -> str:
     if any(v is not None for _, v in bounds):
         parts.append(" and ".join(f"{op} {v}" for op, v in bounds if v is not None))
     if "type" in schema and "enum" not in schema:
-        article = "an" if str(schema["type"])[0] in "aeiou" else "a"
-        parts.insert(0, f"{article} {schema['type']}")
+        kind = {"number": "a finite number", "integer": "an integer (no decimal point)"}
+        parts.insert(0, kind.get(schema["type"], f"a {schema['type']}"))
     if "description" in schema:
         parts.append(f"({schema['description']})")
     return "; allowed: " + " ".join(parts) if parts else ""
@@ -82,9 +203,11 @@ def _format(error: ValidationError) -> str:
         return f"unknown key(s) {', '.join(map(repr, unknown))} under {where}; allowed keys: {', '.join(allowed)}"
     if error.validator == "required":
         return f"config key '{key}': {error.message}"
-    if error.validator in ("pattern", "propertyNames"):
+    if error.validator == "pattern":
+        return f"config key '{key}': {_short(error.instance)} does not match {error.validator_value!r}"
+    if error.validator == "propertyNames":
         return f"config key '{key}': {error.message}"
-    return f"config key '{key}': {error.instance!r} is not allowed{_schema_hint(error)}"
+    return f"config key '{key}': {_short(error.instance)} is not allowed{_schema_hint(error)}"
 
 
 def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
@@ -125,6 +248,41 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
     for name, box in dem["boxes"].items():
         if box["width_m"] < 4 * dem["coarse_size_m"] or box["height_m"] < 4 * dem["coarse_size_m"]:
             problems.append(f"config key 'dem.boxes.{name}': a box must be at least 4 coarse diameters wide and high")
+    if not problems:
+        problems = _body_count_checks(cfg)
+    return problems
+
+
+def estimated_bodies(cfg: Mapping[str, Any], sample: str) -> tuple[float, float]:
+    """Coarse and sand bodies of a sample, before rounding: ``(n_coarse, n_sand)``.
+
+    The bodies' solid area ``packed_solid_fraction W H`` (of the box ``dem.scale`` picks)
+    split by sand content: ``n_coarse = (1 - SC) A / a_c``, ``n_sand = SC A / a_s``, with
+    ``a = pi d^2 / 4``; :func:`gsmtools.dem.sample.body_counts` rounds the same counts
+    (tests/reliability hold the two together).
+    """
+    dem = cfg["dem"]
+    box = dem["boxes"][dem["scale"]]
+    area = dem["packed_solid_fraction"] * box["width_m"] * box["height_m"]
+    sc = cfg["samples"][sample]["sand_content_percent"] / 100
+    return (1 - sc) * area / (math.pi / 4 * dem["coarse_size_m"] ** 2), sc * area / (math.pi / 4 * dem["fine_size_m"] ** 2)
+
+
+def _body_count_checks(cfg: Mapping[str, Any]) -> list[str]:
+    """Samples too large to generate: the estimated body count against MAX_BODIES."""
+    dem = cfg["dem"]
+    box = dem["boxes"][dem["scale"]]
+    problems = []
+    for name in cfg["samples"]:
+        n_coarse, n_sand = estimated_bodies(cfg, name)
+        if n_coarse + n_sand > MAX_BODIES:
+            problems.append(
+                f"config key 'samples.{name}': its {box['width_m']:g} m x {box['height_m']:g} m box (dem.boxes."
+                f"{dem['scale']}) would hold about {n_coarse + n_sand:.2g} bodies ({n_coarse:.2g} coarse of "
+                f"{dem['coarse_size_m']:g} m, {n_sand:.2g} sand of {dem['fine_size_m']:g} m at solid fraction "
+                f"{dem['packed_solid_fraction']:g}), more than the {MAX_BODIES:.0e} a sample may hold "
+                "(gsmtools.config.MAX_BODIES); check the box (metres) and dem.coarse_size_m, dem.fine_size_m"
+            )
     return problems
 
 
@@ -141,15 +299,46 @@ def validate_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     ConfigError
         Listing every problem found, one per line, each naming its key.
     """
+    _check_expansion(cfg, "the config")
     cfg = copy.deepcopy(dict(cfg))
-    validator = Draft202012Validator(load_schema())
+    validator = _Validator(load_schema())
     errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
-    problems = [_format(e) for e in errors]
+    problems = list(dict.fromkeys(_format(e) for e in errors))  # inf breaks a type and a bound: say it once
     if not problems:
         problems = _cross_checks(cfg)
     if problems:
         raise ConfigError("invalid config:\n  " + "\n  ".join(problems))
     return cfg
+
+
+def typed_overrides(values: Mapping[str, Any]) -> dict[str, Any]:
+    """Values given on Snakemake's command line, typed as the config file would type them.
+
+    Snakemake reads a nested value of ``--config`` (``--config 'dem={mpi_tasks: 2}'``) with
+    YAML's base loader, which leaves every scalar a string (``'2'``); each such string that
+    YAML would read as a number or a boolean is turned into one here (``2``), as in a file.
+
+    Raises
+    ------
+    ConfigError
+        When the values expand to too many (YAML aliases; see the module docstring).
+    """
+    _check_expansion(dict(values), "the --config values")
+
+    def typed(value: Any) -> Any:
+        if isinstance(value, dict):
+            return {k: typed(v) for k, v in value.items()}
+        if isinstance(value, list):
+            return [typed(v) for v in value]
+        if isinstance(value, str):
+            try:
+                scalar = yaml.safe_load(value)
+            except yaml.YAMLError:
+                return value
+            return scalar if isinstance(scalar, (bool, int, float)) else value
+        return value
+
+    return typed(dict(values))
 
 
 def derived_seed(cfg: Mapping[str, Any], *names: str) -> int:

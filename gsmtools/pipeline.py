@@ -31,6 +31,7 @@ from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read
 from gsmtools.dem.stages import StageParams
 from gsmtools.dem.timestep import inertial_number, stable_timestep
 from gsmtools.io.atomic import atomic_path
+from gsmtools.io.h5 import open_h5
 from gsmtools.library.draw import draw_selection
 from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
@@ -250,7 +251,7 @@ def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library
 
 def material_config(cfg: Mapping[str, Any], path: PathLike) -> Mapping[str, Any]:
     """Config of the material recorded (root attribute ``material``) in a contours or library file."""
-    with h5py.File(path, "r") as f:
+    with open_h5(path, "contours or library file", attrs=["material"]) as f:
         material = str(f.attrs["material"])
     if material not in cfg["materials"]:
         raise ValueError(f"{path} holds material {material!r}, which the config does not list")
@@ -272,6 +273,7 @@ def make_library_stats(library_paths: Sequence[PathLike], bins: int, out_png: Pa
 
 def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapping[str, Any] | None) -> int:
     """``gsm shapes measure``: indexes of outlines from a DXF or CSV file; returns the count."""
+    _progress()  # skipped DXF entities are reported as warnings
     settings = ShapeIndexSettings(**shapes_cfg) if shapes_cfg is not None else ShapeIndexSettings()
     return len(measure_outlines(in_path, out_path, settings))
 

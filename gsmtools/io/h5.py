@@ -11,6 +11,9 @@ Every HDF5 file gsmtools writes carries, as root attributes,
 
 Ragged collections of contours are stored as one ``points`` array of shape (P, 2) and an
 ``offsets`` array of shape (N + 1,): item ``i`` is ``points[offsets[i]:offsets[i + 1]]``.
+
+Readers open files with :func:`open_h5`, which names the file and what it lacks when a file
+is empty, cut short or of another kind, instead of h5py's ``KeyError``.
 """
 
 from __future__ import annotations
@@ -44,6 +47,52 @@ def atomic_h5(path: str | os.PathLike, provenance: Mapping[str, Any] | None = No
         with h5py.File(tmp, "w") as f:
             write_provenance(f, provenance or {})
             yield f
+
+
+@contextlib.contextmanager
+def open_h5(path: str | os.PathLike, what: str, members: Sequence[str] = (), attrs: Sequence[str] = (),
+            fix: str = "make it again") -> Iterator[h5py.File]:
+    """Open an HDF5 file for reading, checking first that it holds what the reader needs.
+
+    Parameters
+    ----------
+    path : path-like
+        The file.
+    what : str
+        What the file should be, for messages: ``"contours file"``, ``"shape library"``.
+    members : sequence of str
+        Groups or datasets that must exist, e.g. ``"contours/points"``.
+    attrs : sequence of str
+        Root attributes that must exist.
+    fix : str
+        How to make the file again, for messages (e.g. the command that writes it).
+
+    Raises
+    ------
+    FileNotFoundError
+        When the file does not exist.
+    ValueError
+        Naming the file: not HDF5 (empty, cut short, another format), a missing group,
+        dataset or attribute (all of them listed), or data that cannot be read.
+    """
+    name = os.fspath(path)
+    if not os.path.exists(name):
+        raise FileNotFoundError(f"{name} does not exist")
+    try:
+        f = h5py.File(name, "r")
+    except OSError as exc:
+        raise ValueError(f"{name} is not a readable HDF5 {what} ({exc}): it is empty, cut short (an interrupted copy?) "
+                         f"or another kind of file; {fix}") from None
+    with f:
+        missing = [f"group or dataset '{m}'" for m in members if m not in f]
+        missing += [f"attribute '{a}'" for a in attrs if a not in f.attrs]
+        if missing:
+            raise ValueError(f"{name}: this {what} has no {', '.join(missing)} (a partial file, or another kind of "
+                             f"HDF5 file?); {fix}")
+        try:
+            yield f
+        except (KeyError, OSError) as exc:
+            raise ValueError(f"{name}: cannot read this {what} ({exc}); {fix}") from None
 
 
 def write_provenance(f: h5py.File, provenance: Mapping[str, Any]) -> None:

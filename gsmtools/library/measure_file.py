@@ -4,12 +4,15 @@ Input
 -----
 ``.dxf``
     Closed LWPOLYLINE or 2D POLYLINE entities of model space, read by
-    :func:`gsmtools.library.dxf.read_dxf` (mm; ``$INSUNITS`` honoured). The contour id is the
-    ``GSMTOOLS`` XDATA tag, else ``#<handle>``.
+    :func:`gsmtools.library.dxf.read_dxf` (mm; ``$INSUNITS`` honoured; other entities are
+    skipped with a warning). The contour id is the ``GSMTOOLS`` XDATA tag, else ``#<handle>``.
 ``.csv``
     A header row with (at least) the columns ``contour_id``, ``x``, ``y``; x, y in mm. The
     rows of one contour are consecutive and in outline order (last point not repeated);
     contours keep the order in which they first appear. Blank lines are skipped.
+
+An outline whose edges cross (a bow tie) is refused, naming it: its shoelace area would be
+the difference of its lobes.
 
 Output, chosen by the suffix of OUT
 -----------------------------------
@@ -35,6 +38,7 @@ from gsmtools.io.atomic import atomic_path
 from gsmtools.library.dxf import read_dxf
 from gsmtools.library.store import INDEX_FIELDS
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
+from gsmtools.shapes.polygon import crossing_edges, crossing_message
 
 _CSV_COLUMNS = ("contour_id", "x", "y")
 _OUTPUTS = (".csv", ".json")
@@ -56,8 +60,8 @@ def read_outlines(path: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
     Raises
     ------
     ValueError
-        For another suffix, a file without outlines, or a malformed CSV (the message names
-        the file and line).
+        For another suffix, a file without outlines, a malformed CSV (the message names
+        the file and line) or an outline whose edges cross (naming the contour).
     """
     path = Path(path)
     suffix = path.suffix.lower()
@@ -69,6 +73,10 @@ def read_outlines(path: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
         raise ValueError(f"{path}: outlines must be a .dxf or .csv file, not {path.suffix or 'no suffix'!r}")
     if not outlines:
         raise ValueError(f"{path}: no closed outlines found")
+    for cid, points in outlines:
+        edges = crossing_edges(points)
+        if edges is not None:
+            raise ValueError(f"{path}: contour {cid!r}: {crossing_message(points, edges)}")
     return outlines
 
 

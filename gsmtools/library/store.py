@@ -53,7 +53,7 @@ from typing import Any
 import h5py
 import numpy as np
 
-from gsmtools.io.h5 import atomic_h5, read_ragged, write_ragged
+from gsmtools.io.h5 import atomic_h5, open_h5, read_ragged, write_ragged
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 #: Library names of the paper, by material.
@@ -79,6 +79,11 @@ RECORD_FIELDS: dict[str, tuple[str, str]] = {
     "bbox_px": ("px", "box in the source image: row0, col0, row1, col1 (row1, col1 exclusive)"),
     "confidence": ("1", "detector/segmenter confidence"),
 }
+
+
+_RAGGED = ("contours/points", "contours/offsets")
+_CONTOUR_RECORDS = ("class", "source", "bbox_px", "confidence")
+"""What a library is built from: the ragged contours and these records of the contours file."""
 
 
 def library_name(material: str) -> str:
@@ -218,7 +223,8 @@ def build_library(
     ValueError
         If no record is left (naming ``contours_path``).
     """
-    with h5py.File(contours_path, "r") as f:
+    with open_h5(contours_path, "contours file", [*_RAGGED, *(f"records/{n}" for n in _CONTOUR_RECORDS)], ["material"],
+                 "make it again (`gsm contours extract`, `gsm recognise`, or delete it and rerun snakemake)") as f:
         material = str(f.attrs["material"])
         contours = read_ragged(f["contours"])
         rec = f["records"]
@@ -301,7 +307,8 @@ def read_library(path: str | os.PathLike) -> ShapeLibrary:
     -------
     ShapeLibrary
     """
-    with h5py.File(path, "r") as f:
+    with open_h5(path, "shape library", [*_RAGGED, *(f"records/{n}" for n in RECORD_FIELDS)], ["material"],
+                 "build it again (`gsm library build`, or delete it and rerun snakemake)") as f:
         rec = f["records"]
         return ShapeLibrary(
             material=str(f.attrs["material"]),

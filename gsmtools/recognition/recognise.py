@@ -25,13 +25,13 @@ import logging
 import os
 import time
 from collections.abc import Mapping, Sequence
-from pathlib import Path
 from typing import Any
 
 import cv2
 import h5py
 import numpy as np
 
+from gsmtools.io.images import folder_images, read_image
 from gsmtools.recognition.calibration import find_board
 from gsmtools.recognition.classical import ClassicalRecogniser
 from gsmtools.recognition.contours import ContourRecords, ContourSettings, write_contours
@@ -43,7 +43,6 @@ from gsmtools.shapes.polygon import resample_by_arclength
 
 log = logging.getLogger("gsmtools")
 
-IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
 _EDGE_PX = 2
 
 
@@ -261,15 +260,6 @@ def _write(material: str, source: str, per_image: list[list[Particle]], mm_per_p
     return len(contours)
 
 
-def read_image(path: str | os.PathLike) -> np.ndarray:
-    """An (H, W, 3) uint8 RGB image from a file, or a ValueError that names the file."""
-    img = cv2.imread(os.fspath(path), cv2.IMREAD_COLOR)
-    if img is None:
-        raise ValueError(f"{os.fspath(path)} is not a readable image (corrupt, empty or not an image); "
-                         f"remove it from the folder or replace it with a {'/'.join(IMAGE_SUFFIXES)} file")
-    return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
-
-
 def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, recogniser_for: Any, source: str,
                      material: str, mm_per_px: float | None, settings: ContourSettings,
                      size_range_mm: Sequence[float] | None = None) -> tuple[int, int]:
@@ -278,7 +268,7 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
     Parameters
     ----------
     folder : path-like
-        Folder of photographs (``IMAGE_SUFFIXES``), read in name order.
+        Folder of photographs, read in name order (:func:`gsmtools.io.images.folder_images`).
     out_path : path-like
         Contours file to write.
     recogniser_for : callable
@@ -298,9 +288,7 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
     -------
     images, contours : int
     """
-    paths = sorted(p for p in Path(folder).iterdir() if p.suffix.lower() in IMAGE_SUFFIXES)
-    if not paths:
-        raise ValueError(f"no image ({', '.join(IMAGE_SUFFIXES)}) in {os.fspath(folder)}")
+    paths = folder_images(folder)
     per_image, scales, heights = [], [], []
     for i, path in enumerate(paths):
         img = read_image(path)

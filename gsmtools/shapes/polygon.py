@@ -77,6 +77,59 @@ def ensure_ccw(xy: np.ndarray) -> np.ndarray:
     return xy
 
 
+_PAIR_BLOCK = 1 << 20
+"""Edge pairs tested at once by :func:`crossing_edges` (bounds its memory to ~50 MB)."""
+
+
+def crossing_edges(xy: np.ndarray) -> tuple[int, int] | None:
+    """The first two edges of a closed polygon that cross each other, or None for a simple one.
+
+    Edges ``i < j`` cross when each one's end points lie strictly on opposite sides of the
+    other's line. Where edges cross, the shoelace area of the outline is the sum of its
+    lobes with opposite signs (a bow tie of true area 3.75 measures 3.0), and its
+    indexes mean nothing. A touch at a single point (a vertex on another edge) does not
+    count: the area stays right. Every pair is tested, in blocks: O(n^2) time, O(n) memory
+    a block.
+
+    Parameters
+    ----------
+    xy : (n, 2) array_like of float, mm
+        Closing point not repeated.
+
+    Returns
+    -------
+    (int, int) or None
+        Edge ``i`` joins vertex ``i`` to vertex ``(i + 1) % n``.
+    """
+    xy = _as_xy(xy)
+    a = xy - xy[0]  # relative to a vertex: the cross products do not cancel far from the origin
+    b = np.roll(a, -1, axis=0)
+    n = len(a)
+
+    def side(p, q, r):
+        """Sign of the cross product (q - p) x (r - p), broadcast."""
+        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
+
+    rows = max(1, _PAIR_BLOCK // max(n, 1))
+    for start in range(0, n, rows):
+        i = np.arange(start, min(start + rows, n))[:, None]
+        ai, bi, aj, bj = a[i], b[i], a[None, :], b[None, :]
+        cross = (side(ai, bi, aj) * side(ai, bi, bj) < 0) & (side(aj, bj, ai) * side(aj, bj, bi) < 0)
+        cross &= np.arange(n)[None, :] > i
+        hit = np.argwhere(cross)
+        if len(hit):
+            return int(i[hit[0, 0], 0]), int(hit[0, 1])
+    return None
+
+
+def crossing_message(xy: np.ndarray, edges: tuple[int, int]) -> str:
+    """What to tell a user about the crossing ``edges`` of ``xy`` (:func:`crossing_edges`)."""
+    i, j = edges
+    near = _as_xy(xy)[i]
+    return (f"outline crosses itself (edge {i} from vertex {i} at x={near[0]:.6g}, y={near[1]:.6g} crosses edge {j}): "
+            "a particle outline must be a simple polygon; redraw it without the crossing")
+
+
 def resample_batch(contours: Sequence[np.ndarray], n: int) -> np.ndarray:
     """Resample ragged contours to ``n`` points each at uniform arc length, vectorised.
 
@@ -147,8 +200,8 @@ class Polygon:
     Parameters
     ----------
     vertices : (n, 2) array_like of float, mm
-        Any orientation; a repeated closing point is dropped. Self-intersection is not
-        checked: for a self-crossing outline the results are signed sums over lobes.
+        Any orientation; a repeated closing point is dropped. No two edges may cross
+        (:func:`crossing_edges`).
 
     Attributes
     ----------
@@ -166,8 +219,8 @@ class Polygon:
     Raises
     ------
     ValueError
-        If the array is not (n, 2), has non-finite values, fewer than 3 points or
-        zero area.
+        If the array is not (n, 2), has non-finite values, fewer than 3 points, zero
+        area or crossing edges.
     """
 
     def __init__(self, vertices: np.ndarray) -> None:
@@ -180,6 +233,9 @@ class Polygon:
         self.area = signed_area(xy)
         if self.area <= ZERO_AREA_RATIO * self.perimeter**2:
             raise ValueError("polygon has zero area")
+        crossing = crossing_edges(xy)
+        if crossing is not None:
+            raise ValueError(crossing_message(xy, crossing))
         xy.setflags(write=False)
         self.vertices = xy
 

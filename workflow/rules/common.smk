@@ -4,16 +4,21 @@ from snakemake.exceptions import WorkflowError
 
 import sys
 
-from gsmtools.config import ConfigError, derived_seed, validate_config
+from snakemake.utils import update_config
+
+from gsmtools.config import ConfigError, derived_seed, read_yaml, typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.pipeline import dem_knobs
 from gsmtools.report.figures import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 
 try:
+    for path in workflow.configfiles:  # what Snakemake's own reading lets through: a key given twice, alias bombs
+        read_yaml(path)
+    update_config(config, typed_overrides(workflow.config_settings.config))  # --config 'dem={mpi_tasks: 2}': 2, not '2'
     validate_config(config)
 except ConfigError as exc:
-    raise WorkflowError(f"{exc}\nFix the value in config/config.yaml (or in the --configfile you gave).") from None
+    raise WorkflowError(f"{exc}\nFix the value in config/config.yaml (or in the --configfile or --config you gave).") from None
 
 MATERIALS = list(config["materials"])
 SAMPLES = list(config["samples"])
