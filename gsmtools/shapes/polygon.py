@@ -78,18 +78,28 @@ def ensure_ccw(xy: np.ndarray) -> np.ndarray:
 
 
 _PAIR_BLOCK = 1 << 20
-"""Edge pairs tested at once by :func:`crossing_edges` (bounds its memory to ~50 MB)."""
+"""Candidate edge pairs tested at once by :func:`crossing_edges` (bounds its memory to ~100 MB)."""
+
+
+def _side(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Sign of the cross product (q - p) x (r - p) of (K, 2) points, row by row."""
+    return np.sign((q[:, 0] - p[:, 0]) * (r[:, 1] - p[:, 1]) - (q[:, 1] - p[:, 1]) * (r[:, 0] - p[:, 0]))
 
 
 def crossing_edges(xy: np.ndarray) -> tuple[int, int] | None:
-    """The first two edges of a closed polygon that cross each other, or None for a simple one.
+    """Two edges of a closed polygon that cross each other, or None for a simple polygon.
 
-    Edges ``i < j`` cross when each one's end points lie strictly on opposite sides of the
-    other's line. Where edges cross, the shoelace area of the outline is the sum of its
-    lobes with opposite signs (a bow tie of true area 3.75 measures 3.0), and its
-    indexes mean nothing. A touch at a single point (a vertex on another edge) does not
-    count: the area stays right. Every pair is tested, in blocks: O(n^2) time, O(n) memory
-    a block.
+    Edges ``i`` and ``j`` cross when each one's end points lie strictly on opposite sides
+    of the other's line. Where edges cross, the shoelace area of the outline is the sum of
+    its lobes with opposite signs (a bow tie measures the difference of its two triangles)
+    and its indexes mean nothing. A touch at a single point (a vertex on another edge) does not
+    count: the area stays right.
+
+    An outline that is star-shaped about the mean of its vertices (every edge turns the
+    same way about it and the turns add up to one full turn) is simple: an O(n) test
+    that settles particle outlines at once. Otherwise only edges whose x-extents overlap
+    are tested (a sweep over the edges sorted by their least x): about O(n log n) for a
+    smooth outline, O(n^2) time in bounded blocks of memory at worst.
 
     Parameters
     ----------
@@ -99,26 +109,38 @@ def crossing_edges(xy: np.ndarray) -> tuple[int, int] | None:
     Returns
     -------
     (int, int) or None
-        Edge ``i`` joins vertex ``i`` to vertex ``(i + 1) % n``.
+        ``(i, j)`` with ``i < j``; edge ``i`` joins vertex ``i`` to vertex ``(i + 1) % n``.
     """
     xy = _as_xy(xy)
     a = xy - xy[0]  # relative to a vertex: the cross products do not cancel far from the origin
     b = np.roll(a, -1, axis=0)
     n = len(a)
-
-    def side(p, q, r):
-        """Sign of the cross product (q - p) x (r - p), broadcast."""
-        return np.sign((q[..., 0] - p[..., 0]) * (r[..., 1] - p[..., 1]) - (q[..., 1] - p[..., 1]) * (r[..., 0] - p[..., 0]))
-
-    rows = max(1, _PAIR_BLOCK // max(n, 1))
-    for start in range(0, n, rows):
-        i = np.arange(start, min(start + rows, n))[:, None]
-        ai, bi, aj, bj = a[i], b[i], a[None, :], b[None, :]
-        cross = (side(ai, bi, aj) * side(ai, bi, bj) < 0) & (side(aj, bj, ai) * side(aj, bj, bi) < 0)
-        cross &= np.arange(n)[None, :] > i
-        hit = np.argwhere(cross)
+    ra, rb = a - a.mean(axis=0), b - a.mean(axis=0)
+    turn = np.arctan2(ra[:, 0] * rb[:, 1] - ra[:, 1] * rb[:, 0], np.sum(ra * rb, axis=1))
+    if (np.all(turn > 0) or np.all(turn < 0)) and abs(abs(turn.sum()) - 2 * np.pi) < 1e-6:
+        return None
+    x_lo, x_hi = np.minimum(a[:, 0], b[:, 0]), np.maximum(a[:, 0], b[:, 0])
+    y_lo, y_hi = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+    order = np.argsort(x_lo, kind="stable")
+    # edge order[p] meets, in x, the edges order[p + 1 : stop[p]]: those starting before it ends
+    stop = np.searchsorted(x_lo[order], x_hi[order], side="right")
+    counts = np.maximum(stop - np.arange(n) - 1, 0)
+    ends = np.cumsum(counts)
+    p0 = 0
+    while p0 < n:
+        p1 = max(int(np.searchsorted(ends, ends[p0 - 1] + _PAIR_BLOCK if p0 else _PAIR_BLOCK, side="right")), p0 + 1)
+        k = counts[p0:p1]
+        first = np.repeat(np.arange(p0, p1), k)
+        second = first + 1 + np.arange(len(first)) - np.repeat(np.cumsum(k) - k, k)
+        i, j = order[first], order[second]
+        near = (y_lo[i] <= y_hi[j]) & (y_lo[j] <= y_hi[i])
+        i, j = i[near], j[near]
+        hit = np.flatnonzero((_side(a[i], b[i], a[j]) * _side(a[i], b[i], b[j]) < 0)
+                             & (_side(a[j], b[j], a[i]) * _side(a[j], b[j], b[i]) < 0))
         if len(hit):
-            return int(i[hit[0, 0], 0]), int(hit[0, 1])
+            pair = sorted((int(i[hit[0]]), int(j[hit[0]])))
+            return pair[0], pair[1]
+        p0 = p1
     return None
 
 
