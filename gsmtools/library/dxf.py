@@ -134,8 +134,9 @@ def read_dxf(path: str | os.PathLike) -> list[tuple[str, np.ndarray]]:
         if len(pts) > 1 and np.array_equal(pts[0], pts[-1]):
             pts = pts[:-1]
         if len(pts) < 3:
-            raise ValueError(f"{os.fspath(path)}: closed {kind} {handle} ({_name(entity)}) has {len(pts)} point(s); an "
-                             "outline needs at least 3: delete it or redraw it in the CAD program")
+            tag = "" if _name(entity) == handle else f" (tagged {_name(entity)!r})"
+            raise ValueError(f"{os.fspath(path)}: closed {kind} {handle}{tag} has {len(pts)} point(s); an outline "
+                             "needs at least 3: delete it or redraw it in the CAD program")
         out.append((_name(entity), pts * scale))
     if skipped:
         listed = "; ".join(f"{len(h)} {kind} ({', '.join(h[:5])}{', ...' if len(h) > 5 else ''})"

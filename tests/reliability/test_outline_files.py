@@ -72,7 +72,7 @@ def test_row14_a_two_point_closed_polyline_is_an_error_naming_its_handle(gsm, tm
     doc.saveas(tmp_path / "two.dxf")
     status, err = measure(gsm, tmp_path, "two.dxf")
     assert status == 2
-    assert f"two.dxf: closed LWPOLYLINE #{handle} (#{handle}) has 2 point(s); an outline needs at least 3" in err
+    assert f"two.dxf: closed LWPOLYLINE #{handle} has 2 point(s); an outline needs at least 3" in err
 
 
 def test_row14_open_polylines_circles_and_others_are_skipped_and_reported(gsm, tmp_path, caplog):
