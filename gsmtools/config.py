@@ -303,7 +303,7 @@ def validate_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     cfg = copy.deepcopy(dict(cfg))
     validator = _Validator(load_schema())
     errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
-    problems = list(dict.fromkeys(_format(e) for e in errors))  # inf breaks a type and a bound: say it once
+    problems = [_format(e) for e in errors]
     if not problems:
         problems = _cross_checks(cfg)
     if problems:
