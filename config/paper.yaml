@@ -51,10 +51,15 @@ shapes:                          # shape indexes, paper Eqs. 3-12
 library:
   stats_bins: 20
 
-clumps:                          # multisphere bodies; bench/results/clump_fidelity.md measures the trade
-  min_area_iou_coarse: 0.90      # ballast ~7 discs, cobble ~3 (a third are single discs)
-  min_area_iou_sand: 0.85        # every demo sand grain is one disc
-  max_discs: 24
+clumps:                          # multisphere bodies (DESIGN.md 5); bench/results/clump_fidelity.md measures the trade
+  max_ei_error_coarse: 0.03      # |EI(disc union) - EI(contour)|, dimensionless
+  max_hausdorff_coarse: 0.05     # corner measure: Hausdorff distance of the outlines, in d_eq (0.375 mm at 7.5 mm)
+  min_area_iou_coarse: 0.90      # area IoU of the disc union and the polygon
+  max_ei_error_sand: 0.05        # sand: looser, it is most of the discs of a sample
+  max_hausdorff_sand: 0.08
+  min_area_iou_sand: 0.85
+  sand_as_discs: false           # true: every sand grain one disc whatever its shape (the report names it)
+  max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units
   scale: paper                   # the 0.60 m x 1.20 m box below

@@ -129,11 +129,12 @@ def cmd_shapes_measure(args: argparse.Namespace) -> int:
 
 
 def cmd_clumps(args: argparse.Namespace) -> int:
-    from gsmtools.pipeline import make_clump_templates, material_config
+    from gsmtools.pipeline import clump_knobs, make_clump_templates, material_config
 
     cfg = _config(args)
     png = args.png or args.out.with_suffix(".png")
-    make_clump_templates(args.library, cfg["clumps"], material_config(cfg, args.library)["class"], args.out, png)
+    knobs = clump_knobs(cfg["clumps"], material_config(cfg, args.library)["class"])
+    make_clump_templates(args.library, knobs, args.out, png)
     print(f"wrote {args.out} and {png}")
     return 0
 

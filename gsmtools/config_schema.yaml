@@ -158,13 +158,19 @@ properties:
 
   clumps:
     type: object
-    description: Multisphere clump templates (DESIGN.md section 5).
+    description: Multisphere clump templates (DESIGN.md section 5; gsmtools.clumps.shape_error defines the errors).
     additionalProperties: false
-    required: [min_area_iou_coarse, min_area_iou_sand, max_discs]
+    required: [max_ei_error_coarse, max_hausdorff_coarse, min_area_iou_coarse, max_ei_error_sand,
+               max_hausdorff_sand, min_area_iou_sand, sand_as_discs, max_discs]
     properties:
-      min_area_iou_coarse: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of coarse bodies: least area IoU of the disc union against the polygon, dimensionless"}
-      min_area_iou_sand: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of sand grains (a round grain meeting it is one disc), dimensionless"}
-      max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body, count"}
+      max_ei_error_coarse: {type: number, minimum: 0.005, maximum: 0.5, description: "shape tolerance of coarse bodies: largest |EI(disc union) - EI(contour)|, dimensionless"}
+      max_hausdorff_coarse: {type: number, minimum: 0.01, maximum: 0.5, description: "shape tolerance of coarse bodies: largest Hausdorff distance between the disc union's outline and the contour (the corner measure), in units of the equivalent diameter d_eq"}
+      min_area_iou_coarse: {type: number, minimum: 0.5, maximum: 0.99, description: "shape tolerance of coarse bodies: least area IoU of the disc union against the polygon, dimensionless"}
+      max_ei_error_sand: {type: number, minimum: 0.005, maximum: 0.5, description: "as max_ei_error_coarse, for sand grains (a grain round within all three sand tolerances is one disc), dimensionless"}
+      max_hausdorff_sand: {type: number, minimum: 0.01, maximum: 0.5, description: "as max_hausdorff_coarse, for sand grains, units of d_eq"}
+      min_area_iou_sand: {type: number, minimum: 0.5, maximum: 0.99, description: "as min_area_iou_coarse, for sand grains, dimensionless"}
+      sand_as_discs: {type: boolean, description: "make every sand grain one disc of equal area whatever its shape (a simplification the report names); the sand tolerances are then not applied"}
+      max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body; a body that needs more keeps the best found and is reported, count"}
 
   dem:
     type: object

@@ -26,6 +26,7 @@ from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
+from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
 from gsmtools.dem.stages import StageParams
@@ -37,6 +38,7 @@ from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
 from gsmtools.recognition import shipped_weights
 from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
+from gsmtools.report.clump_errors import clump_error_figure
 from gsmtools.report.figures import sample_figures, study_figures
 from gsmtools.report.page import write_report
 from gsmtools.scenes.shape_model import ShapeModel
@@ -279,15 +281,39 @@ def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapp
 # ---- DEM ---------------------------------------------------------------------------------
 
 
-def make_clump_templates(library_path: PathLike, clumps_cfg: Mapping[str, Any], body_class: str,
-                         out_h5: PathLike, out_png: PathLike) -> None:
-    """Rule ``clumps``: multisphere templates of every library contour, and a picture of some."""
+def clump_knobs(clumps_cfg: Mapping[str, Any], body_class: str) -> dict[str, Any]:
+    """The ``clumps`` knobs that the templates of one body class ("coarse" or "sand") depend on."""
+    return {"max_ei_error": clumps_cfg[f"max_ei_error_{body_class}"],
+            "max_hausdorff": clumps_cfg[f"max_hausdorff_{body_class}"],
+            "min_area_iou": clumps_cfg[f"min_area_iou_{body_class}"], "max_discs": clumps_cfg["max_discs"],
+            "discs_only": body_class == "sand" and bool(clumps_cfg["sand_as_discs"])}
+
+
+def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h5: PathLike,
+                         out_png: PathLike) -> None:
+    """Rule ``clumps``: multisphere templates of every library contour, and a picture of some.
+
+    ``knobs`` is :func:`clump_knobs` of the material's body class.
+    """
     _progress()
-    tolerance = clumps_cfg[f"min_area_iou_{body_class}"]
-    templates = make_clumps(library_path, out_h5, tolerance, clumps_cfg["max_discs"], {"clumps": dict(clumps_cfg)})
+    tolerance = ShapeTolerance(knobs["max_ei_error"], knobs["max_hausdorff"], knobs["min_area_iou"])
+    log.info("%s: fitting clumps to %s%s", library_path, tolerance,
+             " (every particle one disc: clumps.sand_as_discs)" if knobs["discs_only"] else "")
+    templates = make_clumps(library_path, out_h5, tolerance, knobs["max_discs"], {"clumps": dict(knobs)},
+                            discs_only=knobs["discs_only"])
     draw_templates(out_png, templates)
-    log.info("%s: %d templates, %.2f discs per body on average, mean area IoU %.3f", library_path,
-             len(templates.number), templates.n_discs.mean(), templates.area_iou.mean())
+    log.info("%s: %d templates, %.2f discs per body (%d single discs), %d miss the tolerance; median |dEI| %.3f, "
+             "Hausdorff %.3f d_eq, area IoU %.3f", library_path, len(templates.number), templates.n_discs.mean(),
+             int(np.sum(templates.n_discs == 1)), int(np.sum(templates.converged == 0)),
+             float(np.median(np.abs(templates.EI - templates.EI_ref))), float(np.median(templates.hausdorff)),
+             float(np.median(templates.area_iou)))
+
+
+def make_clump_error_figure(clump_paths: Sequence[PathLike], out_png: PathLike) -> None:
+    """Rule ``clump_errors``: per-body shape errors of every clump file, one figure (beside Fig. 11)."""
+    _progress()
+    clump_error_figure([read_templates(p) for p in clump_paths], out_png)
+    log.info("wrote %s", out_png)
 
 
 def _body_templates(path: PathLike) -> BodyTemplates:

@@ -16,6 +16,7 @@ import h5py
 import numpy as np
 from matplotlib.figure import Figure
 
+from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import ClumpTemplates, build_templates, write_templates
 from gsmtools.io.atomic import atomic_path
 from gsmtools.library.store import read_library
@@ -25,9 +26,10 @@ from gsmtools.shapes.indexes import ShapeIndexSettings
 def make_clumps(
     library_path: str | os.PathLike,
     out_path: str | os.PathLike,
-    min_area_iou: float,
+    tolerance: ShapeTolerance,
     max_discs: int,
     provenance: Mapping[str, Any],
+    discs_only: bool = False,
 ) -> ClumpTemplates:
     """Fit disc templates to every particle of a shape library and write them.
 
@@ -41,12 +43,14 @@ def make_clumps(
         Library file (:mod:`gsmtools.library.store`).
     out_path : path-like
         Template file to write (layout in :mod:`gsmtools.clumps.templates`).
-    min_area_iou : float
-        Area-IoU tolerance, in (0, 1].
+    tolerance : ShapeTolerance
+        What every body must meet (:mod:`gsmtools.clumps.shape_error`).
     max_discs : int
         Most discs per template.
     provenance : mapping
         Config values that made the templates.
+    discs_only : bool, default False
+        Every particle one disc of equal area (see :func:`~gsmtools.clumps.templates.build_templates`).
 
     Returns
     -------
@@ -60,11 +64,12 @@ def make_clumps(
         lib.contours,
         lib.number,
         {"EI": lib.EI, "AI": lib.AI, "Rg": lib.Rg},
-        min_area_iou,
+        tolerance,
         max_discs,
         settings,
         material=lib.material,
         library_name=lib.library_name,
+        discs_only=discs_only,
     )
     write_templates(out_path, templates, provenance)
     return templates
@@ -74,7 +79,8 @@ def draw_templates(path_png: str | os.PathLike, templates: ClumpTemplates, max_i
     """Draw polygon outlines with their discs on a grid and write a PNG atomically.
 
     Templates are drawn in the normalised frame (d_eq = 1), so all share one scale; each
-    is labelled with its record number, disc count and area IoU.
+    is labelled with its record number, disc count, Hausdorff distance (d_eq) and area
+    IoU, with "(!)" where the body misses the tolerance.
 
     Parameters
     ----------
@@ -105,16 +111,20 @@ def draw_templates(path_png: str | os.PathLike, templates: ClumpTemplates, max_i
         ax.text(
             cx,
             cy - 0.5 * pitch,
-            f"#{templates.number[i]}: {templates.n_discs[i]} discs\nIoU {templates.area_iou[i]:.3f}",
+            f"#{templates.number[i]}: {templates.n_discs[i]} discs\nH {templates.hausdorff[i]:.3f}, "
+            f"IoU {templates.area_iou[i]:.2f}" + ("" if templates.converged[i] else " (!)"),
             ha="center",
             va="top",
             fontsize=6,
         )
     ax.set_aspect("equal")
     ax.set_axis_off()
+    tol = templates.tolerance
     title = (
-        f"{templates.library_name} ({templates.material}) clumps, IoU >= {templates.min_area_iou:g}, "
-        f"<= {templates.max_discs} discs"
+        f"{templates.library_name} ({templates.material}) clumps: every particle one disc (simplification)"
+        if templates.discs_only else
+        f"{templates.library_name} ({templates.material}) clumps: |dEI| <= {tol.max_ei_error:g}, "
+        f"Hausdorff H <= {tol.max_hausdorff:g} d_eq, IoU >= {tol.min_area_iou:g}, <= {templates.max_discs} discs"
     )
     if len(shown) < n:
         title += f"; {len(shown)} of {n} shown"

@@ -172,11 +172,14 @@ class _Raster:
 
     MARGIN = 2  # empty pixels around the polygon, so the distance transform sees outside
 
-    def __init__(self, outline: np.ndarray, pixels: int) -> None:
+    def __init__(self, outline: np.ndarray, pixels: int, margin: float = 0.0) -> None:
+        """``margin``: extra room around the polygon, same unit as ``outline``, for discs
+        that reach outside it (at least :attr:`MARGIN` pixels are always kept)."""
         lo, hi = outline.min(axis=0), outline.max(axis=0)
         self.step = float((hi - lo).max()) / pixels
-        self.origin = lo - self.MARGIN * self.step
-        ncol, nrow = (np.ceil((hi - lo) / self.step).astype(int) + 2 * self.MARGIN + 1).tolist()
+        pad = max(self.MARGIN, int(np.ceil(margin / self.step)))
+        self.origin = lo - pad * self.step
+        ncol, nrow = (np.ceil((hi - lo) / self.step).astype(int) + 2 * pad + 1).tolist()
         self.inside = _scanline_fill(outline, self.origin, self.step, (nrow, ncol))
         self.n_inside = int(self.inside.sum())
 
@@ -198,6 +201,12 @@ class _Raster:
             union[rows, cols] |= mask
         inter = np.count_nonzero(union & self.inside)
         return inter / np.count_nonzero(union | self.inside)
+
+    def polygon_iou(self, outline: np.ndarray) -> float:
+        """Area IoU of another polygon ``outline`` (m, 2) with this one (parts off the raster are lost)."""
+        other = _scanline_fill(outline, self.origin, self.step, self.inside.shape)
+        inter = np.count_nonzero(other & self.inside)
+        return inter / np.count_nonzero(other | self.inside)
 
     def greedy(self, min_area_iou: float, max_discs: int, min_radius: float) -> tuple[np.ndarray, float]:
         """Inscribed discs at the farthest uncovered pixel, then pruning; ``(xyr, iou)``."""
@@ -247,25 +256,25 @@ class _Raster:
 
 
 def _scanline_fill(outline: np.ndarray, origin: np.ndarray, step: float, shape: tuple[int, int]) -> np.ndarray:
-    """Pixel centres inside a polygon (even-odd rule, half-open in y), (nrow, ncol) bool."""
+    """Pixel centres inside a polygon (even-odd rule, half-open in y), (nrow, ncol) bool.
+
+    Every crossing of a pixel row's centre line with an edge flips inside/outside for the
+    pixel centres at or right of it; a running parity along the row gives the fill.
+    """
     nrow, ncol = shape
     p = (outline - origin) / step  # pixel units: col, row
     q = np.roll(p, -1, axis=0)
-    y = np.arange(nrow)[:, None]
     lo, hi = np.minimum(p[:, 1], q[:, 1]), np.maximum(p[:, 1], q[:, 1])
-    crosses = (lo <= y) & (y < hi)  # (nrow, n): row centre line crosses edge
-    dy = np.where(q[:, 1] != p[:, 1], q[:, 1] - p[:, 1], 1.0)
-    x = p[:, 0] + (y - p[:, 1]) * (q[:, 0] - p[:, 0]) / dy
-    x = np.sort(np.where(crosses, x, np.inf), axis=1)
-    width = int(crosses.sum(axis=1).max(initial=0))
-    x = x[:, :width]
+    first = np.clip(np.ceil(lo), 0, nrow).astype(np.int64)  # rows y with lo <= y < hi
+    last = np.clip(np.ceil(hi), 0, nrow).astype(np.int64)
+    count = last - first
+    edge = np.repeat(np.arange(len(p)), count)
+    y = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count) + first[edge]
+    a, b = p[edge], q[edge]
+    x = a[:, 0] + (y - a[:, 1]) * (b[:, 0] - a[:, 0]) / (b[:, 1] - a[:, 1])  # count > 0: b_y != a_y
     ends = np.clip(np.ceil(x), 0, ncol).astype(np.int64)  # first pixel centre at or right of x
-    edges = np.zeros((nrow, ncol + 1), dtype=np.int64)
-    rows = np.broadcast_to(np.arange(nrow)[:, None], ends.shape)
-    valid = np.isfinite(x)
-    sign = np.where(np.arange(width) % 2 == 0, 1, -1)[None, :] * valid
-    np.add.at(edges, (rows[valid], ends[valid]), sign[valid])
-    return np.cumsum(edges, axis=1)[:, :ncol] > 0
+    flips = np.bincount(y * (ncol + 1) + ends, minlength=nrow * (ncol + 1)).reshape(nrow, ncol + 1)
+    return (np.cumsum(flips, axis=1)[:, :ncol] % 2).astype(bool)
 
 
 def union_outline(xyr: np.ndarray, spacing: float = 0.005) -> np.ndarray:
@@ -288,6 +297,22 @@ def union_outline(xyr: np.ndarray, spacing: float = 0.005) -> np.ndarray:
     (m, 2) ndarray of float
         Counter-clockwise closed outline, first point not repeated.
     """
+    return outer_outline(xyr, spacing)[0]
+
+
+def outer_outline(xyr: np.ndarray, spacing: float = 0.005) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`union_outline`, and which discs have an arc on it.
+
+    A disc with no arc on the outer outline can be dropped without changing the outline
+    (its circle is covered by the other discs, or borders a hole only).
+
+    Returns
+    -------
+    outline : (m, 2) ndarray of float
+        As :func:`union_outline`.
+    on_outline : (k,) ndarray of bool
+        Whether disc ``i`` contributes an arc to ``outline``.
+    """
     xyr = np.asarray(xyr, dtype=np.float64)
     if xyr.ndim != 2 or xyr.shape[1] != 3 or len(xyr) == 0:
         raise ValueError(f"expected (k, 3) discs with k >= 1, got shape {xyr.shape}")
@@ -301,24 +326,27 @@ def union_outline(xyr: np.ndarray, spacing: float = 0.005) -> np.ndarray:
         gap = np.linalg.norm(starts - _point(xyr[i], e), axis=1)
         gap[owner == i] = np.inf  # a free arc ends where another circle takes over
         follow.append(int(np.argmin(gap)) if np.isfinite(gap).any() else -1)
-    best, best_area, seen = None, -np.inf, set()
+    best, best_area, best_owners, seen = None, -np.inf, [], set()
     for first in range(len(arcs)):
         if first in seen:
             continue
-        loop, a = [], first
+        loop, owners, a = [], [], first
         while a not in seen and a >= 0:
             seen.add(a)
             i, s, e = arcs[a]
             n = max(2, int(np.ceil((e - s) * xyr[i, 2] / spacing)))
             t = s + (e - s) * np.arange(n) / n  # the end point is the next arc's start
             loop.append(xyr[i, :2] + xyr[i, 2] * np.column_stack([np.cos(t), np.sin(t)]))
+            owners.append(i)
             a = follow[a]
         pts = np.concatenate(loop)
         nxt = np.roll(pts, -1, axis=0)
         area = 0.5 * np.sum(pts[:, 0] * nxt[:, 1] - nxt[:, 0] * pts[:, 1])
         if area > best_area:
-            best, best_area = pts, area
-    return best
+            best, best_area, best_owners = pts, area, owners
+    on_outline = np.zeros(len(xyr), dtype=bool)
+    on_outline[best_owners] = True
+    return best, on_outline
 
 
 def _point(disc: np.ndarray, angle: float) -> np.ndarray:

@@ -1,6 +1,6 @@
 """Clump templates of one material: disc bodies in the normalised frame, and their HDF5 file.
 
-A template is one library particle as discs (:func:`gsmtools.clumps.discs.fit_discs`),
+A template is one library particle as discs (:func:`gsmtools.clumps.fit.fit_clump`),
 in the particle's normalised frame: origin at the polygon's area centroid, lengths in
 units of its equivalent diameter ``d_eq``. :meth:`ClumpTemplates.scaled` places a
 template at any size and orientation; :meth:`ClumpTemplates.mass_properties` gives the
@@ -13,10 +13,17 @@ Root attributes
     ``material`` : str
     ``library_name`` : str
         ``L_B``, ``L_C``, ``L_F``, ... of the library the templates came from.
-    ``min_area_iou`` : float
-        Area-IoU tolerance of the fit.
+    ``max_ei_error`` : float, dimensionless
+        Tolerance on ``|EI(union) - EI(contour)|``.
+    ``max_hausdorff`` : float, units of d_eq
+        Tolerance on the Hausdorff distance of the outlines (the corner measure).
+    ``min_area_iou`` : float, dimensionless
+        Tolerance on the area IoU (see :mod:`gsmtools.clumps.shape_error` for all three).
     ``max_discs`` : int
         Most discs per template.
+    ``discs_only`` : bool
+        True when every particle was made one disc of equal area whatever its shape (the
+        ``clumps.sand_as_discs`` simplification); the tolerances were then not applied.
     ``gsmtools_version``, ``config``, ``created_utc``
         Provenance, see :mod:`gsmtools.io.h5`.
 Group ``discs``, ragged over the T templates
@@ -26,12 +33,31 @@ Group ``outlines``
     Ragged (T) polygons in the normalised frame, units of d_eq, counter-clockwise:
     ``points`` (P, 2) and ``offsets`` (T + 1,), see :func:`gsmtools.io.h5.write_ragged`.
 Group ``records``, one (T,) dataset per field of :data:`RECORD_FIELDS`, each with
-    attributes ``unit`` and ``description``.
+    attributes ``unit`` and ``description``: the per-body shape error, what the DEM
+    simulates against what the library measured:
+
+    ================ ========= ====== ==================================================
+    dataset          shape     unit   meaning
+    ================ ========= ====== ==================================================
+    ``number``       (T,) i8   1      record number of the particle in its library
+    ``n_discs``      (T,) i8   1      discs of the body
+    ``converged``    (T,) i8   1      1 if the body meets every tolerance, else 0
+    ``area_iou``     (T,) f8   1      area IoU of the union (holes filled) and polygon
+    ``hausdorff``    (T,) f8   d_eq   Hausdorff distance of the union's outline and the
+                                      contour, in equivalent diameters
+    ``EI``           (T,) f8   1      EI of the union's outline (Eqs. 3-4)
+    ``AI``           (T,) f8   1      AI of the union's outline (Eqs. 5-11; counts the
+                                      cusps between discs as corners)
+    ``Rg``           (T,) f8   1      Rg of the union's outline (Eq. 12)
+    ``EI_ref`` ...   (T,) f8   1      ``EI_ref``, ``AI_ref``, ``Rg_ref``: of the contour
+    ``polar_moment`` (T,) f8   d_eq^4 ``J / d_eq^4`` of the polygon about its centroid
+    ================ ========= ====== ==================================================
 """
 
 from __future__ import annotations
 
 import dataclasses
+import logging
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -39,15 +65,21 @@ from typing import Any
 import h5py
 import numpy as np
 
-from gsmtools.clumps.discs import NORMALISED_AREA, fit_discs, normalise, union_outline
+from gsmtools.clumps.discs import NORMALISED_AREA, normalise, union_outline
+from gsmtools.clumps.fit import fit_clump
+from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.io.h5 import atomic_h5, read_ragged, write_ragged
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
+
+log = logging.getLogger("gsmtools")
 
 #: Per-template fields, datasets ``records/<name>``: name -> (unit, description).
 RECORD_FIELDS: dict[str, tuple[str, str]] = {
     "number": ("1", "record number of the particle in its shape library"),
     "n_discs": ("1", "number of discs of the template"),
-    "area_iou": ("1", "area intersection over union of the disc union and the polygon"),
+    "converged": ("1", "1 if the disc union meets every shape tolerance, 0 if it is the best found"),
+    "area_iou": ("1", "area intersection over union of the disc union (holes filled) and the polygon"),
+    "hausdorff": ("d_eq", "Hausdorff distance between the disc union's outline and the contour, / d_eq"),
     "EI": ("1", "elongation index of the disc union's outline (paper Eqs. 3-4)"),
     "AI": ("1", "angularity index of the disc union's outline (paper Eqs. 5-11)"),
     "Rg": ("1", "roughness index of the disc union's outline (paper Eq. 12)"),
@@ -57,7 +89,8 @@ RECORD_FIELDS: dict[str, tuple[str, str]] = {
     "polar_moment": ("d_eq^4", "polar second moment of area of the polygon about its centroid, J / d_eq^4"),
 }
 
-_INT_FIELDS = ("number", "n_discs")
+_INT_FIELDS = ("number", "n_discs", "converged")
+_TOLERANCE_FIELDS = tuple(field.name for field in dataclasses.fields(ShapeTolerance))
 
 
 @dataclasses.dataclass(frozen=True, eq=False)
@@ -68,19 +101,24 @@ class ClumpTemplates:
     ----------
     material : str
     library_name : str
-    min_area_iou : float
-        Tolerance the templates were fitted to, in (0, 1].
+    tolerance : ShapeTolerance
+        Tolerances the templates were fitted to.
     max_discs : int
         Disc limit of the fit, >= 1.
+    discs_only : bool
+        Every template is one disc of equal area, whatever the shape (tolerances not applied).
     discs : sequence of (k_i, 3) ndarray of float, units of d_eq
         Disc centres and radii of each template, centroid frame. Stored as a tuple.
     outlines : sequence of (n_i, 2) ndarray of float, units of d_eq
         The polygon of each template in the same frame (area pi / 4). Stored as a tuple.
-    number, n_discs : (T,) ndarray of int64
-        Library record numbers (unique) and disc counts (``len(discs[i])``).
+    number, n_discs, converged : (T,) ndarray of int64
+        Library record numbers (unique), disc counts (``len(discs[i])``) and whether each
+        template meets the tolerances (1) or is the best found (0).
     area_iou, EI, AI, Rg, EI_ref, AI_ref, Rg_ref : (T,) ndarray of float64, dimensionless
         Fit quality: area IoU, and the shape indexes of the disc union's outline and of
         the original contour.
+    hausdorff : (T,) ndarray of float64, units of d_eq
+        Hausdorff distance of the union's outline and the contour.
     polar_moment : (T,) ndarray of float64, dimensionless
         ``J / d_eq^4`` of the polygon about its centroid.
 
@@ -93,13 +131,16 @@ class ClumpTemplates:
 
     material: str
     library_name: str
-    min_area_iou: float
+    tolerance: ShapeTolerance
     max_discs: int
+    discs_only: bool
     discs: tuple[np.ndarray, ...]
     outlines: tuple[np.ndarray, ...]
     number: np.ndarray
     n_discs: np.ndarray
+    converged: np.ndarray
     area_iou: np.ndarray
+    hausdorff: np.ndarray
     EI: np.ndarray
     AI: np.ndarray
     Rg: np.ndarray
@@ -109,8 +150,8 @@ class ClumpTemplates:
     polar_moment: np.ndarray
 
     def __post_init__(self) -> None:
-        if not 0.0 < self.min_area_iou <= 1.0:
-            raise ValueError(f"min_area_iou must be in (0, 1], got {self.min_area_iou}")
+        if not isinstance(self.tolerance, ShapeTolerance):
+            raise ValueError(f"tolerance must be a ShapeTolerance, got {self.tolerance!r}")
         if self.max_discs < 1:
             raise ValueError(f"max_discs must be >= 1, got {self.max_discs}")
         discs = tuple(_frozen(np.asarray(d, dtype=np.float64)) for d in self.discs)
@@ -136,6 +177,8 @@ class ClumpTemplates:
             object.__setattr__(self, name, _frozen(a))
         if not np.array_equal(self.n_discs, [len(d) for d in discs]):
             raise ValueError("n_discs does not match the disc arrays")
+        if not np.isin(self.converged, (0, 1)).all():
+            raise ValueError("converged must be 0 or 1")
         if len(np.unique(self.number)) != n:
             raise ValueError("record numbers are not unique")
 
@@ -205,13 +248,17 @@ def build_templates(
     contours: Sequence[np.ndarray],
     numbers: Sequence[int] | np.ndarray,
     ref_indexes: Mapping[str, np.ndarray],
-    min_area_iou: float,
+    tolerance: ShapeTolerance,
     max_discs: int,
     shape_settings: ShapeIndexSettings,
     material: str = "",
     library_name: str = "",
+    discs_only: bool = False,
 ) -> ClumpTemplates:
-    """Fit discs to every contour and measure the shape of each disc union.
+    """Fit discs to every contour and measure the shape error of each disc union.
+
+    A contour that does not meet ``tolerance`` within ``max_discs`` discs keeps the best
+    body found, and a warning (logger ``gsmtools``) names its record and its errors.
 
     Parameters
     ----------
@@ -222,32 +269,47 @@ def build_templates(
     ref_indexes : mapping with keys ``"EI"``, ``"AI"``, ``"Rg"`` of (T,) array_like
         Shape indexes of the original contours (e.g. the library's), measured with
         ``shape_settings`` so that they compare with the union's.
-    min_area_iou : float
-        Area-IoU tolerance, in (0, 1].
+    tolerance : ShapeTolerance
     max_discs : int
         Most discs per template.
     shape_settings : ShapeIndexSettings
-        Settings for measuring the union outlines.
+        Settings for measuring EI during the fit and the union outlines after it.
     material, library_name : str
-        Stored with the templates.
+        Stored with the templates; ``library_name`` names the records in warnings.
+    discs_only : bool, default False
+        Make every contour one disc of equal area at its centroid, whatever its shape
+        (a simplification; the errors are still measured and stored, and no warning is given).
 
     Returns
     -------
     ClumpTemplates
     """
-    fits = [fit_discs(c, min_area_iou, max_discs) for c in contours]
+    fits = []
+    for number, contour in zip(numbers, contours, strict=True):
+        fit = fit_clump(contour, tolerance, 1 if discs_only else max_discs, shape_settings)
+        if not (fit.converged or discs_only):
+            e = fit.error
+            log.warning("%s record %d: no body of at most %d discs meets the tolerance; kept the best, "
+                        "%d discs: |dEI| %.3f (max %g), Hausdorff %.3f d_eq (max %g), area IoU %.3f (min %g)",
+                        library_name or material, int(number), max_discs, fit.n_discs, e.ei_error,
+                        tolerance.max_ei_error, e.hausdorff, tolerance.max_hausdorff, e.area_iou,
+                        tolerance.min_area_iou)
+        fits.append(fit)
     outlines = [normalise(c)[0] for c in contours]
     union = measure([union_outline(f.xyr) for f in fits], shape_settings)
     return ClumpTemplates(
         material=material,
         library_name=library_name,
-        min_area_iou=float(min_area_iou),
+        tolerance=tolerance,
         max_discs=int(max_discs),
+        discs_only=bool(discs_only),
         discs=[f.xyr for f in fits],
         outlines=outlines,
         number=np.asarray(numbers),
         n_discs=np.array([f.n_discs for f in fits]),
-        area_iou=np.array([f.area_iou for f in fits]),
+        converged=np.array([int(f.converged) for f in fits]),
+        area_iou=np.array([f.error.area_iou for f in fits]),
+        hausdorff=np.array([f.error.hausdorff for f in fits]),
         EI=union["EI"],
         AI=union["AI"],
         Rg=union["Rg"],
@@ -272,8 +334,10 @@ def write_templates(path: str | os.PathLike, templates: ClumpTemplates, provenan
     with atomic_h5(path, provenance) as f:
         f.attrs["material"] = templates.material
         f.attrs["library_name"] = templates.library_name
-        f.attrs["min_area_iou"] = templates.min_area_iou
+        for name, value in dataclasses.asdict(templates.tolerance).items():
+            f.attrs[name] = value
         f.attrs["max_discs"] = templates.max_discs
+        f.attrs["discs_only"] = templates.discs_only
         g = f.create_group("discs")
         xyr = g.create_dataset("xyr", data=np.concatenate(templates.discs).reshape(-1, 3))
         xyr.attrs["unit"] = "d_eq"
@@ -304,8 +368,9 @@ def read_templates(path: str | os.PathLike) -> ClumpTemplates:
         return ClumpTemplates(
             material=str(f.attrs["material"]),
             library_name=str(f.attrs["library_name"]),
-            min_area_iou=float(f.attrs["min_area_iou"]),
+            tolerance=ShapeTolerance(**{name: float(f.attrs[name]) for name in _TOLERANCE_FIELDS}),
             max_discs=int(f.attrs["max_discs"]),
+            discs_only=bool(f.attrs["discs_only"]),
             discs=[xyr[offsets[i] : offsets[i + 1]] for i in range(len(offsets) - 1)],
             outlines=read_ragged(f["outlines"]),
             **{name: f["records"][name][...] for name in RECORD_FIELDS},

@@ -25,6 +25,7 @@ from gsmtools.clumps.templates import read_templates
 from gsmtools.config import load_schema
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
+from gsmtools.report.clump_errors import clump_error_rows
 from gsmtools.report.figures import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
@@ -150,14 +151,38 @@ def _libraries(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | 
     page.figure("fig11_shape_indexes", "Fig. 11: probability densities of EI, AI and Rg with normal and Lorentz fits.")
     for material, m in cfg["materials"].items():
         page.figure(f"library_{material}", f"Library {m['library']} ({material}): every contour with its indexes.")
+    _clumps(page, cfg, clump_paths)
+
+
+def _clumps(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.PathLike]) -> None:
+    """The DEM bodies against the library shapes: tolerances, per-body errors, simplifications."""
+    c = cfg["clumps"]
+    page.h(3, "Clump templates: what the DEM simulates")
+    page.p("Each contour becomes the fewest overlapping discs whose union meets the tolerances of its class on "
+           "elongation (|dEI|), corners (the Hausdorff distance between the union's outline and the contour, in "
+           "equivalent diameters d_eq) and area IoU; a body is one disc only when its contour is round within them. "
+           f"Coarse: |dEI| <= {c['max_ei_error_coarse']}, Hausdorff <= {c['max_hausdorff_coarse']} d_eq, IoU >= "
+           f"{c['min_area_iou_coarse']}; sand: {c['max_ei_error_sand']}, {c['max_hausdorff_sand']} d_eq, "
+           f"{c['min_area_iou_sand']}; at most {c['max_discs']} discs. Mass, centre and inertia are the polygon's. "
+           "AI of a disc union counts the cusps between discs as corners, so its error is shown but not a tolerance.")
+    templates = [read_templates(p) for p in clump_paths]
     rows = []
-    for path in clump_paths:
-        t = read_templates(path)
-        rows.append((t.material, t.library_name, len(t.number), f"{t.min_area_iou:.2f}", f"{t.n_discs.mean():.2f}",
-                     int(t.n_discs.max()), f"{t.area_iou.mean():.3f}", f"{t.area_iou.min():.3f}"))
-    page.h(3, "Clump templates")
-    page.raw(_table(["material", "library", "templates", "least IoU asked", "discs per body (mean)", "max discs",
-                     "area IoU (mean)", "area IoU (min)"], rows))
+    for t in templates:
+        r = clump_error_rows(t)
+        rows.append((r["material"], r["library"], r["bodies"], _num(r["discs_mean"], ".2f"), r["discs_max"],
+                     _num(r["single_disc_pct"], ".0f"), r["missed"],
+                     f"{r['dEI_median']:.3f} / {r['dEI_p90']:.3f}", f"{r['hausdorff_median']:.3f} / {r['hausdorff_p90']:.3f}",
+                     f"{r['area_iou_median']:.3f} / {r['area_iou_p10']:.3f}", f"{r['dAI_median']:.2f} / {r['dAI_p90']:.2f}"))
+    page.raw(_table(["material", "library", "bodies", "discs per body (mean)", "max discs", "single discs (%)",
+                     "missing a tolerance", "|dEI| median / p90", "Hausdorff (d_eq) median / p90",
+                     "area IoU median / p10", "|dAI| median / p90"], rows))
+    for t in templates:
+        if t.discs_only:
+            page.raw(f"<p class='fail'>Simplification: every {_e(t.material)} grain ({_e(t.library_name)}) is one "
+                     "disc of its area, whatever its shape (clumps.sand_as_discs: true); its shape errors are in the "
+                     "table and figure.</p>")
+    page.figure("clump_errors", "Per-body shape error of the disc unions against their contours, per library; dashed: "
+                "the tolerances.")
     for material in cfg["materials"]:
         page.figure(f"clumps_{material}", f"Multisphere templates of {material}.")
 
@@ -169,8 +194,13 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
     box = dem["boxes"][dem["scale"]]
     page.h(2, "3. Speed bought with accuracy")
     page.items([
-        f"Clump tolerance: coarse bodies meet an area IoU of {cfg['clumps']['min_area_iou_coarse']} with at most "
-        f"{cfg['clumps']['max_discs']} discs, sand {cfg['clumps']['min_area_iou_sand']} (table above: the discs it took).",
+        f"Clump tolerance: coarse bodies within |dEI| {cfg['clumps']['max_ei_error_coarse']}, Hausdorff "
+        f"{cfg['clumps']['max_hausdorff_coarse']} d_eq and area IoU {cfg['clumps']['min_area_iou_coarse']} with at most "
+        f"{cfg['clumps']['max_discs']} discs; sand "
+        + ("one disc per grain whatever its shape (a simplification: clumps.sand_as_discs)"
+           if cfg["clumps"]["sand_as_discs"] else
+           f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
+           f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left).",
         f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact.",
         f"Loading rate: {rate} /s, inertial number I = rate d sqrt(rho/p) = {inertial:.2e} "
         + ("(quasi-static: below 1e-3)." if inertial <= QUASI_STATIC_INERTIAL_NUMBER else

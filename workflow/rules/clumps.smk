@@ -12,8 +12,7 @@ rule clumps:
     benchmark:
         "benchmarks/clumps/{material}.tsv"
     params:
-        clumps=config["clumps"],
-        body_class=get_body_class,
+        knobs=get_clump_knobs,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
@@ -21,3 +20,17 @@ rule clumps:
         runtime=10,
     script:
         "../scripts/clumps.py"
+
+
+rule clump_errors:
+    input:
+        get_clump_files,
+    output:
+        "results/figures/clump_errors.png",
+    log:
+        "logs/clump_errors.log",
+    threads: 1
+    resources:
+        runtime=5,
+    script:
+        "../scripts/clump_errors.py"

@@ -6,7 +6,7 @@ import sys
 
 from gsmtools.config import ConfigError, derived_seed, validate_config
 from gsmtools.dem.lammps_env import mpirun
-from gsmtools.pipeline import dem_knobs
+from gsmtools.pipeline import clump_knobs, dem_knobs
 from gsmtools.report.figures import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 
@@ -100,6 +100,11 @@ def get_body_class(wildcards):
     return config["materials"][wildcards.material]["class"]
 
 
+def get_clump_knobs(wildcards):
+    """The clumps knobs of a material's body class: a sand knob does not refit the coarse clumps."""
+    return clump_knobs(config["clumps"], get_body_class(wildcards))
+
+
 def get_sample(wildcards):
     """Config of one sample of Table 1: coarse material and sand content."""
     return config["samples"][wildcards.sample]
@@ -160,6 +165,7 @@ def get_final_outputs():
         *expand("results/figures/run_{sample}.png", sample=SAMPLES),
         *expand("results/runs/{sample}/sample.png", sample=SAMPLES),
         *expand("results/figures/clumps_{material}.png", material=MATERIALS),
+        "results/figures/clump_errors.png",
         *expand("results/library/{material}.h5", material=MATERIALS),
         *expand("results/figures/library_{material}.png", material=MATERIALS),
         *expand("results/scenes/{material}_preview.png", material=MATERIALS),
@@ -195,6 +201,7 @@ def get_report_figures(wildcards):
         "results/figures/fig11_shape_indexes.png",
         *expand("results/figures/library_{material}.png", material=MATERIALS),
         *expand("results/figures/clumps_{material}.png", material=MATERIALS),
+        "results/figures/clump_errors.png",
         *expand("results/figures/run_{sample}.png", sample=SAMPLES),
         *get_study_figure_outputs().values(),
         *expand("results/figures/rose_{sample}.png", sample=SAMPLES),

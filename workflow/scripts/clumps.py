@@ -6,5 +6,5 @@ sys.stderr = open(snakemake.log[0], "w", buffering=1)
 
 from gsmtools.pipeline import make_clump_templates
 
-make_clump_templates(snakemake.input[0], snakemake.params.clumps, snakemake.params.body_class,
-                     snakemake.output.templates, snakemake.output.figure)
+make_clump_templates(snakemake.input[0], snakemake.params.knobs, snakemake.output.templates,
+                     snakemake.output.figure)
