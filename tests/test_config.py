@@ -28,6 +28,12 @@ def _set(cfg, dotted, value):
         ("materials.sand.scenes.count", 0, "materials.sand.scenes.count"),
         ("dem.scale", "huge", "'demo', 'paper'"),
         ("study.name", "demo; shell rm -rf /", "study.name"),
+        ("clumps.max_ei_error_coarse", 0.0, "clumps.max_ei_error_coarse"),
+        ("clumps.max_hausdorff_sand", 0.001, "clumps.max_hausdorff_sand"),  # below the measure's resolution
+        ("clumps.max_hausdorff_coarse", 0.8, "clumps.max_hausdorff_coarse"),
+        ("clumps.min_area_iou_sand", 1.0, "clumps.min_area_iou_sand"),
+        ("clumps.sand_as_discs", "no", "clumps.sand_as_discs"),
+        ("clumps.max_discs", 0, "clumps.max_discs"),
     ],
 )
 def test_bad_value_names_key(demo_config, key, value, needle):

@@ -46,20 +46,20 @@ from dataclasses import dataclass
 
 import cv2
 import numpy as np
-from scipy.sparse.csgraph import minimum_spanning_tree
 
 from gsmtools.clumps.shape_error import ShapeError, ShapeTarget, ShapeTolerance
 from gsmtools.shapes.indexes import ShapeIndexSettings
 
 #: Levenberg-Marquardt iterations of one refinement, and its relative-improvement stop.
-REFINE_ITERATIONS, REFINE_RTOL = 20, 1e-3
-#: Iterations of the quick refinement after each disc added, while gaps remain too large.
-QUICK_ITERATIONS = 8
+REFINE_ITERATIONS, REFINE_RTOL = 12, 1e-3
+#: Iterations of the quick refinement after each disc added; the full one follows when its
+#: largest gap is within ``QUICK_MARGIN`` times the distance tolerance.
+QUICK_ITERATIONS, QUICK_MARGIN = 5, 1.5
 #: How far a disc may reach out of the polygon, as a fraction of the distance tolerance,
 #: and the weight of that bound against the contour residuals.
 BULGE, BULGE_WEIGHT = 0.5, 3.0
 #: Weight of the links that keep the body in one piece (see :func:`_spanning_pairs`).
-LINK_WEIGHT = 3.0
+LINK_WEIGHT = 30.0
 
 
 @dataclass(frozen=True)
@@ -163,7 +163,7 @@ class _Fitter:
         self.sdf = np.where(raster.inside, radius, -(out.astype(np.float64) - 0.5) * raster.step)
         gy, gx = np.gradient(self.sdf, raster.step)
         self.sdf_grad = np.stack([gx, gy], axis=-1)
-        keep = raster.inside & (radius >= min_radius)
+        keep = raster.inside & _ridge(radius) & (radius >= min_radius)
         if not keep.any():  # thinner than 2 min_radius everywhere: take what there is
             keep = raster.inside & (radius > 0)
         rows, cols = np.nonzero(keep)
@@ -178,7 +178,7 @@ class _Fitter:
         for k in range(rounds):
             xyr = self._refine(self._add(xyr), QUICK_ITERATIONS)
             last = len(xyr) >= self.max_discs or k == rounds - 1
-            if self.target.gaps(xyr)[0].max() > self.tol.max_hausdorff and not last:
+            if self.target.gaps(xyr)[0].max() > QUICK_MARGIN * self.tol.max_hausdorff and not last:
                 continue  # a disc more is needed in any case
             xyr, error = self._score(self._refine(xyr), final=last)
             if error is not None and error.within(self.tol):
@@ -257,9 +257,11 @@ class _Fitter:
         res, aux = residual(theta)
         cost, lam = float(res @ res), 1e-3
         jac = jacobian(aux)
+        diagonal = np.arange(3 * k)
         for _ in range(iterations):
             a, g = jac.T @ jac, jac.T @ res
-            step = np.linalg.solve(a + lam * (np.diag(np.diag(a)) + 1e-9 * np.eye(3 * k)), -g)
+            a[diagonal, diagonal] += lam * (a[diagonal, diagonal] + 1e-9)
+            step = np.linalg.solve(a, -g)
             trial = theta + step.reshape(k, 3)
             trial[:, 2] = np.maximum(trial[:, 2], self.min_radius)
             res_t, aux_t = residual(trial)
@@ -285,7 +287,7 @@ class _Fitter:
         raster = self.target.raster
         col, row = np.rint((xy - raster.origin) / raster.step).astype(np.int64).T
         nrow, ncol = self.sdf.shape
-        row, col = np.clip(row, 0, nrow - 1), np.clip(col, 0, ncol - 1)
+        row, col = np.minimum(np.maximum(row, 0), nrow - 1), np.minimum(np.maximum(col, 0), ncol - 1)
         return self.sdf[row, col], self.sdf_grad[row, col]
 
     def _score(self, xyr: np.ndarray, final: bool) -> tuple[np.ndarray, ShapeError | None]:
@@ -314,7 +316,7 @@ class _Fitter:
                 break
             drop = order[0]
             tried.add(tuple(xyr[drop]))
-            trial = self._refine(np.delete(xyr, drop, axis=0), QUICK_ITERATIONS)
+            trial = self._refine(np.delete(xyr, drop, axis=0))
             trial, error = self._score(trial, final=False)
             if error is not None and error.within(self.tol):
                 xyr, tried = trial, set()
@@ -324,18 +326,41 @@ class _Fitter:
 
 
 def _spanning_pairs(xyr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs ``(i, j)`` of a spanning tree of the discs, the most overlapping pairs first.
+    """Pairs ``(i, j)`` of a minimum spanning tree of the discs, by pair separation.
 
-    The minimum spanning tree of the pair separations ``|c_i - c_j| - r_i - r_j``: when
-    the union is in one piece, every pair of the tree overlaps (the tree's largest
-    separation is the smallest that still joins every disc), and keeping each pair
-    overlapping by ``min_radius`` in the refinement keeps the body in one piece.
+    The separation of two discs is ``|c_i - c_j| - r_i - r_j`` (negative: they overlap).
+    When the union is in one piece every pair of this tree overlaps (a minimum spanning
+    tree has the smallest possible largest edge), so keeping each pair overlapping by
+    ``min_radius`` in the refinement keeps the body in one piece. Prim's algorithm; k <= a few dozen.
     """
     k = len(xyr)
-    if k < 2:
-        return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    d = np.hypot(xyr[:, None, 0] - xyr[None, :, 0], xyr[:, None, 1] - xyr[None, :, 1])
-    sep = d - xyr[:, None, 2] - xyr[None, :, 2]
-    tree = minimum_spanning_tree(sep - sep.min() + 1.0)  # positive weights: zero means "no edge"
-    i, j = tree.nonzero()
-    return i.astype(np.int64), j.astype(np.int64)
+    sep = np.hypot(xyr[:, None, 0] - xyr[None, :, 0], xyr[:, None, 1] - xyr[None, :, 1])
+    sep -= xyr[:, None, 2] + xyr[None, :, 2]
+    best, parent = sep[0].copy(), np.zeros(k, dtype=np.int64)
+    free = np.ones(k, dtype=bool)
+    free[0] = False
+    ei, ej = [], []
+    for _ in range(k - 1):
+        j = int(np.argmin(np.where(free, best, np.inf)))
+        ei.append(j)
+        ej.append(int(parent[j]))
+        free[j] = False
+        closer = free & (sep[j] < best)
+        best[closer], parent[closer] = sep[j][closer], j
+    return np.array(ei, dtype=np.int64), np.array(ej, dtype=np.int64)
+
+
+def _ridge(dist: np.ndarray) -> np.ndarray:
+    """Pixels on the ridges of a distance transform: the medial axis, a pixel or two wide.
+
+    A pixel is on a ridge when neither neighbour along one of the four lines through it
+    (horizontal, vertical, two diagonals) is farther from the boundary.
+    """
+    d = np.pad(dist, 1, constant_values=-np.inf)
+    centre = d[1:-1, 1:-1]
+    ridge = np.zeros(dist.shape, dtype=bool)
+    for (r0, c0), (r1, c1) in (((1, 0), (1, 2)), ((0, 1), (2, 1)), ((0, 0), (2, 2)), ((0, 2), (2, 0))):
+        a = d[r0:r0 + dist.shape[0], c0:c0 + dist.shape[1]]
+        b = d[r1:r1 + dist.shape[0], c1:c1 + dist.shape[1]]
+        ridge |= (centre >= a) & (centre >= b)
+    return ridge

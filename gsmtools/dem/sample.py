@@ -98,7 +98,11 @@ ATOM_FIELDS = {
 """Per-atom fields of :class:`Sample` and their units (HDF5 group ``atoms``)."""
 
 ATOM_TYPE = {"coarse": 1, "sand": 2}
-"""LAMMPS atom type of the discs of each body class."""
+"""Class code of the discs of each body class in the sample file (``atoms/atom_type``).
+
+Not the LAMMPS atom type: that follows the disc count (:func:`gsmtools.dem.state.state_from_sample`:
+a body of several discs is a rigid body, type 1, whatever its class; a lone disc is type 2),
+so a sand grain made of several discs is a rigid clump that the analysis still counts as sand."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -8,8 +8,10 @@ import pytest
 
 import gsmtools.clumps.templates as templates_mod
 from gsmtools.clumps.build import draw_templates, make_clumps
+from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import RECORD_FIELDS, ClumpTemplates, build_templates, read_templates, write_templates
 from gsmtools.io.h5 import write_ragged
+from gsmtools.report.clump_errors import clump_error_figure
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 
@@ -21,17 +23,22 @@ def _shapes() -> list[np.ndarray]:
     return [circle, ellipse, square]
 
 
+TOL = ShapeTolerance(max_ei_error=0.03, max_hausdorff=0.05, min_area_iou=0.9)
+
+
 @pytest.fixture(scope="module")
 def templates() -> ClumpTemplates:
     shapes = _shapes()
     ref = measure(shapes)
-    return build_templates(shapes, [4, 7, 9], ref, 0.9, 30, ShapeIndexSettings(), "sand", "L_F")
+    return build_templates(shapes, [4, 7, 9], ref, TOL, 30, ShapeIndexSettings(), "sand", "L_F")
 
 
 def test_build(templates):
     assert len(templates) == 3
     assert templates.n_discs[0] == 1 and templates.n_discs[1] > 1
-    assert (templates.area_iou >= 0.9).all()
+    assert (templates.area_iou >= 0.9).all() and (templates.hausdorff <= 0.05).all()
+    assert (np.abs(templates.EI - templates.EI_ref) <= 0.03 + 2e-3).all()  # fit's EI vs measure()'s: resampling
+    assert templates.converged.tolist() == [1, 1, 1]
     np.testing.assert_allclose(templates.EI[0], 1.0, atol=1e-3)
     np.testing.assert_allclose(templates.EI_ref[1], 0.5, atol=1e-3)
     for o in templates.outlines:  # normalised frame: area pi/4, centroid 0
@@ -70,13 +77,16 @@ def test_scaled_rotates_about_the_centroid(templates):
 def test_round_trip(tmp_path, templates):
     write_templates(tmp_path / "c.h5", templates, {"clumps": {"min_area_iou": 0.9}})
     back = read_templates(tmp_path / "c.h5")
-    assert (back.material, back.library_name, back.min_area_iou, back.max_discs) == ("sand", "L_F", 0.9, 30)
+    assert (back.material, back.library_name, back.tolerance, back.max_discs) == ("sand", "L_F", TOL, 30)
+    assert back.discs_only is False
     for a, b in zip(templates.discs + templates.outlines, back.discs + back.outlines, strict=True):
         np.testing.assert_array_equal(a, b)
     for name in RECORD_FIELDS:
         np.testing.assert_array_equal(getattr(back, name), getattr(templates, name))
     with h5py.File(tmp_path / "c.h5") as f:
         assert f["records/polar_moment"].attrs["unit"] == "d_eq^4"
+        assert f["records/hausdorff"].attrs["unit"] == "d_eq"
+        assert f.attrs["max_hausdorff"] == 0.05
         assert f["discs/offsets"][-1] == len(f["discs/xyr"])
 
 
@@ -112,8 +122,13 @@ def test_make_clumps_and_draw(tmp_path):
         rec.create_dataset("source", data=np.array(["a"] * 3, dtype=object), dtype=h5py.string_dtype())
         rec["bbox_px"] = np.zeros((3, 4), dtype=np.int64)
         rec["confidence"] = np.ones(3)
-    out = make_clumps(lib, tmp_path / "clumps.h5", 0.9, 20, {})
+    out = make_clumps(lib, tmp_path / "clumps.h5", TOL, 20, {})
     assert out.library_name == "L_F"
     assert read_templates(tmp_path / "clumps.h5").n_discs.tolist() == out.n_discs.tolist()
     draw_templates(tmp_path / "c.png", out)
     assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    discs = make_clumps(lib, tmp_path / "discs.h5", TOL, 20, {}, discs_only=True)
+    assert discs.n_discs.tolist() == [1, 1, 1] and read_templates(tmp_path / "discs.h5").discs_only
+    assert discs.hausdorff[1] > 0.05  # the ellipse as a disc: its error is measured and stored
+    clump_error_figure([out, discs], tmp_path / "errors.png")
+    assert (tmp_path / "errors.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -189,3 +189,27 @@ def test_five_thousand_body_mixture_generates():
     s = generate_sample(spec, COARSE, SAND)
     print(f"\n{s.n_coarse} coarse + {s.n_sand} sand bodies, {s.n_atoms} discs in {time.perf_counter() - t0:.2f} s")
     assert s.n_bodies > 4500 and abs(s.sand_content_by_area - 0.3) < 0.01
+
+
+def test_multi_disc_sand_grains_are_rigid_bodies_of_class_sand():
+    """LAMMPS types follow the disc count, the analysis class follows the library: a sand grain of
+    two discs is a rigid body (type 1) with the polygon's mass, and its frame row says "sand"."""
+    from gsmtools.dem.stages import frame_bodies
+    from gsmtools.dem.state import state_from_sample
+
+    sand = BodyTemplates(xyr=[np.array([[-0.2, 0.0, 0.35], [0.2, 0.0, 0.35]]), np.array([[0.0, 0.0, 0.5]])],
+                         polar_moment=[ELLIPSE_J, math.pi / 32], number=[8, 9])
+    s = generate_sample(demo_spec(width_m=0.05, height_m=0.05, sand_content=0.5), COARSE, sand)
+    state = state_from_sample(s)
+    two = np.flatnonzero((s.body_class == "sand") & (s.n_discs == 2))
+    lone = np.flatnonzero(s.n_discs == 1)
+    assert two.size > 0 and lone.size > 0
+    body_type = np.zeros(s.n_bodies + 1, dtype=np.int64)
+    body_type[state.atoms["atom_body"]] = state.atoms["atom_type"]
+    assert set(body_type[s.body_id[two]]) == {1} and set(body_type[s.body_id[lone]]) == {2}
+    rigid = dict(zip(state.bodies["body_id"].tolist(), state.bodies["mass"].tolist()))
+    for b in two:
+        assert rigid[int(s.body_id[b])] == pytest.approx(2600.0 * math.pi / 4 * s.d_eq[b] ** 2)
+    table = frame_bodies(state, s.body_class)
+    np.testing.assert_array_equal(table["id"], s.body_id)
+    np.testing.assert_array_equal(table["class"], s.body_class)
