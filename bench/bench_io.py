@@ -13,14 +13,3 @@ def save(out: Path, name: str, result: dict, markdown: str) -> None:
     (out / f"{name}.md").write_text(markdown)
     print(markdown)
 
-
-def library_parser(description: str, tolerances: tuple[float, ...], max_discs: int):
-    """Arguments of the benchmarks that sweep clump tolerances over shape libraries."""
-    import argparse
-
-    parser = argparse.ArgumentParser(description=description)
-    parser.add_argument("--library", type=Path, nargs="+", required=True)
-    parser.add_argument("--out", type=Path, default=Path("bench/results"))
-    parser.add_argument("--tolerances", type=float, nargs="+", default=list(tolerances))
-    parser.add_argument("--max-discs", type=int, default=max_discs)
-    return parser

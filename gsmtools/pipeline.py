@@ -321,15 +321,20 @@ def _body_templates(path: PathLike) -> BodyTemplates:
     return BodyTemplates(xyr=list(t.discs), polar_moment=t.polar_moment, number=t.number)
 
 
+def sample_spec(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int) -> SampleSpec:
+    """The generation spec of one sample of the study (``knobs``: :func:`dem_knobs` of "sample")."""
+    box = knobs["boxes"][knobs["scale"]]
+    return SampleSpec(width_m=box["width_m"], height_m=box["height_m"], coarse_size_m=knobs["coarse_size_m"],
+                      fine_size_m=knobs["fine_size_m"], sand_content=sample_cfg["sand_content_percent"] / 100.0,
+                      density_kg_m3=knobs["density_kg_m3"], packed_solid_fraction=knobs["packed_solid_fraction"],
+                      loose_factor=knobs["loose_factor"], seed=seed)
+
+
 def make_sample(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int, coarse_clumps: PathLike,
                 sand_clumps: PathLike | None, out_h5: PathLike, out_png: PathLike) -> None:
     """Rule ``sample``: bodies drawn from the templates, placed loose in the generation box."""
     _progress()
-    box = knobs["boxes"][knobs["scale"]]
-    spec = SampleSpec(width_m=box["width_m"], height_m=box["height_m"], coarse_size_m=knobs["coarse_size_m"],
-                      fine_size_m=knobs["fine_size_m"], sand_content=sample_cfg["sand_content_percent"] / 100.0,
-                      density_kg_m3=knobs["density_kg_m3"], packed_solid_fraction=knobs["packed_solid_fraction"],
-                      loose_factor=knobs["loose_factor"], seed=seed)
+    spec = sample_spec(sample_cfg, knobs, seed)
     coarse = _body_templates(coarse_clumps) if spec.sand_content < 1 else None
     sand = _body_templates(sand_clumps) if sand_clumps is not None and spec.sand_content > 0 else None
     sample = generate_sample(spec, coarse, sand)

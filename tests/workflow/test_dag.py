@@ -109,17 +109,26 @@ def test_shearing_knob_reruns_only_shearing(study, repo_root):
 ANALYSIS_RULES = {"analysis", "analysis_table", "study_figures", "report"}
 
 
+def test_sand_clump_knob_refits_only_the_sand_clumps(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "sand_clumps",
+                             lambda c: c["clumps"].__setitem__("max_hausdorff_sand", 0.06))
+    assert jobs.get("clumps") == 1 and jobs.get("clump_errors") == 1
+    assert "library" not in jobs and jobs.get("sample") == 1  # the tiny study's one sample has sand
+
+
 def test_residual_window_reruns_only_the_analysis_and_report(study, repo_root):
     jobs = plan_after_change(study, repo_root, "residual_window",
                              lambda c: c["analysis"].__setitem__("residual_window", 0.5))
     assert set(jobs) == {*ANALYSIS_RULES, "all"}
 
 
-def test_bad_config_stops_before_any_work(tmp_path, repo_root):
+@pytest.mark.parametrize(("section", "key", "value"),
+                         [("dem", "kn_particle_N_m", -1.0), ("clumps", "max_hausdorff_coarse", 0.0)])
+def test_bad_config_stops_before_any_work(tmp_path, repo_root, section, key, value):
     cfg = tiny_config(repo_root)
-    cfg["dem"]["kn_particle_N_m"] = -1.0
+    cfg[section][key] = value
     (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
     out = snakemake(tmp_path, repo_root)
     assert out.returncode != 0
-    assert "dem.kn_particle_N_m" in out.stdout + out.stderr
+    assert f"{section}.{key}" in out.stdout + out.stderr
     assert not (tmp_path / "results").exists()
