@@ -1,0 +1,155 @@
+"""What the clump tolerance costs in degrees: phi_p, phi_c, eps_v and Z against shape tolerance.
+
+    python bench/clump_mechanics.py --config config/config.yaml --libraries results/library \
+        --samples SC0B SC0C SC20C --out bench/results
+
+For each tolerance set of ``TOLERANCE_SETS`` (from "all discs", every body one disc of its
+area, to tighter than the demo), the clump templates of every material are made from the
+libraries (the clumps rule's code), and each sample of ``--samples`` is generated, packed,
+sheared and analysed with the study's own code and knobs (``--config``: run it with the
+quasi-static settings of the study, since a rate that is not quasi-static moves phi_p and
+phi_c by more than the shapes do; ``bench/loading_rate.md``). One rank, one core, side by
+side in this run. Per row: the sample's bodies and discs, phi_p and phi_c (deg, contact
+stress), the volumetric strain at the end, Z at the critical state, and the core-seconds
+of packing plus shearing. Writes ``clump_mechanics.json`` and ``.md``, each figure also as
+its change against the demo's tolerance set.
+
+``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
+script runs, not a measurement.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse
+import copy
+import json
+import logging
+import tempfile
+import time
+from pathlib import Path
+
+from bench_io import save
+
+from gsmtools.analysis.series import read_series
+from gsmtools.config import derived_seed, load_config
+from gsmtools.dem import lammps_env
+from gsmtools.dem.sample import read_sample
+from gsmtools.pipeline import clump_knobs, dem_knobs, make_analysis, make_clump_templates, make_sample, stage_params
+
+#: Tolerance sets: name -> clumps knobs for both classes (None: the config's own).
+TOLERANCE_SETS = {
+    "all discs": {"max_ei_error": 0.5, "max_hausdorff": 0.5, "min_area_iou": 0.5, "sand_as_discs": True},
+    "loose": {"max_ei_error": 0.05, "max_hausdorff": 0.08, "min_area_iou": 0.85, "sand_as_discs": False},
+    "demo": None,
+    "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
+}
+SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "volumetric_strain_end"), ("Z_cs", "Z_cs"))
+
+
+def clumps_config(cfg: dict, tolerance: dict | None) -> dict:
+    """The study's clumps section with one tolerance set for both classes."""
+    clumps = copy.deepcopy(cfg["clumps"])
+    if tolerance is None:
+        return clumps
+    for body_class in ("coarse", "sand"):
+        for key in ("max_ei_error", "max_hausdorff", "min_area_iou"):
+            clumps[f"{key}_{body_class}"] = tolerance[key]
+    clumps["sand_as_discs"] = tolerance["sand_as_discs"]
+    return clumps
+
+
+def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: Path) -> dict:
+    from mpi4py import MPI
+
+    from gsmtools.dem.driver import run_stage
+
+    comm = MPI.COMM_WORLD
+    dem = cfg["dem"]
+    materials = sorted({cfg["samples"][s]["coarse"] for s in samples} | {"sand"})
+    rows = []
+    for name in sets:
+        tolerance = TOLERANCE_SETS[name]
+        folder = work / name.replace(" ", "_")
+        folder.mkdir(parents=True, exist_ok=True)
+        clumps = clumps_config(cfg, tolerance)
+        for material in materials:
+            knobs = clump_knobs(clumps, cfg["materials"][material]["class"])
+            make_clump_templates(libraries / f"{material}.h5", knobs, folder / f"{material}.h5",
+                                 folder / f"{material}.png")
+        for sample in samples:
+            s = cfg["samples"][sample]
+            run_dir = folder / sample
+            run_dir.mkdir(exist_ok=True)
+            start = run_dir / "sample.h5"
+            sand = folder / "sand.h5" if s["sand_content_percent"] > 0 else None
+            make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), folder / f"{s['coarse']}.h5",
+                        sand, start, run_dir / "sample.png")
+            t0 = time.process_time()
+            for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
+                params, _ = stage_params(stage, dem_knobs(dem, stage), start)
+                (run_dir / f"{stage}.json").write_text(json.dumps(params))
+                run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
+            core_s = time.process_time() - t0
+            make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
+            summary = read_series(run_dir / "analysis.h5").summary
+            smp = read_sample(start)
+            row = {"tolerance": name, "clumps": {k: v for k, v in clumps.items() if k != "max_discs"},
+                   "sample": sample, "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
+                   **{key: float(summary[src]) for key, src in SUMMARY}}
+            rows.append(row)
+            print(json.dumps(row), flush=True)
+    for row in rows:
+        base = next((r for r in rows if r["sample"] == row["sample"] and r["tolerance"] == "demo"), None)
+        for key, _ in SUMMARY:
+            row[f"d_{key}"] = row[key] - base[key] if base is not None else float("nan")
+    return {"box_m": dem["boxes"][dem["scale"]], "final_axial_strain": dem["final_axial_strain"],
+            "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "rows": rows}
+
+
+def markdown(result: dict) -> str:
+    box = result["box_m"]
+    lines = ["# What the clump tolerance costs in degrees (one core, one rank)", "",
+             f"Box {box['width_m']} m x {box['height_m']} m, sheared at {result['axial_strain_rate_per_s']:g} /s to "
+             f"{result['final_axial_strain']:.0%}; friction angles from the contact stress (Eq. 13). Tolerance "
+             "sets: all discs = one disc per body; loose 0.05 / 0.08 / 0.85, tight 0.02 / 0.035 / 0.93 "
+             "(|dEI| / Hausdorff d_eq / area IoU, both classes); demo = the config's. d: change against demo.", "",
+             "| sample | tolerance | bodies | discs | phi_p deg | d | phi_c deg | d | eps_v end | d | Z_cs | d "
+             "| core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in sorted(result["rows"], key=lambda r: (r["sample"], list(TOLERANCE_SETS).index(r["tolerance"]))):
+        lines.append(f"| {r['sample']} | {r['tolerance']} | {r['bodies']} | {r['discs']} | {r['phi_p_deg']:.1f} "
+                     f"| {r['d_phi_p_deg']:+.1f} | {r['phi_c_deg']:.1f} | {r['d_phi_c_deg']:+.1f} "
+                     f"| {r['eps_v_end']:+.4f} | {r['d_eps_v_end']:+.4f} | {r['Z_cs']:.2f} | {r['d_Z_cs']:+.2f} "
+                     f"| {r['core_s']:.0f} |")
+    return "\n".join(lines + [""])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    parser.add_argument("--libraries", type=Path, default=Path("results/library"))
+    parser.add_argument("--samples", nargs="+", default=["SC0B", "SC0C", "SC20C"])
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--sets", nargs="+", choices=list(TOLERANCE_SETS), default=list(TOLERANCE_SETS))
+    parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
+    args = parser.parse_args()
+    cfg = load_config(args.config)
+    name = "clump_mechanics"
+    if args.quick:
+        dem = cfg["dem"]
+        dem["boxes"][dem["scale"]] = {"width_m": 0.06, "height_m": 0.12}
+        dem.update(final_axial_strain=0.03, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
+        name = "clump_mechanics_quick"
+    lammps_env.preload_mpi()
+    logging.basicConfig(level=logging.WARNING)
+    with tempfile.TemporaryDirectory(prefix="gsm-bench-clumps-") as work:
+        result = run(cfg, args.libraries, args.samples, args.sets, Path(work))
+    save(args.out if not args.quick else Path(tempfile.gettempdir()), name, result, markdown(result))
+
+
+if __name__ == "__main__":
+    main()
