@@ -222,18 +222,20 @@ class _Fitter:
         ei, ej = _spanning_pairs(xyr)
         links = m + k + np.arange(len(ei))
 
+        px, py = p[:, :1], p[:, 1:]
+
         def residual(t: np.ndarray) -> tuple[np.ndarray, tuple]:
-            dx, dy = t[None, :, 0] - p[:, None, 0], t[None, :, 1] - p[:, None, 1]
+            dx, dy = t[:, 0] - px, t[:, 1] - py
             dist = np.hypot(dx, dy)
-            near = np.argmin(dist - t[None, :, 2], axis=1)
+            near = np.argmin(dist - t[:, 2], axis=1)
             depth, grad = self._signed_distance(t[:, :2])
-            over = np.maximum(t[:, 2] - depth - bulge, 0.0)
             sep = t[ei, :2] - t[ej, :2]
             length = np.maximum(np.hypot(sep[:, 0], sep[:, 1]), 1e-12)
-            apart = np.maximum(length - t[ei, 2] - t[ej, 2] + self.min_radius, 0.0)
-            res = np.concatenate([dist[rows, near] - t[near, 2], BULGE_WEIGHT * over, LINK_WEIGHT * apart])
-            return res, (near, dx[rows, near], dy[rows, near], dist[rows, near], over > 0, grad,
-                         (apart > 0)[:, None] * sep / length[:, None])
+            res = np.concatenate([dist[rows, near] - t[near, 2],
+                                  BULGE_WEIGHT * np.maximum(t[:, 2] - depth - bulge, 0.0),
+                                  LINK_WEIGHT * np.maximum(length - t[ei, 2] - t[ej, 2] + self.min_radius, 0.0)])
+            return res, (near, dx[rows, near], dy[rows, near], dist[rows, near], res[m:m + k] > 0, grad,
+                         (res[m + k:] > 0)[:, None] * sep / length[:, None])
 
         def jacobian(aux: tuple) -> np.ndarray:
             near, dx, dy, dist, active, grad, unit = aux
