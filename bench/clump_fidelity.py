@@ -42,7 +42,7 @@ import numpy as np
 from bench_io import save
 from scipy.stats import spearmanr
 
-from gsmtools.clumps.discs import _Raster, _scanline_fill, fit_discs, normalise, outer_outline
+from gsmtools.clumps.discs import PolygonRaster, fit_discs, normalise, outer_outline, scanline_fill
 from gsmtools.clumps.fit import fit_clump
 from gsmtools.clumps.shape_error import ShapeTarget, ShapeTolerance
 from gsmtools.config import derived_seed, load_config
@@ -79,7 +79,7 @@ def closed_outline(polygon_or_discs: np.ndarray, radius: float, pixels: int = 40
         for cx, cy, r in xyr:
             mask |= (x - cx) ** 2 + (y - cy) ** 2 <= r * r
     else:
-        mask = _scanline_fill(polygon_or_discs, lo, step, (nrow, ncol))  # pixel centres inside
+        mask = scanline_fill(polygon_or_discs, lo, step, (nrow, ncol))  # pixel centres inside
     k = int(round(radius / step))
     kernel = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * k + 1, 2 * k + 1))
     closed = cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_CLOSE, kernel)
@@ -94,7 +94,7 @@ def old_placement_at(target: ShapeTarget, contour: np.ndarray, tol: ShapeToleran
     if target.error(one)[0].within(tol):
         return one
     outline, _ = normalise(contour)
-    raster = _Raster(outline, 200)
+    raster = PolygonRaster(outline, 200)
     order, _ = raster.greedy(1.0, MAX_DISCS, 0.025)  # never met: every disc down to the radius floor
     best, best_excess = order[:1], np.inf
     gap = np.full(len(target.boundary), np.inf)

@@ -1,4 +1,9 @@
-"""A closed polygon as the fewest overlapping discs that meet an area-IoU tolerance.
+"""Discs in a polygon: the normalised frame, the polygon raster, greedy inscribed discs, union outlines.
+
+The study's clumps come from :func:`gsmtools.clumps.fit.fit_clump` (tolerances on shape
+error). :func:`fit_discs` here, the earlier generator (inscribed discs to an area-IoU
+tolerance only), is the baseline that ``bench/clump_fidelity.py`` and
+``bench/clump_cost.py`` compare it with; its raster also serves the new fit.
 
 Everything here works in the *normalised frame* of a particle: the polygon is translated
 so that its area centroid is the origin and scaled so that its equivalent diameter
@@ -144,7 +149,7 @@ def fit_discs(
         raise ValueError(f"min_radius must be >= 0, got {min_radius}")
     outline, polygon = normalise(contour)
     polar_moment = polygon.second_moment / (4.0 * polygon.area / np.pi) ** 2
-    raster = _Raster(outline, pixels)
+    raster = PolygonRaster(outline, pixels)
 
     one = np.array([[0.0, 0.0, 0.5]])
     one_iou = raster.iou(one)
@@ -163,11 +168,21 @@ def fit_discs(
     )
 
 
-class _Raster:
+class PolygonRaster:
     """A polygon sampled at pixel centres; the one place where (row, col) meets (x, y).
 
     Pixel ``[row, col]`` has its centre at ``origin + (col, row) * step``: rows follow +y
     (no image flip; the raster is never shown).
+
+    Attributes
+    ----------
+    step : float
+        Pixel size, same unit as the outline.
+    origin : (2,) ndarray of float
+        Centre of pixel ``[0, 0]``.
+    inside : (nrow, ncol) ndarray of bool
+        Pixel centres inside the polygon.
+    n_inside : int
     """
 
     MARGIN = 2  # empty pixels around the polygon, so the distance transform sees outside
@@ -180,7 +195,7 @@ class _Raster:
         pad = max(self.MARGIN, int(np.ceil(margin / self.step)))
         self.origin = lo - pad * self.step
         ncol, nrow = (np.ceil((hi - lo) / self.step).astype(int) + 2 * pad + 1).tolist()
-        self.inside = _scanline_fill(outline, self.origin, self.step, (nrow, ncol))
+        self.inside = scanline_fill(outline, self.origin, self.step, (nrow, ncol))
         self.n_inside = int(self.inside.sum())
 
     def _disc_window(self, disc: np.ndarray) -> tuple[slice, slice, np.ndarray]:
@@ -204,7 +219,7 @@ class _Raster:
 
     def polygon_iou(self, outline: np.ndarray) -> float:
         """Area IoU of another polygon ``outline`` (m, 2) with this one (parts off the raster are lost)."""
-        other = _scanline_fill(outline, self.origin, self.step, self.inside.shape)
+        other = scanline_fill(outline, self.origin, self.step, self.inside.shape)
         inter = np.count_nonzero(other & self.inside)
         return inter / np.count_nonzero(other | self.inside)
 
@@ -255,7 +270,7 @@ class _Raster:
         return [discs[i] for i in keep]
 
 
-def _scanline_fill(outline: np.ndarray, origin: np.ndarray, step: float, shape: tuple[int, int]) -> np.ndarray:
+def scanline_fill(outline: np.ndarray, origin: np.ndarray, step: float, shape: tuple[int, int]) -> np.ndarray:
     """Pixel centres inside a polygon (even-odd rule, half-open in y), (nrow, ncol) bool.
 
     Every crossing of a pixel row's centre line with an edge flips inside/outside for the

@@ -10,20 +10,27 @@ Algorithm of :func:`fit_clump` (greedy, then refine; deterministic)
    it meets every tolerance, the contour is round within them and the body is that disc
    (a lone disc in the DEM, with exactly the polygon's mass). No other single disc is
    ever returned: a body of one disc must sit on the body's centre of mass.
-2. **Seed on the medial axis.** The largest inscribed disc (the maximum of the
-   polygon's distance transform, on a raster of ``pixels`` across it) starts the body.
+2. **Seed on the medial axis.** Candidate discs are the inscribed discs centred on the
+   ridges of the polygon's distance transform (its medial axis, on a raster of ``pixels``
+   across the polygon), radius their distance to the boundary, >= ``min_radius``. The
+   largest starts the body.
 3. **Add where the union is farthest from the contour.** At the contour point ``p``
-   with the largest gap to the union, the disc added is the *largest* inscribed disc
-   (centre on a pixel of the polygon, radius its distance to the boundary) that comes
-   within ``h / 2`` of ``p`` (``h`` the distance tolerance): a corner gets the largest
-   disc that reaches into it far enough, a lobe one that fills it. Inscribed discs are
-   centred on or near the medial axis, where the distance transform has its ridges.
+   with the largest gap to the union, the disc added is the *largest* candidate that
+   comes within ``min(h, gap) / 2`` of ``p`` (``h`` the distance tolerance) and overlaps
+   the body by ``min_radius``: a corner gets the largest disc that reaches into it far
+   enough, a lobe one that fills it.
 4. **Refine.** All discs move and resize together to put the union's outline on the
    contour: Levenberg-Marquardt least squares of the signed distance
-   ``min_i(|p - c_i| - r_i)`` from contour points ``p`` (every ``fit_spacing``) to the
-   union, radii kept >= ``min_radius``. Discs may overlap and bulge out of the contour
-   where that brings the outline closer on average; the distance tolerance bounds how far.
-5. **Score** (:meth:`ShapeTarget.error`) whenever the largest gap of step 4 is within
+   ``min_i(|p - c_i| - r_i)`` from contour points ``p`` (every ``fit_spacing``, and every
+   point farther than ``h / 2`` from the union, such as a tip between them) to the
+   union, radii kept >= ``min_radius``. Two more kinds of residual bound the fit: each
+   disc may bulge out of the polygon by at most ``BULGE h`` (``r - D(c)``, with ``D`` the
+   polygon's signed distance at the centre; without it a large disc far outside matches a
+   straight side with its arc), and the discs of a spanning tree of the body keep
+   overlapping (the body stays in one piece). After each disc added a quick refinement
+   (``QUICK_ITERATIONS``) runs; the full one only when the gaps are within
+   ``QUICK_MARGIN h``, since otherwise another disc is needed in any case.
+5. **Score** (:meth:`ShapeTarget.error`) whenever the largest gap after step 4 is within
    ``h`` (a necessary condition), dropping discs with no arc on the outer outline (they
    change nothing a neighbour can touch). Steps 3-5 repeat until every tolerance is met
    or ``max_discs`` discs are placed.

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
-from gsmtools.clumps.discs import _Raster, normalise, outer_outline
+from gsmtools.clumps.discs import PolygonRaster, normalise, outer_outline
 from gsmtools.shapes.indexes import ShapeIndexSettings, elongation
 from gsmtools.shapes.polygon import perimeter, resample_by_arclength
 
@@ -135,7 +135,7 @@ class ShapeTarget:
         EI of the contour.
     polar_moment : float, dimensionless
         ``J / d_eq^4`` of the polygon about its centroid.
-    raster : _Raster
+    raster : PolygonRaster
         The polygon on pixel centres (also gives the distance transform for seeding).
     """
 
@@ -148,7 +148,7 @@ class ShapeTarget:
         self.boundary = resample_by_arclength(self.outline, n)
         self._tree = cKDTree(np.vstack([self.boundary, self.outline]))  # vertices: corners exactly
         self.ei = float(self._elongation(self.outline))
-        self.raster = _Raster(self.outline, pixels, margin=reach)
+        self.raster = PolygonRaster(self.outline, pixels, margin=reach)
 
     def _elongation(self, outline: np.ndarray) -> float:
         points = resample_by_arclength(outline, self.settings.resample_points)  # CCW, as in measure()
