@@ -229,17 +229,21 @@ def markdown(result: dict) -> str:
               f"`{result['config']}`)", "",
               f"old: old generator at the old demo tolerances (IoU {OLD_DEMO_IOU['coarse']} coarse, "
               f"{OLD_DEMO_IOU['sand']} sand); new: `fit_clump` at the config's.", "",
-              "| sample | bodies | discs old | discs new | new / old | rigid bodies old | rigid bodies new "
-              "| coarse discs old / new | sand discs old / new |",
+              "| sample | bodies (sand) | discs old | discs new | new / old | rigid bodies old / new "
+              "| coarse discs old / new | sand discs old / new | discs new, sand as discs |",
               "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["demo"]:
         o, n = r["old"], r["new"]
-        lines.append(f"| {r['sample']} | {n['bodies']} | {o['discs']} | {n['discs']} | {n['discs'] / o['discs']:.2f} "
-                     f"| {o['rigid_bodies']} | {n['rigid_bodies']} | {o['coarse_discs']} / {n['coarse_discs']} "
-                     f"| {o['sand_discs']} / {n['sand_discs']} |")
+        lines.append(f"| {r['sample']} | {n['bodies']} ({n['sand']}) | {o['discs']} | {n['discs']} "
+                     f"| {n['discs'] / o['discs']:.2f} | {o['rigid_bodies']} / {n['rigid_bodies']} "
+                     f"| {o['coarse_discs']} / {n['coarse_discs']} | {o['sand_discs']} / {n['sand_discs']} "
+                     f"| {n['coarse_discs'] + n['sand']} |")
     total_o = sum(r["old"]["discs"] for r in result["demo"])
     total_n = sum(r["new"]["discs"] for r in result["demo"])
-    lines += [f"| all | | {total_o} | {total_n} | {total_n / total_o:.2f} | | | | |", "",
+    total_d = sum(r["new"]["coarse_discs"] + r["new"]["sand"] for r in result["demo"])
+    lines += [f"| all | | {total_o} | {total_n} | {total_n / total_o:.2f} | | | | {total_d} |", "",
+              "discs new, sand as discs: the new coarse clumps with every sand grain one disc "
+              "(`clumps.sand_as_discs: true`).", "",
               "templates/s: CPU time of the fit alone, one core (the machine was shared; wall time is longer). "
               f"Machine {result['machine']}, Python {result['python']}.", ""]
     return "\n".join(lines)

@@ -30,8 +30,17 @@ distance forces discs of radius at most ``h / (1 / sin(alpha / 2) - 1)`` into ev
 corner (``0.12 d_eq`` at a right angle for ``h = 0.05``), sharper corners getting smaller
 discs: the union keeps the contour's corners at the scale ``h``. It also bounds how far
 a disc may bulge out of the contour. Area IoU alone does neither: corners are little area.
-``bench/clump_fidelity.py`` measures the alternative (AI of the union, raw and with the
-cusps bridged by the circles' common tangents) against the contour's AI.
+
+Measured (``bench/results/clump_fidelity.md``, the demo libraries): under the Hausdorff
+tolerance the AI error falls as the tolerance tightens (ballast median |dAI| 0.19, 0.12,
+0.08 at 0.08, 0.05, 0.035 d_eq), where under an area tolerance alone it did not (0.44,
+0.49, 0.27 at IoU 0.85, 0.90, 0.93). The alternative corner measure, the AI of the union
+with its cusps filled (closed by a disc of 0.05 d_eq, the contour closed alike), tracks the
+contour's AI no better than the raw AI (rank correlations within 0.08 of each other, not
+consistently higher), and neither follows it closely below ten discs a body (0.1-0.6;
+0.9 at 20 discs): AI, a count of tangent reversals of a 10-harmonic series, is not a
+tolerance a few discs can be held to, while a distance is. The union's AI is still
+recorded, per body, with the others.
 
 Accuracy: the contour is sampled every ``spacing`` (its vertices included) and the
 union outline every ``spacing`` along its arcs, so the distance is exact to about half a
