@@ -313,8 +313,8 @@ class _Fitter:
             self.best = (excess, xyr, error)
         return xyr, error
 
-    def _prune(self, xyr: np.ndarray) -> np.ndarray:
-        """Step 6: drop discs while every tolerance holds."""
+    def _prune(self, xyr: np.ndarray) -> None:
+        """Step 6: drop discs while every tolerance holds (the smallest body met is kept as the best)."""
         failed = 0
         tried: set[tuple[float, float, float]] = set()
         while len(xyr) > 2 and failed < self.prune_tries:
@@ -331,7 +331,6 @@ class _Fitter:
                 xyr, tried = trial, set()
             else:
                 failed += 1
-        return xyr
 
 
 def _spanning_pairs(xyr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
