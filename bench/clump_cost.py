@@ -12,7 +12,9 @@ walls to a mean wall stress of 100 kPa, then timed over ``--atom-steps`` atom-st
 shearing contact law (friction 0.5) with the walls at rest, the fastest of ``--repeats``
 timings (the others caught this shared machine busy). Beside each, in the same run, a sample
 of plain discs (one disc per body, ``fix nve/sphere``) with as many atoms, in the same box, is
-compacted and timed the same way. All on one core, one MPI rank.
+compacted and timed the same way. All on one core, one MPI rank. The time is the CPU time
+of the process (LAMMPS runs in it, one thread): on a shared machine the wall time also
+counts the waits for a core (both are in the JSON).
 
 Writes ``clump_cost.json`` and ``.md``: per row the disc count, atom-steps/s and
 body-steps/s of the clumps, the plain-disc atom-steps/s at the same atom count, and their
@@ -103,14 +105,15 @@ def timed(templates: BodyTemplates, size_m: float, atom_steps: float, repeats: i
         sim.set_wall_velocities(np.zeros(4))
         sim.run(SERVO_INTERVAL_STEPS)
         steps = max(SERVO_INTERVAL_STEPS, round(atom_steps / sample.n_atoms))
-        times = []
+        times, walls = [], []
         for _ in range(repeats):
-            t0 = time.perf_counter()
+            t0, w0 = time.process_time(), time.perf_counter()
             sim.run(steps)
-            times.append(time.perf_counter() - t0)
+            times.append(time.process_time() - t0)
+            walls.append(time.perf_counter() - w0)
     seconds = min(times)
     return {"bodies": sample.n_bodies, "atoms": sample.n_atoms, "rigid_bodies": int(np.sum(sample.n_discs > 1)),
-            "steps": steps, "seconds": seconds, "all_seconds": times,
+            "steps": steps, "seconds": seconds, "all_seconds": times, "wall_seconds": walls,
             "atom_steps_per_s": sample.n_atoms * steps / seconds, "body_steps_per_s": sample.n_bodies * steps / seconds}
 
 
@@ -140,8 +143,8 @@ def markdown(result: dict) -> str:
     lines = ["# Cost of rigid clumps (one core, one rank)", "",
              f"Coarse-only samples in a {result['box_m'][0]} m x {result['box_m'][1]} m box, compacted to "
              f"{result['compact_stress_Pa'] / 1e3:.0f} kPa, {result['atom_steps']:.0e} atom-steps of the shearing law "
-             f"timed, the fastest of {result['repeats']}; plain discs: as many single discs in the same box, timed the "
-             "same way in the same run.", "",
+             f"timed (CPU time of the process), the fastest of {result['repeats']}; plain discs: as many single discs "
+             "in the same box, timed the same way in the same run.", "",
              "| library | generator, tolerance (|dEI| / Hausdorff d_eq / IoU) | bodies | mean discs | atoms "
              "| clump atom-steps/s | clump body-steps/s | plain atom-steps/s | clumps / plain |",
              "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
