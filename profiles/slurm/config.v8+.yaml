@@ -67,6 +67,7 @@ groups:
   - library_sheet=prepare
   - library_stats=prepare
   - clumps=prepare
+  - clump_errors=prepare     # the per-body clump errors of every material, one figure
   - sample=prepare           # per sample: generation (2.5 s at paper scale) and the two stage-parameter files
   - pack_params=prepare
   - shear_params=prepare

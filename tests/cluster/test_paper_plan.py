@@ -47,8 +47,8 @@ def test_plan_has_every_job(plan):
     per_material = {rule: 3 for rule in ("scenes", "detections", "contours", "library", "library_sheet", "clumps")}
     per_sample = {rule: 8 for rule in ("sample", "pack_params", "shear_params", "pack", "shear", "run_figure",
                                        "analysis", "sample_figures")}
-    once = {rule: 1 for rule in ("library_stats", "analysis_table", "study_figures", "report", "all")}
-    assert counts == {**per_material, **per_sample, **once, "total": 3 * 6 + 8 * 8 + 5}
+    once = {rule: 1 for rule in ("library_stats", "clump_errors", "analysis_table", "study_figures", "report", "all")}
+    assert counts == {**per_material, **per_sample, **once, "total": 3 * 6 + 8 * 8 + 6}
 
 
 def test_dem_stages_are_16_rank_srun_jobs(plan):
