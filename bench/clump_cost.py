@@ -40,7 +40,6 @@ from gsmtools.clumps.discs import fit_discs
 from gsmtools.clumps.fit import fit_clump
 from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.dem import lammps_env
-from gsmtools.dem.driver import contact_damping
 from gsmtools.dem.sample import (
     DISC_POLAR_MOMENT,
     BodyTemplates,
@@ -59,7 +58,7 @@ TRIPLES = ((0.05, 0.08, 0.85), (0.03, 0.05, 0.90), (0.02, 0.035, 0.93))
 BOX_M = (0.08, 0.16)
 COARSE_M = 7.5e-3
 COMPACT_STRESS_PA = 1e5  # walls stop closing in once their mean stress reaches this
-KN, KN_WALL, KS_RATIO, FRICTION, DAMPING_RATIO, TIMESTEP_FACTOR = 1e8, 1e9, 1.25, 0.5, 0.3, 0.2
+KN, KN_WALL, KS_RATIO, FRICTION, LOCAL_DAMPING, TIMESTEP_FACTOR = 1e8, 1e9, 1.25, 0.5, 0.7, 0.2
 
 
 def templates_at(path: Path, tolerance: float | tuple[float, float, float], max_discs: int) -> BodyTemplates:
@@ -92,8 +91,9 @@ def timed(templates: BodyTemplates, size_m: float, atom_steps: float, repeats: i
                              templates, None)
     state = state_from_sample(sample)
     dt = stable_timestep(float(np.min(sample.mass)), max(KN, KN_WALL), TIMESTEP_FACTOR)
-    physics = Physics(KN, KN_WALL, KS_RATIO, FRICTION, 0.0, 0.0, dt, float(state.atoms["radius"].min()),
-                      SERVO_INTERVAL_STEPS, contact_damping(state, KN, DAMPING_RATIO))
+    physics = Physics(kn_particle=KN, kn_wall=KN_WALL, kn_ks_ratio=KS_RATIO, friction=FRICTION, wall_friction=0.0,
+                      local_damping=LOCAL_DAMPING, contact_damping_ratio=0.0, timestep=dt,
+                      skin=float(state.atoms["radius"].min()), servo_steps=SERVO_INTERVAL_STEPS)
     speed = 0.5 * 2.0 * smallest_body_radius(state) / (SERVO_INTERVAL_STEPS * dt)  # half a body per interval
     with Simulation(MPI.COMM_SELF, state, physics, Path(f"/tmp/gsm-bench-clumps-{os.getpid()}")) as sim:
         while True:

@@ -106,19 +106,19 @@ def test_lateral_deviation_figures():
 
 
 def test_lateral_gains_remove_the_response_fraction_of_the_error_in_one_step():
-    """Without damping a wall moving at g (sigma - sigma_0) for one step changes its n springs' stress by
-    k n g dt / L = LATERAL_RESPONSE of the error; with damping M the spring and damping terms share it."""
+    """Without dashpots a wall moving at g (sigma - sigma_0) for one step changes its n springs' stress by
+    k n g dt / L = LATERAL_RESPONSE of the error; with dashpots eta the spring and dashpot terms share it."""
     from gsmtools.dem.servo import LATERAL_RESPONSE, lateral_gains
 
     walls = np.array([0.0, 0.1, 0.0, 0.2])  # wall length of the x walls: 0.2 m
-    g = lateral_gains(np.array([20.0, 0.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6, 1e3, 2e5)
+    g = lateral_gains(np.array([20.0, 0.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 1e-6, 1e3, 2e5)
     assert g[0] * 1e9 * 20 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)
     assert g[1] * 1e9 * 1 * 1e-6 / 0.2 == pytest.approx(LATERAL_RESPONSE)  # no contact counts one
-    damped = lateral_gains(np.array([20.0, 20.0, 5.0, 5.0]), np.array([0.8, 0.0]), walls, 1e9, 2.5e4, 1e-6, 1e3, 2e5)
-    spring, damping = damped[0] * 1e9 * 20 * 1e-6 / 0.2, damped[0] * 2.5e4 * 0.8 / 0.2
-    assert spring + damping == pytest.approx(LATERAL_RESPONSE)
-    assert damping == pytest.approx(spring)  # 2.5e4 * 0.8 = 1e9 * 20 * 1e-6
-    slow = lateral_gains(np.array([0.0, 20.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 2.5e4, 1e-6, 1.0, 2e5)
+    damped = lateral_gains(np.array([20.0, 20.0, 5.0, 5.0]), np.array([2e4, 0.0]), walls, 1e9, 1e-6, 1e3, 2e5)
+    spring, dashpot = damped[0] * 1e9 * 20 * 1e-6 / 0.2, damped[0] * 2e4 / 0.2
+    assert spring + dashpot == pytest.approx(LATERAL_RESPONSE)
+    assert dashpot == pytest.approx(spring)  # 2e4 N s/m per m = 1e9 * 20 * 1e-6
+    slow = lateral_gains(np.array([0.0, 20.0, 5.0, 5.0]), np.zeros(2), walls, 1e9, 1e-6, 1.0, 2e5)
     assert slow[0] * 2e5 == pytest.approx(1.0)  # a wall without contacts closes in at the top speed
 
 
