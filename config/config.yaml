@@ -5,6 +5,7 @@
 study:
   name: demo
   seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
+  replicates: 1                  # runs of every sample from independent packings; the table gives mean and 95 % CI
 
 materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
   ballast:                       # angular crushed rock, elongated
@@ -77,8 +78,8 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 5.0   # demo: I = 4.3e-3, faster than quasi-static (paper-like: 1/s, I = 8.6e-4)
-  max_inertial_number: 5.0e-3    # the default limit is 1e-3; the demo raises it knowingly
+  axial_strain_rate_per_s: 1.0   # demo: I = 8.6e-4 (quasi-static: below 1e-3); bench/results/quasi_static.md
+  max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.2
   output_strain_interval: 0.01

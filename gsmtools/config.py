@@ -245,6 +245,14 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
             problems.append(
                 f"config key 'dem.{knob}': {dem[knob]} exceeds dem.final_axial_strain ({dem['final_axial_strain']})"
             )
+    inertial = dem["axial_strain_rate_per_s"] * dem["coarse_size_m"] * math.sqrt(dem["density_kg_m3"] / dem["confining_stress_Pa"])
+    if inertial > dem["max_inertial_number"]:
+        problems.append(
+            f"config key 'dem.axial_strain_rate_per_s': {dem['axial_strain_rate_per_s']} /s gives the inertial number "
+            f"I = rate d sqrt(rho / p) = {inertial:.2e}, above dem.max_inertial_number = {dem['max_inertial_number']:.1e} "
+            f"(quasi-static: 1e-3); lower the rate to at most "
+            f"{dem['max_inertial_number'] / inertial * dem['axial_strain_rate_per_s']:.3g} /s, or raise the limit knowingly"
+        )
     for name, box in dem["boxes"].items():
         if box["width_m"] < 4 * dem["coarse_size_m"] or box["height_m"] < 4 * dem["coarse_size_m"]:
             problems.append(f"config key 'dem.boxes.{name}': a box must be at least 4 coarse diameters wide and high")
@@ -350,3 +358,22 @@ def derived_seed(cfg: Mapping[str, Any], *names: str) -> int:
     words = [cfg["study"]["seed"], *(zlib.crc32(n.encode()) for n in names)]
     # mixed by a SeedSequence so that nearby names give unrelated seeds
     return int(SeedSequence(words).generate_state(1)[0])
+
+
+def replicate_runs(cfg: Mapping[str, Any]) -> list[str]:
+    """Names of every run of the study: each sample, then its replicates ``{sample}_r2``, ``{sample}_r3``, ...
+
+    Replicate 1 of a sample is the sample's own name (its files and seed are the same whatever
+    ``study.replicates`` is, so raising it runs only the new replicates); replicate k > 1 is
+    ``{sample}_r{k}``, a name that no sample may have (the schema refuses it).
+    """
+    count = int(cfg["study"].get("replicates", 1))
+    return [name if k == 1 else f"{name}_r{k}" for name in cfg["samples"] for k in range(1, count + 1)]
+
+
+def run_sample(run: str) -> tuple[str, int]:
+    """The sample and replicate number of a run name of :func:`replicate_runs`: ``("SC10B", 2)`` for ``SC10B_r2``."""
+    base, sep, k = run.rpartition("_r")
+    if sep and k.isdigit() and int(k) >= 2:
+        return base, int(k)
+    return run, 1

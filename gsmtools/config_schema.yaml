@@ -74,6 +74,7 @@ properties:
     properties:
       name: {type: string, pattern: "^[A-Za-z0-9_-]{1,64}$", description: "study name: letters, digits, _ and -"}
       seed: {type: integer, minimum: 0, maximum: 4294967295, description: "root seed; every random choice is derived from it"}
+      replicates: {type: integer, minimum: 1, maximum: 100, description: "runs of every sample from independent packings (seeds derived from the study seed), count; the table and figures give their mean and 95 % confidence interval (default 1)"}
 
   materials:
     type: object
@@ -220,9 +221,9 @@ properties:
 
   samples:
     type: object
-    description: "Samples of the study (paper Table 1); keys are sample names such as SC10B."
+    description: "Samples of the study (paper Table 1); keys are sample names such as SC10B (not ending in _r and a number: replicates are named so)."
     minProperties: 1
-    propertyNames: {pattern: "^[A-Za-z0-9_-]{1,64}$"}
+    propertyNames: {pattern: "^(?![A-Za-z0-9_-]*_r[0-9]+$)[A-Za-z0-9_-]{1,64}$"}
     additionalProperties:
       type: object
       additionalProperties: false

@@ -250,6 +250,8 @@ def analyse_run(shear_path: str | os.PathLike, settings: AnalysisSettings,
                                      run.history["axial_strain"], run.history["wall_stress"],
                                      run.params.get("inertial_number", float("nan")))
     summary.update({f"qs_{k}": v for k, v in evidence.items()})
+    summary["qs_gap_median"] = max(evidence["gap_xx_median"], evidence["gap_yy_median"])
+    summary["qs_walls_worst_1pct"] = max(evidence["axial_walls_worst_1pct"], evidence["lateral_walls_worst_1pct"])
     info = {"params": run.params, "summary": run.summary}
     if pack_summary is not None:
         info["pack_summary"] = pack_summary

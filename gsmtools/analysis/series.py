@@ -9,7 +9,8 @@ Layout (written atomically; provenance attributes of :func:`gsmtools.io.h5.atomi
 ``history/`` (T rows, every servo interval, the first frame prepended)
     ``axial_strain``, ``volumetric_strain``, ``dilatancy_angle`` (deg), ``wall_sigma_xx``,
     ``wall_sigma_yy`` (Pa), ``friction_angle`` (deg, from the wall stresses), attribute ``unit``.
-Root attributes: ``sample``, ``coarse`` (material), ``sand_content_percent``, ``summary``
+Root attributes: ``sample``, ``replicate`` (1, 2, ...: the run ``{sample}_r{k}`` of
+:func:`gsmtools.config.replicate_runs`), ``coarse`` (material), ``sand_content_percent``, ``summary``
 (JSON of :attr:`RunAnalysis.summary`), ``run`` (JSON: the run file's params and summary,
 and the packing's summary), ``settings`` (JSON of the analysis settings).
 """
@@ -25,6 +26,7 @@ import h5py
 import numpy as np
 
 from gsmtools.analysis.run import FRAME_UNITS, RunAnalysis
+from gsmtools.config import run_sample
 from gsmtools.io.h5 import atomic_h5
 
 HISTORY_UNITS = {"axial_strain": "1", "volumetric_strain": "1", "dilatancy_angle": "deg", "wall_sigma_xx": "Pa",
@@ -36,6 +38,7 @@ class SampleSeries:
     """An analysis file read back: see the module docstring for the fields."""
 
     sample: str
+    replicate: int
     coarse: str
     sand_content_percent: float
     frames: dict[str, np.ndarray]
@@ -45,11 +48,13 @@ class SampleSeries:
     settings: dict[str, Any]
 
 
-def write_series(path: str | os.PathLike, sample: str, sample_cfg: dict[str, Any], result: RunAnalysis,
+def write_series(path: str | os.PathLike, run: str, sample_cfg: dict[str, Any], result: RunAnalysis,
                  settings: dict[str, Any]) -> None:
-    """Write the analysis of one sample (``sample_cfg``: its entry of ``samples`` in the config)."""
+    """Write the analysis of one run (``run``: a sample's name, or ``{sample}_r{k}`` for its replicate k;
+    ``sample_cfg``: the sample's entry of ``samples`` in the config)."""
+    sample, replicate = run_sample(run)
     with atomic_h5(path, {"analysis": settings, "sample": sample_cfg}) as f:
-        f.attrs.update(sample=sample, coarse=str(sample_cfg["coarse"]),
+        f.attrs.update(sample=sample, replicate=replicate, coarse=str(sample_cfg["coarse"]),
                        sand_content_percent=float(sample_cfg["sand_content_percent"]),
                        summary=json.dumps(result.summary, sort_keys=True), run=json.dumps(result.run, sort_keys=True),
                        settings=json.dumps(settings, sort_keys=True))
@@ -68,7 +73,8 @@ def read_series(path: str | os.PathLike) -> SampleSeries:
     with f:
         if "frames" not in f or "summary" not in f.attrs:
             raise ValueError(f"{path}: not an analysis file (no frames group or summary)")
-        return SampleSeries(sample=str(f.attrs["sample"]), coarse=str(f.attrs["coarse"]),
+        return SampleSeries(sample=str(f.attrs["sample"]), replicate=int(f.attrs.get("replicate", 1)),
+                            coarse=str(f.attrs["coarse"]),
                             sand_content_percent=float(f.attrs["sand_content_percent"]),
                             frames={k: f["frames"][k][...] for k in f["frames"]},
                             history={k: f["history"][k][...] for k in f["history"]},

@@ -2,7 +2,10 @@
 
 One style for the set (:data:`STYLE`): a panel per coarse material (the paper's BSM and
 CSM), colour by sand content, axis labels with units. Curves against axial strain use the
-frames of the analysis files; values against SC use their critical-state means.
+frames of the analysis files; values against SC use their critical-state means. With
+replicates (``study.replicates``) every curve is the mean over a sample's runs with its 95 %
+confidence interval as a band, and every value against SC the mean with the interval as an
+error bar (:mod:`gsmtools.analysis.replicates`).
 """
 
 from __future__ import annotations
@@ -20,6 +23,7 @@ from matplotlib.patches import Circle
 from gsmtools.analysis.anisotropy import angular_histogram, fit
 from gsmtools.analysis.contacts import TYPES, Bodies, merge_contacts
 from gsmtools.analysis.frames import Frame, read_run
+from gsmtools.analysis.replicates import SampleReplicates, group_replicates
 from gsmtools.analysis.series import SampleSeries
 from gsmtools.dem.state import read_state
 from gsmtools.io.atomic import atomic_path
@@ -44,25 +48,37 @@ def _save(fig: Figure, path: str | os.PathLike) -> None:
         fig.savefig(tmp, dpi=DPI, format="png")
 
 
-def _by_material(samples: Sequence[SampleSeries]) -> dict[str, list[SampleSeries]]:
-    groups: dict[str, list[SampleSeries]] = {}
-    for s in sorted(samples, key=lambda s: (s.coarse, s.sand_content_percent)):
-        groups.setdefault(s.coarse, []).append(s)
-    return groups
+def _by_material(groups: Sequence[SampleReplicates]) -> dict[str, list[SampleReplicates]]:
+    out: dict[str, list[SampleReplicates]] = {}
+    for g in sorted(groups, key=lambda g: (g.coarse, g.sand_content_percent)):
+        out.setdefault(g.coarse, []).append(g)
+    return out
 
 
-def _curves(samples: Sequence[SampleSeries], key: str, ylabel: str, title: str, scale: float = 1.0,
+def _label(g: SampleReplicates) -> str:
+    runs = f", {g.n} runs" if g.n > 1 else ""
+    return f"{g.sample} (SC {g.sand_content_percent:g} %{runs})"
+
+
+def _band(ax, x: np.ndarray, mean: np.ndarray, half: np.ndarray, colour, style: str, label: str) -> None:
+    """A mean curve and, where defined, its confidence band."""
+    ax.plot(x, mean, style, color=colour, label=label)
+    if np.isfinite(half).any():
+        ax.fill_between(x, mean - half, mean + half, color=colour, alpha=0.2, linewidth=0)
+
+
+def _curves(groups: Sequence[SampleReplicates], key: str, ylabel: str, title: str, scale: float = 1.0,
             source: str = "frames") -> Figure:
     """One panel per coarse material: ``key`` of every sample against axial strain (%)."""
-    groups = _by_material(samples)
-    top = max(s.sand_content_percent for s in samples)
-    fig = Figure(figsize=(4.2 * len(groups), 3.4), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, len(groups), sharey=True, squeeze=False)[0])
-    for ax, (material, group) in zip(axes, groups.items()):
-        for s in group:
-            data = getattr(s, source)
-            ax.plot(100 * data["axial_strain"], scale * data[key], "o-" if source == "frames" else "-",
-                    color=_colour(s.sand_content_percent, top), label=f"{s.sample} (SC {s.sand_content_percent:g} %)")
+    by_material = _by_material(groups)
+    top = max(g.sand_content_percent for g in groups)
+    fig = Figure(figsize=(4.2 * len(by_material), 3.4), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(1, len(by_material), sharey=True, squeeze=False)[0])
+    for ax, (material, group) in zip(axes, by_material.items()):
+        for g in group:
+            x, mean, half = g.curve(key, source)
+            _band(ax, 100 * x, scale * mean, scale * half, _colour(g.sand_content_percent, top),
+                  "o-" if source == "frames" else "-", _label(g))
         ax.set(xlabel="axial strain $\\varepsilon_1$ (%)", title=f"{material}")
         ax.legend()
     axes[0].set_ylabel(ylabel)
@@ -70,24 +86,29 @@ def _curves(samples: Sequence[SampleSeries], key: str, ylabel: str, title: str, 
     return fig
 
 
-def _against_sc(samples: Sequence[SampleSeries], keys: Sequence[tuple[str, str]], ylabel: str, title: str,
+def _against_sc(groups: Sequence[SampleReplicates], keys: Sequence[tuple[str, str]], ylabel: str, title: str,
                 scale: float = 1.0, per_material: bool = True) -> Figure:
-    """Critical-state (or peak) values against sand content: a panel per material, a line per key."""
-    groups = _by_material(samples)
-    panels = list(groups.items()) if per_material else [("all", None)]
+    """Critical-state (or peak) values against sand content: a panel per material, a line per key;
+    error bars: the 95 % confidence interval over the replicates."""
+    by_material = _by_material(groups)
+    panels = list(by_material.items()) if per_material else [("all", None)]
     fig = Figure(figsize=(4.2 * len(panels), 3.4), layout="constrained")
     axes = fig.subplots(1, len(panels), sharey=True, squeeze=False)[0]
+
+    def draw(ax, group, key, style, colour, label):
+        values = np.array([g.summary(key) for g in group]) * scale
+        sc = [g.sand_content_percent for g in group]
+        ax.errorbar(sc, values[:, 0], yerr=np.where(np.isfinite(values[:, 1]), values[:, 1], 0.0), fmt=style,
+                    color=colour, label=label, capsize=3)
+
     for ax, (material, group) in zip(axes, panels):
         for k, (key, label) in enumerate(keys):
             if per_material:
-                sc = [s.sand_content_percent for s in group]
                 marker = "^--" if "strong" in label else "v:" if "weak" in label else "o-"
-                ax.plot(sc, [scale * s.summary[key] for s in group], marker, label=label,
-                        color=TYPE_COLOURS.get(label.split()[0], f"C{k}"))
+                draw(ax, group, key, marker, TYPE_COLOURS.get(label.split()[0], f"C{k}"), label)
             else:
-                for j, (mat, g) in enumerate(groups.items()):
-                    ax.plot([s.sand_content_percent for s in g], [scale * s.summary[key] for s in g],
-                            "o-" if k == 0 else "s--", color=f"C{j}", label=f"{label}, {mat}")
+                for j, (mat, g) in enumerate(by_material.items()):
+                    draw(ax, g, key, "o-" if k == 0 else "s--", f"C{j}", f"{label}, {mat}")
         ax.set(xlabel="sand content SC (%)", title=material if per_material else "")
         ax.legend()
     axes[0].set_ylabel(ylabel)
@@ -95,37 +116,39 @@ def _against_sc(samples: Sequence[SampleSeries], keys: Sequence[tuple[str, str]]
     return fig
 
 
-def _eq28(samples: Sequence[SampleSeries]) -> Figure:
-    n = len(samples)
+def _eq28(groups: Sequence[SampleReplicates]) -> Figure:
+    n = len(groups)
     cols = min(n, 4)
     rows = -(-n // cols)
     fig = Figure(figsize=(3.4 * cols, 2.9 * rows), layout="constrained")
     axes = fig.subplots(rows, cols, squeeze=False).ravel()
-    for ax, s in zip(axes, sorted(samples, key=lambda s: (s.coarse, s.sand_content_percent))):
-        f = s.frames
-        x = 100 * f["axial_strain"]
-        ax.plot(x, f["q_over_p"], "k-", label="q/p (Eq. 16)")
-        ax.plot(x, f["eq28_half_sum"], "r--", label="$(a_c+a_n+a_t+a_{dn}+a_{dt})/2$ (Eq. 28)")
+    for ax, g in zip(axes, groups):
+        for key, style, label in (("q_over_p", "k-", "q/p (Eq. 16)"),
+                                  ("eq28_half_sum", "r--", "$(a_c+a_n+a_t+a_{dn}+a_{dt})/2$ (Eq. 28)"),
+                                  ("eq28_directional_half_sum", "m-.", "the same with directions")):
+            x, mean, half = g.curve(key)
+            _band(ax, 100 * x, mean, half, style[0], style[1:], label)
         for key, label in (("a_c", "$a_c/2$"), ("a_n", "$a_n/2$"), ("a_t", "$a_t/2$")):
-            ax.plot(x, 0.5 * f[key], ":", label=label)
-        ax.set(xlabel="axial strain $\\varepsilon_1$ (%)", ylabel="stress ratio (1)", title=s.sample)
+            x, mean, _ = g.curve(key)
+            ax.plot(100 * x, 0.5 * mean, ":", label=label)
+        ax.set(xlabel="axial strain $\\varepsilon_1$ (%)", ylabel="stress ratio (1)", title=g.sample)
     for ax in axes[n:]:
         ax.set_visible(False)
-    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=5)
+    fig.legend(*axes[0].get_legend_handles_labels(), loc="outside lower center", ncols=3)
     fig.suptitle("Fig. 20: stress ratio against the sources of anisotropy")
     return fig
 
 
-def _anisotropy_curves(samples: Sequence[SampleSeries]) -> Figure:
-    groups = _by_material(samples)
-    top = max(s.sand_content_percent for s in samples)
-    fig = Figure(figsize=(11, 3.0 * len(groups)), layout="constrained")
-    axes = fig.subplots(len(groups), 3, squeeze=False, sharex=True)
-    for row, (material, group) in zip(axes, groups.items()):
+def _anisotropy_curves(groups: Sequence[SampleReplicates]) -> Figure:
+    by_material = _by_material(groups)
+    top = max(g.sand_content_percent for g in groups)
+    fig = Figure(figsize=(11, 3.0 * len(by_material)), layout="constrained")
+    axes = fig.subplots(len(by_material), 3, squeeze=False, sharex=True)
+    for row, (material, group) in zip(axes, by_material.items()):
         for ax, key in zip(row, ("a_c", "a_n", "a_t")):
-            for s in group:
-                ax.plot(100 * s.frames["axial_strain"], s.frames[key], "o-", color=_colour(s.sand_content_percent, top),
-                        label=s.sample)
+            for g in group:
+                x, mean, half = g.curve(key)
+                _band(ax, 100 * x, mean, half, _colour(g.sand_content_percent, top), "o-", g.sample)
             ax.set(ylabel=f"${key}$ (1)", title=f"{material}: ${key}$")
         row[0].legend()
     for ax in axes[-1]:
@@ -138,10 +161,12 @@ def study_figures(samples: Sequence[SampleSeries], out_paths: dict[str, str | os
     """Draw :data:`STUDY_FIGURES` for the analysed samples; ``out_paths`` maps each stem to its PNG."""
     if not samples:
         raise ValueError("no analysed samples to draw")
+    samples = group_replicates(samples)
     with matplotlib.rc_context(STYLE):
         figures = {
             "fig13_friction_angle": _curves(samples, "friction_angle", "mobilised friction angle $\\varphi$ (deg)",
-                                            "Fig. 13: friction angle (Eq. 16, contact stress)"),
+                                            "Fig. 13: friction angle (Eq. 16, walls, every servo interval)",
+                                            source="history"),
             "fig14_peak_residual": _against_sc(samples, [("phi_p", "peak $\\varphi_p$"), ("phi_c", "residual $\\varphi_c$")],
                                                "friction angle (deg)", "Fig. 14: peak and residual friction angle",
                                                per_material=False),

@@ -44,8 +44,11 @@ def test_analysis_of_a_run_writes_every_series_with_units(tiny_run, tmp_path):
     with open(tmp_path / "t.csv", newline="") as fh:
         row = next(csv.DictReader(fh))
     assert float(row["phi_c_deg"]) == s["phi_c"]
-    assert len(row) == 3 + len(COLUMNS)
-    assert "| T10C | cobble | 10 |" in (tmp_path / "t.md").read_text()
+    assert len(row) == 5 + 2 * len(COLUMNS) and row["replicates"] == "1" and row["phi_c_deg_ci95"] == "nan"
+    # the stored tiny run shears at 5 /s: not quasi-static, and the table marks it
+    assert row["quasi_static"] == "0" and s["qs_quasi_static"] == 0.0
+    text = (tmp_path / "t.md").read_text()
+    assert "| T10C * | cobble | 10 | 1 |" in text and "Not quasi-static (marked *): T10C (1 of 1 replicates)" in text
 
 
 def test_missing_file_names_the_file(tmp_path):

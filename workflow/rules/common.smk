@@ -6,7 +6,7 @@ import sys
 
 from snakemake.utils import update_config
 
-from gsmtools.config import ConfigError, derived_seed, read_yaml, typed_overrides, validate_config
+from gsmtools.config import ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
 from gsmtools.pipeline import clump_knobs
@@ -23,13 +23,14 @@ except ConfigError as exc:
 
 MATERIALS = list(config["materials"])
 SAMPLES = list(config["samples"])
+RUNS = replicate_runs(config)  # every sample, then its replicates {sample}_r2 ... (study.replicates)
 PYTHON = sys.executable  # the environment's Python: the one that has gsmtools and the MPI wheel
 MPIRUN = str(mpirun())  # the mpich wheel's launcher; profiles/slurm sets resources mpi="srun --mpi=pmi2"
 
 
 wildcard_constraints:
     material="|".join(MATERIALS),
-    sample="|".join(SAMPLES),
+    sample="|".join(RUNS),
 
 
 def get_material(wildcards):
@@ -112,12 +113,13 @@ def get_clump_knobs(wildcards):
 
 
 def get_sample(wildcards):
-    """Config of one sample of Table 1: coarse material and sand content."""
-    return config["samples"][wildcards.sample]
+    """Config of one sample of Table 1 (of a run's sample, for a replicate): coarse material and sand content."""
+    return config["samples"][run_sample(wildcards.sample)[0]]
 
 
 def get_sample_seed(wildcards):
-    """Seed of one sample's generation, derived from the study seed."""
+    """Seed of one run's sample generation, derived from the study seed and the run's name
+    (replicate 1 is the sample's own name: its seed does not change with study.replicates)."""
     return derived_seed(config, "sample", wildcards.sample)
 
 
@@ -133,12 +135,12 @@ def get_dem_priority(wildcards):
     longest chains start first and the cores finish together (in the demo, SC30B left to
     run last held one core alone for 8 minutes).
     """
-    return int(round(config["samples"][wildcards.sample]["sand_content_percent"]))
+    return int(round(config["samples"][run_sample(wildcards.sample)[0]]["sand_content_percent"]))
 
 
 def get_sample_clumps(wildcards):
     """Clump templates a sample draws from: its coarse material, and sand if it has any."""
-    sample = config["samples"][wildcards.sample]
+    sample = config["samples"][run_sample(wildcards.sample)[0]]
     files = {"coarse": f"results/clumps/{sample['coarse']}.h5"}
     if sample["sand_content_percent"] > 0:
         files["sand"] = "results/clumps/sand.h5"
@@ -168,8 +170,8 @@ def get_libraries(wildcards):
 def get_final_outputs():
     """What `snakemake` builds by default: libraries, Fig. 11, clumps, every sample sheared, and the report."""
     return [
-        *expand("results/figures/run_{sample}.png", sample=SAMPLES),
-        *expand("results/runs/{sample}/sample.png", sample=SAMPLES),
+        *expand("results/figures/run_{sample}.png", sample=RUNS),
+        *expand("results/runs/{sample}/sample.png", sample=RUNS),
         *expand("results/figures/clumps_{material}.png", material=MATERIALS),
         "results/figures/clump_errors.png",
         *expand("results/library/{material}.h5", material=MATERIALS),
@@ -187,8 +189,8 @@ def get_analysis_settings(wildcards):
 
 
 def get_analysis_files(wildcards):
-    """The analysis file of every sample."""
-    return expand("results/analysis/{sample}.h5", sample=SAMPLES)
+    """The analysis file of every run: every sample and its replicates."""
+    return expand("results/analysis/{sample}.h5", sample=RUNS)
 
 
 def get_clump_files(wildcards):
