@@ -19,6 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from gsmtools import __version__
+from gsmtools.analysis.replicates import group_replicates
+from gsmtools.analysis.quasistatic import GAP_MAX, GAP_MEDIAN, WALL_AGREEMENT, misses
 from gsmtools.analysis.series import SampleSeries, read_series
 from gsmtools.analysis.table import COLUMNS
 from gsmtools.clumps.templates import read_templates
@@ -29,18 +31,19 @@ from gsmtools.report.clump_errors import clump_error_rows
 from gsmtools.report.figures import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
-STRESS_TOLERANCE = 0.03  # contact and wall stress must agree within 3 % on quasi-static frames
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3
 
 CAPTIONS = {
-    "fig13_friction_angle": "Mobilised friction angle sin(phi) = q/p from the contact stress (Eq. 13) against axial strain.",
+    "fig13_friction_angle": "Mobilised friction angle sin(phi) = q/p of the wall stresses at every servo interval against "
+                            "axial strain (what a laboratory reads; on a quasi-static run Eq. 13 agrees, section 4).",
     "fig14_peak_residual": "Peak and residual friction angle against sand content, per coarse material.",
     "fig15_volumetric_strain": "Volumetric strain from the wall positions (compression positive) against axial strain.",
     "fig16_normal_force": "Mean normal contact force of GG, GS and SS contacts at the critical state.",
     "fig17_coordination": "Coordination number Z = 2 N_c / N_p (Eq. 20, rattlers included) against axial strain.",
     "fig18_coordination_parts": "Z_GG, Z_GS, Z_SS (Eq. 21) and their strong / weak parts at the critical state.",
     "fig19_sliding": "Percentage of sliding contacts (Eq. 22) against axial strain.",
-    "fig20_eq28": "q/p against (a_c + a_n + a_t + a_dn + a_dt) / 2 (Eq. 28), and the three main terms.",
+    "fig20_eq28": "q/p against (a_c + a_n + a_t + a_dn + a_dt) / 2 (Eq. 28, Eq. 25's signs), the same with each "
+                  "tensor's direction against the stress's (|a_k| cos 2(theta_k - theta_sigma) / 2), and the three main terms.",
     "fig21_anisotropy": "Anisotropy of contact normals, normal force and tangential force against axial strain.",
     "fig22_anisotropy_sc": "a_c, a_n, a_t at the critical state against sand content.",
 }
@@ -201,7 +204,11 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
            if cfg["clumps"]["sand_as_discs"] else
            f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
            f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left).",
-        f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact.",
+        f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact"
+        + (f"; while shearing the sand bodies take the mass of the lightest coarse body (dem.shearing_fines_mass_scaling, "
+           "a simplification: the timestep grows about 5x; bench/results/quasi_static.md measures what it changes)."
+           if dem["shearing_fines_mass_scaling"] else "; true masses while shearing."),
+        _damping_line(dem),
         f"Loading rate: {rate} /s, inertial number I = rate d sqrt(rho/p) = {inertial:.2e} "
         + ("(quasi-static: below 1e-3)." if inertial <= QUASI_STATIC_INERTIAL_NUMBER else
            "(faster than quasi-static, 1e-3: the shearing frames carry inertia, see section 4)."),
@@ -211,31 +218,73 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
     rows = []
     for s in samples:
         params, summary, pack = s.run["params"], s.run["summary"], s.run.get("pack_summary", {})
-        rows.append((s.sample, summary.get("bodies", "-"), summary.get("atoms", "-"), _num(params["timestep_s"]),
+        rows.append((_run_name(s), summary.get("bodies", "-"), summary.get("atoms", "-"), _num(params["timestep_s"]),
                      summary.get("steps", "-"), _num(pack.get("unbalanced_force_ratio", float("nan"))),
                      _num(100 * summary.get("worst_lateral_deviation_after_1pct", float("nan")), ".1f")))
-    page.raw(_table(["sample", "bodies", "discs", "timestep (s)", "shearing steps", "packing unbalanced-force ratio",
+    page.raw(_table(["run", "bodies", "discs", "timestep (s)", "shearing steps", "packing unbalanced-force ratio",
                      "worst lateral wall deviation after 1 % strain (%)"], rows))
     for s in samples:
-        page.figure(f"run_{s.sample}", f"{s.sample}: wall stresses and volumetric strain of the run.")
+        if s.replicate == 1:
+            page.figure(f"run_{s.sample}", f"{s.sample}: wall stresses and volumetric strain of the run.")
+
+
+def _run_name(s: SampleSeries) -> str:
+    return s.sample if s.replicate == 1 else f"{s.sample}_r{s.replicate}"
+
+
+def _damping_line(dem: Mapping[str, Any]) -> str:
+    """What damped the bodies, and why (the report says which damping the run used)."""
+    local, ratio = dem["local_damping"], dem["contact_damping_ratio"]
+    parts = []
+    if local > 0:
+        parts.append(f"local (Cundall) damping {local} of every body's net force and moment, rigid clump or lone disc "
+                     "(the paper's PFC damping, 0.7; acting on the body, never disc by disc, which would lock a clump)")
+    if ratio > 0:
+        parts.append(f"viscous dashpots of {ratio} of critical on every contact, normal and tangential, whatever the masses")
+    if not parts:
+        parts.append("none (no local damping, no dashpots)")
+    return ("Damping: " + " and ".join(parts) + ". Packing damps with dashpots of 0.3 of critical until the walls "
+            "hold the target, then with this damping alone to equilibrium (local damping resists a sample swept by "
+            "moving walls; gsmtools.dem.stages.pack).")
 
 
 def _stress_check(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
-    page.h(2, "4. Contact stress against wall stress")
+    page.h(2, "4. Is the test quasi-static?")
     page.p("Eq. 13 is summed over the body contacts and the disc-wall contacts (branch from the contact point to "
-           "the body centre) with V the area inside the walls; for bodies in equilibrium it must equal the stress the "
-           "walls report. The packed frame that starts shearing is in equilibrium; the shearing frames differ by the "
-           "bodies' inertia, which grows with the loading rate. Difference = contact / wall stress - 1, the larger "
-           "of the two axes.")
-    rows = []
+           "the body centre) with V the area inside the walls; for bodies in equilibrium it equals the stress the "
+           "walls report, and the gap is the bodies' unbalanced forces weighted by position: inertia. Opposite walls "
+           "of a quasi-static test carry the same stress. Over the frames past 1 % of axial strain a run is called "
+           f"quasi-static when every frame's gap is within {100 * GAP_MAX:.0f} % on both axes and the median within "
+           f"{100 * GAP_MEDIAN:.0f} %, and when top and bottom, and left and right, agree within "
+           f"{100 * WALL_AGREEMENT:.0f} % on every 1 %-strain mean (gsmtools.analysis.quasistatic). "
+           "Gap = contact / wall stress - 1.")
+    rows, notes = [], []
     for s in samples:
-        f, m = s.frames, s.summary
-        packed_ok = m["packed_stress_difference"] <= STRESS_TOLERANCE
-        rows.append((s.sample, _num(100 * m["packed_stress_difference"], ".2f"), _num(m["packed_unbalanced_force_ratio"]),
-                     "yes" if packed_ok else "NO", _num(100 * m["max_stress_difference"], ".2f"),
-                     _num(float(f["unbalanced_force_ratio"][1:].max()))))
-    page.raw(_table(["sample", "packed frame (%)", "its unbalanced-force ratio", "within 3 %",
-                     "largest over shearing frames (%)", "largest unbalanced-force ratio while shearing"], rows))
+        m = s.summary
+        ok = m.get("qs_quasi_static", 0.0) == 1.0
+        rows.append((_run_name(s), _num(m.get("qs_inertial_number", float("nan")), ".2e"),
+                     _num(100 * m.get("qs_gap_xx_median", float("nan")), ".2f"),
+                     _num(100 * m.get("qs_gap_xx_max", float("nan")), ".2f"),
+                     _num(100 * m.get("qs_gap_yy_median", float("nan")), ".2f"),
+                     _num(100 * m.get("qs_gap_yy_max", float("nan")), ".2f"),
+                     _num(100 * m.get("qs_axial_walls_worst_1pct", float("nan")), ".2f"),
+                     _num(100 * m.get("qs_lateral_walls_worst_1pct", float("nan")), ".2f"),
+                     _num(m.get("qs_unbalanced_median", float("nan"))), _num(m.get("qs_unbalanced_max", float("nan"))),
+                     _num(100 * m["packed_stress_difference"], ".2f"), "yes" if ok else "NO"))
+        if not ok:
+            found = misses({k[3:]: v for k, v in m.items() if k.startswith("qs_")}) if "qs_gap_xx_max" in m else [
+                "no quasi-static evidence in its analysis file"]
+            notes.append(f"{_run_name(s)}: " + "; ".join(found) + ".")
+    page.raw(_table(["run", "I", "gap xx median (%)", "gap xx max (%)", "gap yy median (%)", "gap yy max (%)",
+                     "top vs bottom, worst 1 % (%)", "left vs right, worst 1 % (%)", "unbalanced ratio median",
+                     "unbalanced ratio max", "packed frame gap (%)", "quasi-static"], rows))
+    if notes:
+        page.h(3, "Not quasi-static: by how much")
+        page.items(notes)
+        page.p("Their table values carry the bodies' inertia (marked * in the study table); a slower loading rate "
+               "(dem.axial_strain_rate_per_s) brings the gap down (bench/results/quasi_static.md).")
+    else:
+        page.p("Every run passed.")
 
 
 def _results(page: _Page, samples: Sequence[SampleSeries], table_csv: Path, out_dir: Path) -> None:
@@ -243,9 +292,17 @@ def _results(page: _Page, samples: Sequence[SampleSeries], table_csv: Path, out_
     link = os.path.relpath(table_csv, out_dir)
     page.raw(f"<p>The study table (<a href='{_e(link)}'>CSV</a>, <a href='{_e(link[:-4])}.md'>Markdown</a>); "
              "<code>_cs</code> = mean over the critical state (the last analysis.residual_window of the strain range).</p>")
-    rows = [(s.sample, s.coarse, f"{s.sand_content_percent:g}",
-             *(_num(s.summary[key] * factor, fmt) for _, key, factor, fmt, _ in COLUMNS)) for s in samples]
-    page.raw(_table(["sample", "coarse", "SC (%)", *(c[0] for c in COLUMNS)], rows))
+    rows = []
+    for g in group_replicates(samples):
+        cells = []
+        for _, key, factor, fmt, _ in COLUMNS:
+            mean, half = g.summary(key)
+            cells.append(_num(mean * factor, fmt) + ("" if math.isnan(half) else f" ± {_num(half * factor, fmt)}"))
+        mark = "" if g.quasi_static_count() == g.n else " *"
+        rows.append((g.sample + mark, g.coarse, f"{g.sand_content_percent:g}", g.n, *cells))
+    page.raw(_table(["sample", "coarse", "SC (%)", "replicates", *(c[0] for c in COLUMNS)], rows))
+    page.p("With replicates: mean ± half width of the 95 % confidence interval (Student t). * = not quasi-static "
+           "in every replicate (section 4).")
     page.items([f"{name}: {meaning}" for name, _, _, _, meaning in COLUMNS])
     for stem in STUDY_FIGURES:
         page.figure(stem, CAPTIONS[stem])
@@ -263,12 +320,17 @@ def _eq28(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) 
         m = s.summary
         residual = m["eq28_relative_residual_cs"]
         holds = abs(residual) <= EQ28_TOLERANCE
-        rows.append((s.sample, _num(m["q_over_p_cs"]), _num(m["eq28_half_sum_cs"]), _num(m["eq27_weighted_half_sum_cs"]),
+        rows.append((_run_name(s), _num(m["q_over_p_cs"]), _num(m["eq28_half_sum_cs"]),
+                     _num(m.get("eq28_directional_half_sum_cs", float("nan"))), _num(m["eq27_weighted_half_sum_cs"]),
+                     _num(m.get("dtheta_c_cs", float("nan")), ".1f"), _num(m.get("dtheta_n_cs", float("nan")), ".1f"),
                      _num(100 * residual, "+.1f"), "holds" if holds else "FAILS"))
         if not holds:
             notes.append(_why_eq28_fails(s, inertial))
-    page.raw(_table(["sample", "q/p", "Eq. 28 half sum", "Eq. 27 (subsets weighted)", "residual (% of q/p)",
-                     "verdict"], rows))
+    page.raw(_table(["run", "q/p", "Eq. 28 half sum", "with directions", "Eq. 27 (subsets weighted)",
+                     "theta_c - theta_sigma (deg)", "theta_n - theta_sigma (deg)", "residual (% of q/p)", "verdict"], rows))
+    page.p("'With directions' projects each tensor on the stress's principal axes, |a_k| cos 2(theta_k - theta_sigma) "
+           "/ 2, where Eq. 25 keeps only the sign; it equals Eq. 28 when the fabric is coaxial with the stress. Eq. 27 "
+           "weights each contact type by its share of the mean stress, N_m f_m d_m (its mean branch length included).")
     if notes:
         page.h(3, "Where and why it fails")
         page.items(notes)
@@ -287,8 +349,8 @@ def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
     if abs(m["a_dn_cs"]) + abs(m["a_dt_cs"]) > 0.1:
         reasons.append(f"branch-vector terms a_dn + a_dt = {m['a_dn_cs'] + m['a_dt_cs']:.3f} are not negligible "
                        "(elongated clumps: branch length depends on direction)")
-    if inertial > QUASI_STATIC_INERTIAL_NUMBER:
-        reasons.append(f"the loading is not quasi-static (I = {inertial:.1e})")
+    if inertial > QUASI_STATIC_INERTIAL_NUMBER or s.summary.get("qs_quasi_static", 0.0) != 1.0:
+        reasons.append(f"the loading is not quasi-static (I = {inertial:.1e}; section 4)")
     return (f"{s.sample}: residual {100 * m['eq28_relative_residual_cs']:+.1f} % over "
             f"{int(m['critical_state_frames'])} frames from {100 * m['critical_state_from']:.1f} % strain; likely causes: "
             + "; ".join(reasons) + ".")
@@ -296,7 +358,7 @@ def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
 
 def _per_sample(page: _Page, samples: Sequence[SampleSeries]) -> None:
     page.h(2, "7. Fabric and force chains of each sample")
-    for s in samples:
+    for s in (s for s in samples if s.replicate == 1):
         page.h(3, s.sample)
         page.figure(f"rose_{s.sample}", "Contact normals and mean normal force by direction, start and end of shearing.")
         page.figure(f"force_chains_{s.sample}", "Bodies and force chains (lines between body centres, width by normal force).")
