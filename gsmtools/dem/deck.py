@@ -47,9 +47,18 @@ def safe_path(path: str | Path) -> str:
     return text
 
 
-def fill(name: str, values: Mapping[str, float | int | Path]) -> str:
-    """Fill template ``name`` with numbers and :class:`~pathlib.Path` objects only."""
-    text = (template_dir() / name).read_text()
+def read_templates() -> dict[str, str]:
+    """Every deck template's text, by file name: a stage reads them once, so that templates
+    changed on disk while it runs (an update of the package) cannot mix into its decks."""
+    return {p.name: p.read_text() for p in sorted(template_dir().glob("*.lmp"))}
+
+
+def fill(name: str, values: Mapping[str, float | int | Path], templates: Mapping[str, str] | None = None) -> str:
+    """Fill template ``name`` with numbers and :class:`~pathlib.Path` objects only.
+
+    ``templates``: texts of :func:`read_templates` to take it from (default: read it now).
+    """
+    text = templates[name] if templates is not None else (template_dir() / name).read_text()
     safe = {k: safe_path(v) if isinstance(v, Path) else number(v) for k, v in values.items()}
     try:
         return string.Template(text).substitute(safe)

@@ -17,7 +17,7 @@ import numpy as np
 
 from gsmtools.dem import lammps_env
 from gsmtools.dem.damping import RigidBodyDamping
-from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
+from gsmtools.dem.deck import fill, read_templates, write_data_file, write_rigid_file
 from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
@@ -109,7 +109,7 @@ def law_values(physics: Physics) -> dict[str, float]:
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction}
 
 
-def stage_deck(values: dict, physics: Physics, forces: str = "") -> str:
+def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict[str, str] | None = None) -> str:
     """The LAMMPS input of a stage: the templates filled with ``values``, in the order they must run.
 
     ``forces``: further commands that add forces (numbers only), placed before the damping so
@@ -120,9 +120,10 @@ def stage_deck(values: dict, physics: Physics, forces: str = "") -> str:
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
     clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
     damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
-    decks = [fill(name, values) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
-                                             "wall_forces.lmp")]
-    return "\n".join([*decks, forces, *(fill(name, values) for name in (*damping, "bodies.lmp"))])
+    templates = read_templates() if templates is None else templates
+    decks = [fill(name, values, templates) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
+                                                        "wall_forces.lmp")]
+    return "\n".join([*decks, forces, *(fill(name, values, templates) for name in (*damping, "bodies.lmp"))])
 
 
 def body_mass_of_atoms(state: AssemblyState) -> np.ndarray:
@@ -196,7 +197,8 @@ class Simulation:
                 log.info("%s", note)
         if plugin is not None:
             values["plugin_file"] = plugin
-        self.commands(stage_deck(values, physics, forces) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
+        self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
         """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
         self._plugin = plugin
@@ -264,12 +266,13 @@ class Simulation:
         physics = dataclasses.replace(self.physics, local_damping=float(local_damping),
                                       contact_damping_ratio=float(contact_damping_ratio))
         values = {**law_values(physics), "local_damping": physics.local_damping}
-        decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values),
-                 fill("wall_law.lmp", values)]
+        t = self._templates
+        decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values, t),
+                 fill("wall_law.lmp", values, t)]
         if self.physics.local_damping > 0:
-            decks.append(fill("damping.lmp", values))
+            decks.append(fill("damping.lmp", values, t))
             if self.clump_damping == "plugin":
-                decks.append(fill("damping_clumps.lmp", {**values, "plugin_file": self._plugin}))
+                decks.append(fill("damping_clumps.lmp", {**values, "plugin_file": self._plugin}, t))
         self.commands("\n".join(decks))
         if self.clump_damping == "python":
             self._damping.alpha = physics.local_damping
@@ -336,7 +339,7 @@ class Simulation:
         """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
         :meth:`set_lateral_servo` gives it gains."""
-        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}))
+        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}, self._templates))
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
