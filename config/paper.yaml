@@ -7,6 +7,7 @@
 study:
   name: paper
   seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
+  replicates: 1                  # runs of every sample from independent packings
 
 materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
   ballast:                       # angular crushed rock, elongated
@@ -80,7 +81,7 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 1.0   # quasi-static: I = 8.6e-4
+  axial_strain_rate_per_s: 0.0833  # the paper's walls at 0.05 m/s each in the 1.2 m box: 2 x 0.05 / 1.2 /s, I = 7.1e-5
   max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.2

@@ -53,8 +53,7 @@ PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoin
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
 FAST_APPROACH_SPEEDUP = 10.0  # packing: walls close in this much faster while the sample is far from jammed
 FAST_APPROACH_STRESS = 0.1  # ... and while every wall stress is below this fraction of the target
-APPROACH_DAMPING_RATIO = 0.3  # packing: contact dashpots (fraction of critical) until the walls hold the target
-SETTLED_INTERVALS = 10  # ... for this many servo intervals in a row: then the stage's own damping takes over
+APPROACH_DAMPING_RATIO = 0.3  # packing: contact dashpots (fraction of critical) until every wall holds the target
 FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
@@ -228,8 +227,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     they only sweep up sparse bodies (a wall hit at that speed overlaps a disc by about 1 %
     of the smallest diameter), and the approach is most of the travel.
 
-    Until every wall has held the target within ``stress_tolerance`` for
-    ``SETTLED_INTERVALS`` intervals in a row, the bodies are damped by contact dashpots of
+    Until every wall holds the target within ``stress_tolerance`` (the sample is jammed: a
+    loose one reaches that on no four walls at once), the bodies are damped by contact dashpots of
     ``APPROACH_DAMPING_RATIO`` of critical (or the stage's own, if stronger) instead of local
     damping; from there on the stage's own damping alone acts (the paper's: local damping,
     no dashpots), and it alone brings the sample to equilibrium: the unbalanced-force ratio
@@ -249,7 +248,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     started, cycle, ratio = time.perf_counter(), 0, float("inf")
     forces, _ = sim.wall_forces()
     stresses = wall_stresses(forces, sim.walls())
-    approaching, jammed_for = not np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance), 0
+    approaching = not np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance)
     if approaching:
         sim.set_damping(0.0, max(params.contact_damping_ratio, APPROACH_DAMPING_RATIO))
     servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
@@ -261,8 +260,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         loose = fraction < params.fast_approach_solid_fraction
         fast = loose and stresses.max() < FAST_APPROACH_STRESS * target
         within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))  # every wall
-        jammed_for = jammed_for + 1 if within else 0
-        if approaching and jammed_for >= SETTLED_INTERVALS:
+        if approaching and within:
             sim.set_damping(params.local_damping, params.contact_damping_ratio)  # held: the stage's own damping
             approaching = False
         if within and not approaching and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
