@@ -56,7 +56,8 @@ clumps:                          # multisphere bodies (DESIGN.md 5); bench/resul
   max_ei_error_sand: 0.05        # sand: looser, it is most of the discs of a sample
   max_hausdorff_sand: 0.08
   min_area_iou_sand: 0.85
-  sand_as_discs: false           # true: every sand grain one disc whatever its shape (the report names it)
+  sand_as_discs: true            # demo: every sand grain one disc (a simplification the report names): sand clumps make
+                                 # 4,800 rigid bodies of SC20 and cost ~2.5x per step (config/paper.yaml keeps them)
   max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units

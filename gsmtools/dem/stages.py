@@ -249,6 +249,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     forces, _ = sim.wall_forces()
     stresses = wall_stresses(forces, sim.walls())
     approaching = not np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance)
+    own_from = sim.step
     if approaching:
         sim.set_damping(0.0, max(params.contact_damping_ratio, APPROACH_DAMPING_RATIO))
     servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
@@ -262,7 +263,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         within = bool(np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance))  # every wall
         if approaching and within:
             sim.set_damping(params.local_damping, params.contact_damping_ratio)  # held: the stage's own damping
-            approaching = False
+            approaching, own_from = False, sim.step
         if within and not approaching and cycle % EQUILIBRIUM_CHECK_INTERVALS == 0:
             balance = current_balance(sim, recorder, params.friction)
             ratio = sim.comm.bcast(None if balance is None else balance["unbalanced_force_ratio"], root=0)
@@ -293,7 +294,9 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     recorder.frame(sim, 0.0, params.friction)
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
     return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
-            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step}
+            "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step,
+            "equilibrium_damping": {"local_damping": sim.local_damping, "contact_damping_ratio": sim.contact_damping_ratio},
+            "steps_with_own_damping": sim.step - own_from}
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,

@@ -59,6 +59,9 @@ def test_packing_reaches_the_confining_stress(tiny):
     target = dem["confining_stress_Pa"]
     assert all(abs(s / target - 1) <= dem["stress_tolerance"] for s in summary["axis_stress_Pa"])
     assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
+    # the equilibrium is reached under the config's damping alone: local damping, no dashpots
+    assert summary["equilibrium_damping"] == {"local_damping": 0.7, "contact_damping_ratio": 0.0}
+    assert summary["steps_with_own_damping"] > 0
     assert np.all(np.abs(stress / target - 1) < 0.05)
     assert not (tmp / "ck" / "pack.ckpt.h5").exists()  # removed once the stage is done
 
@@ -156,3 +159,6 @@ def test_sand_only_sample_packs(tmp_path, tiny):
         summary = json.loads(f.attrs["summary"])
         assert len(f["final_state/bodies/body_id"]) == 0
     assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
+    # the equilibrium is reached under the config's damping alone: local damping, no dashpots
+    assert summary["equilibrium_damping"] == {"local_damping": 0.7, "contact_damping_ratio": 0.0}
+    assert summary["steps_with_own_damping"] > 0
