@@ -24,6 +24,11 @@ def _set(cfg, dotted, value):
         ("shapes.ai_harmonics", "ten", "shapes.ai_harmonics"),
         ("shapes.ai_harmonics", True, "shapes.ai_harmonics"),
         ("dem.local_damping", 1.0, "dem.local_damping"),
+        ("dem.local_damping", -0.1, "dem.local_damping"),
+        ("dem.contact_damping_ratio", 1.0, "dem.contact_damping_ratio"),
+        ("study.replicates", 0, "study.replicates"),
+        ("dem.axial_strain_rate_per_s", 5.0, "dem.axial_strain_rate_per_s"),  # I = 4.3e-3 > 1e-3
+        ("dem.shearing_fines_mass_scaling", "yes", "dem.shearing_fines_mass_scaling"),
         ("materials.ballast.class", "rock", "one of 'coarse', 'sand'"),
         ("materials.sand.scenes.count", 0, "materials.sand.scenes.count"),
         ("dem.scale", "huge", "'demo', 'paper'"),
@@ -41,6 +46,18 @@ def test_bad_value_names_key(demo_config, key, value, needle):
     with pytest.raises(ConfigError, match="invalid config") as info:
         validate_config(demo_config)
     assert needle in str(info.value)
+
+
+def test_a_sample_may_not_take_a_replicate_name(demo_config):
+    demo_config["samples"]["SC0B_r2"] = dict(demo_config["samples"]["SC0B"])
+    with pytest.raises(ConfigError, match="SC0B_r2"):
+        validate_config(demo_config)
+
+
+def test_a_rate_above_the_quasi_static_limit_names_the_rate_that_would_do(demo_config):
+    demo_config["dem"]["axial_strain_rate_per_s"] = 5.0
+    with pytest.raises(ConfigError, match=r"I = rate d sqrt\(rho / p\) = 4.28e-03.*at most 1.17 /s"):
+        validate_config(demo_config)
 
 
 def test_unknown_key_is_refused_with_allowed_keys(demo_config):

@@ -98,6 +98,22 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     assert np.all(ft <= dem["friction_shearing"] * np.abs(fn) * (1 + 1e-6) + 1e-9)
 
 
+def test_a_shearing_run_reports_its_quasi_static_evidence(sheared, tiny):
+    """The run file's summary carries the figures of gsmtools.analysis.quasistatic over the frames past 1 %,
+    and the verdict follows them."""
+    from gsmtools.analysis.quasistatic import GAP_MAX, GAP_MEDIAN, WALL_AGREEMENT
+
+    _, dem = tiny
+    q = sheared[1]["summary"]["quasi_static"]
+    assert q["frames_checked"] == 3  # 1, 1.5 and 2 % strain
+    assert q["inertial_number"] == pytest.approx(1.0 * dem["coarse_size_m"] * np.sqrt(2600 / 2e5))
+    figures = [q[k] for k in ("gap_xx_max", "gap_yy_max", "gap_xx_median", "gap_yy_median", "axial_walls_worst_1pct",
+                              "lateral_walls_worst_1pct", "unbalanced_median", "unbalanced_max")]
+    assert np.all(np.isfinite(figures)) and min(figures) >= 0
+    passed = (max(figures[:2]) <= GAP_MAX and max(figures[2:4]) <= GAP_MEDIAN and max(figures[4:6]) <= WALL_AGREEMENT)
+    assert q["quasi_static"] == (1.0 if passed else 0.0)
+
+
 def test_one_and_two_ranks_agree(sheared):
     a, b = sheared[1], sheared[2]
     n = min(len(a["axial_strain"]), len(b["axial_strain"]))
