@@ -232,7 +232,10 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     ``APPROACH_DAMPING_RATIO`` of critical (or the stage's own, if stronger) instead of local
     damping; from there on the stage's own damping alone acts (the paper's: local damping,
     no dashpots), and it alone brings the sample to equilibrium: the unbalanced-force ratio
-    is checked only then. Local damping opposes each body's velocity in the lab frame, so it
+    is checked only then, and while every wall is within the tolerance the walls hold still
+    (a servo correcting each interval's noise kept a settling sample creeping: the ratio near
+    2e-3 at 86,000 steps in SC20C; with the walls still it fell below 1e-4 within 30,000
+    steps from the same state). Local damping opposes each body's velocity in the lab frame, so it
     resists the bulk motion of a sample swept together by moving walls. Measured on the
     demo's SC20C (6,068 bodies) with local damping throughout: the walls read 0.3-3 MPa in
     bursts at a solid fraction of 0.5 (walls at the fast speed), 100-250 kPa from 0.74 to
@@ -272,6 +275,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
                 break
         if fast:
             sim.set_wall_velocities(-OUTWARD * FAST_APPROACH_SPEEDUP * v_max)
+        elif within and not approaching:
+            sim.set_wall_velocities(np.zeros(4))  # on target: the walls hold still while the sample settles
         else:
             sim.set_wall_velocities(servo.velocities(forces, contacts, walls, target, tau, v_max))
         sim.run(SERVO_INTERVAL_STEPS)
