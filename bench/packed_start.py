@@ -46,7 +46,7 @@ def tiled(state: AssemblyState, tiles: int) -> AssemblyState:
 
 
 def shearing_start(pack_path: Path, tiles: int = 1, local_damping: float = LOCAL_DAMPING,
-                   contact_damping_ratio: float = 0.0) -> tuple[AssemblyState, dict, Physics]:
+                   contact_damping_ratio: float = 0.0, affine: bool = True) -> tuple[AssemblyState, dict, Physics]:
     """Final state of a packing run file (tiled ``tiles`` x ``tiles``), its stage parameters,
     and the physics of shearing (with the damping given).
 
@@ -64,5 +64,6 @@ def shearing_start(pack_path: Path, tiles: int = 1, local_damping: float = LOCAL
     physics = Physics(kn_particle=params["kn_particle_N_m"], kn_wall=params["kn_wall_N_m"],
                       kn_ks_ratio=params["kn_ks_ratio"], friction=FRICTION, wall_friction=0.0,
                       local_damping=local_damping, contact_damping_ratio=contact_damping_ratio, timestep=timestep,
-                      skin=float(state.atoms["radius"].min()), servo_steps=SERVO_INTERVAL_STEPS)
+                      skin=float(state.atoms["radius"].min()), servo_steps=SERVO_INTERVAL_STEPS,
+                      local_damping_affine=affine)
     return state, params, physics

@@ -3,30 +3,36 @@
 The paper damps its bodies with PFC's local damping of 0.7 (Cundall 1987): the net force F
 and the net moment M of each body get a damping force and moment
 
-    F_d,k = -alpha |F_k| sign(V_k)   (k = x, y),        M_d = -alpha |M| sign(omega),
+    F_d,k = -alpha |F_k| sign(V_k - A_k)   (k = x, y),        M_d = -alpha |M| sign(omega),
 
 with V the velocity of the body's centre of mass and omega its angular velocity, both at
-the half step (what the leapfrog scheme moves the body with). The damping never adds
-energy (F_d . V <= 0), vanishes for a body in equilibrium (F = 0) and does not resist
-steady motion: under balanced forces a body at rest stays at rest and a moving one keeps
-its velocity. A body pushed along its motion accelerates at (1 - alpha) F / m, one pushed
-against it decelerates at (1 + alpha) |F| / m.
+the half step (what the leapfrog scheme moves the body with). A is the reference frame's
+velocity at the body: 0 in the lab frame (PFC's), or, in the affine frame, the velocity of
+the homogeneous deformation the four walls impose, A_x = u_xlo + (x - xlo) (u_xhi - u_xlo) / W,
+A_y likewise. The damping never adds energy in its frame (F_d . (V - A) <= 0), vanishes
+for a body in equilibrium (F = 0) and does not resist steady motion in that frame: under
+balanced forces a body at rest stays at rest and a moving one keeps its velocity. A body
+pushed along its motion accelerates at (1 - alpha) F / m, one pushed against it decelerates
+at (1 + alpha) |F| / m.
 
-It must act on the body, never on the discs of a clump one by one. LAMMPS' ``fix
-damping/cundall`` damps each disc's own force; inside a clump the discs carry large contact
-forces that balance over the body, and their damping forces, each opposing its disc's
-velocity, do not: the clump is held as if by static friction (measured on a packing: 80 and
-340 kPa on opposite walls). So:
+Why the affine frame: in the lab frame the damping opposes the bulk deformation itself.
+The zero-mean fluctuations of a sheared body's contact force are damped by the sign of its
+velocity, which is mostly the sign of its affine velocity: a drag of about alpha times the
+force fluctuation against the deformation, which only a systematic net contact force along
+the deformation can balance. The contact stress of Eq. 13 then differs from the walls' by
+that force weighted by position (measured on SC20B at I = 1e-3: sigma_xx 50-90 % above the
+lateral walls, sigma_yy 20-25 % below the axial ones, unbalanced-force ratio 0.04). In the
+paper's slow test (I ~ 7e-5) the drag is negligible; relative to the affine field it is
+absent at any rate, and the two frames agree in the quasi-static limit.
 
-- **lone discs** (atom type 2) keep ``fix damping/cundall``, which for them is the body law;
-- **rigid clumps** (atom type 1, ``fix rigid/small``) are damped by :class:`RigidBodyDamping`,
-  the callback of a ``fix external`` that sums each body's force and moment over its discs,
-  applies the law, and hands the damping back to the discs as equal shares of F_d plus a
-  per-disc torque that makes the moment about the centre of mass exactly M_d
-  (``fix rigid/small`` adds disc torques into the body's).
+It must act on the body, never on the discs of a clump one by one: inside a clump the discs
+carry large contact forces that balance over the body, and their damping forces, each
+opposing its disc's velocity, do not; the clump is held as if by static friction (measured on
+a packing: 80 and 340 kPa on opposite walls with LAMMPS' per-disc ``fix damping/cundall``).
 
-Both fixes must come after every fix that adds forces (the walls), so that F is the net
-force, wall contacts included; ``templates/damping.lmp`` defines them last.
+The law runs in the compiled plugin ``fix gsm/damping/body`` (``gsmtools/dem/cxx/``, built by
+:mod:`gsmtools.dem.plugins`); :class:`BodyDamping` is the same law as a ``fix external``
+callback, the fallback where no C++ compiler is found.
 """
 
 from __future__ import annotations
@@ -35,7 +41,8 @@ import numpy as np
 
 LMP_STYLE_LOCAL, LMP_TYPE_ARRAY = 2, 2  # lammps.constants (the module is not imported before MPI is loaded)
 CENTRE_COMPUTE = "clumpcentres"
-"""The ``compute rigid/local`` of ``templates/bodies.lmp`` that serves this callback: columns mol x y."""
+"""The ``compute rigid/local`` of ``templates/bodies.lmp`` that serves the damping: columns mol x y."""
+WALLS = ("xlo", "xhi", "ylo", "yhi")
 
 
 def cundall_damping(force: np.ndarray, velocity: np.ndarray, alpha: float) -> np.ndarray:
@@ -45,7 +52,7 @@ def cundall_damping(force: np.ndarray, velocity: np.ndarray, alpha: float) -> np
     ----------
     force, velocity : ndarray of the same shape
         Net force (N/m) or moment (N m/m) of each body, and its velocity (m/s) or angular
-        velocity (rad/s).
+        velocity (rad/s) in the damping's frame.
     alpha : float
         Damping coefficient in [0, 1).
 
@@ -57,39 +64,51 @@ def cundall_damping(force: np.ndarray, velocity: np.ndarray, alpha: float) -> np
     return -alpha * np.abs(force) * np.sign(velocity)
 
 
-class RigidBodyDamping:
-    """Local damping of the rigid clumps of a LAMMPS instance, as a ``fix external`` callback.
+def affine_velocity(x: np.ndarray, y: np.ndarray, walls: np.ndarray, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Velocity (m/s) of the homogeneous deformation of the walls at points (x, y) (m).
+
+    ``walls`` (4,) positions xlo, xhi, ylo, yhi (m); ``speeds`` (4,) their velocities (m/s).
+    """
+    xlo, xhi, ylo, yhi = walls
+    ax = speeds[0] + (x - xlo) / (xhi - xlo) * (speeds[1] - speeds[0])
+    ay = speeds[2] + (y - ylo) / (yhi - ylo) * (speeds[3] - speeds[2])
+    return ax, ay
+
+
+class BodyDamping:
+    """Local damping of every body of a LAMMPS instance, as a ``fix external`` callback.
 
     Parameters
     ----------
     lmp : lammps.lammps
-        The instance (its deck defines ``compute bodies_local`` and the ``fix external``).
+        The instance (its deck defines ``compute clumpcentres`` and the ``fix external``).
     comm : mpi4py communicator
         The ranks sharing ``lmp``.
     alpha : float
-        Damping coefficient in [0, 1).
+        Damping coefficient in [0, 1); may be changed between runs (:attr:`alpha`).
     atom_body : (A,) ndarray of int
         Body id of each atom, by atom id - 1.
-    atom_type : (A,) ndarray of int
-        1 for a disc of a rigid clump, 2 for a lone disc.
+    affine : bool
+        Damp velocities relative to the walls' affine field instead of the lab frame.
 
-    Per step and rank the callback costs a few vectorised passes over the local discs of
-    clumps; with several ranks, the bodies whose discs are split between ranks have their
-    sums (and their owner's velocities) added up in one ``Allreduce``.
+    Per step and rank the callback costs a few vectorised passes over the local discs; with
+    several ranks, the bodies whose discs are split between ranks have their sums (and their
+    owner's centre of mass) added up in one ``Allreduce``.
     """
 
-    def __init__(self, lmp, comm, alpha: float, atom_body: np.ndarray, atom_type: np.ndarray) -> None:
+    def __init__(self, lmp, comm, alpha: float, atom_body: np.ndarray, affine: bool = False) -> None:
         if not 0.0 <= alpha < 1.0:
             raise ValueError(f"local damping coefficient must lie in [0, 1), got {alpha!r}")
-        self.lmp, self.comm, self.alpha = lmp, comm, float(alpha)
-        rigid = np.asarray(atom_type) == 1
+        self.lmp, self.comm, self.alpha, self.affine = lmp, comm, float(alpha), bool(affine)
         body = np.asarray(atom_body, dtype=np.int64)
-        self.body_ids = np.unique(body[rigid])  # (R,) ids of the rigid bodies
+        self.body_ids = np.unique(body)  # (B,)
         self._row_of_body = np.full(int(body.max()) + 1 if body.size else 1, -1, dtype=np.int64)
         self._row_of_body[self.body_ids] = np.arange(len(self.body_ids))
-        self._row_of_atom = np.where(rigid, self._row_of_body[body], -1)  # (A,) row of the atom's body, -1 if lone
-        self.n_discs = np.bincount(self._row_of_atom[rigid], minlength=len(self.body_ids)).astype(np.float64)
+        self._row_of_atom = self._row_of_body[body]  # (A,) row of the atom's body
+        self.n_discs = np.bincount(self._row_of_atom, minlength=len(self.body_ids)).astype(np.float64)
+        self._lone = self.n_discs == 1  # a lone disc is its own centre of mass
         self.parallel = comm.Get_size() > 1
+        self._walls, self._speeds, self._step = np.zeros(4), np.zeros(4), -1
 
     def attach(self, fix_id: str) -> None:
         """Make this object the callback of the deck's ``fix external`` ``fix_id``."""
@@ -97,8 +116,8 @@ class RigidBodyDamping:
 
     # ---- the callback, every step ---------------------------------------------------------
     def _centres(self, n: int) -> tuple[np.ndarray, np.ndarray]:
-        """(R, 2) centres of mass of the bodies this rank owns (zeros for the others), m, and the
-        (R,) mask of those rows.
+        """(B, 2) centres of mass of the clumps this rank owns (zeros for the others), m, and the
+        (B,) mask of those rows.
 
         From a ``compute rigid/local`` of its own: LAMMPS keeps a compute's values for the rest of
         the timestep, so one that this callback invokes mid-step must not also serve the
@@ -114,44 +133,55 @@ class RigidBodyDamping:
             owned[rows] = True
         return centres, owned
 
+    def _wall_frame(self, step: int) -> tuple[np.ndarray, np.ndarray]:
+        """Wall positions now and their velocities over the last step (once per step)."""
+        if step != self._step:
+            now = np.array([float(self.lmp.extract_variable(w)) for w in WALLS])
+            if self._step >= 0:
+                self._speeds = (now - self._walls) / ((step - self._step) * float(self.lmp.extract_global("dt")))
+            self._walls, self._step = now, step
+        return self._walls, self._speeds
+
     def _callback(self, caller, step, nlocal, tag, x, fext) -> None:
         fext[:] = 0.0
         n = len(self.body_ids)
         if n == 0 or self.alpha == 0.0:
             return
         lmp = self.lmp
-        row = self._row_of_atom[np.asarray(tag, dtype=np.int64) - 1]
-        mine = np.flatnonzero(row >= 0)
-        r = row[mine]
+        r = self._row_of_atom[np.asarray(tag, dtype=np.int64) - 1]
         f, torque = lmp.numpy.extract_atom("f"), lmp.numpy.extract_atom("torque")
         v, spin = lmp.numpy.extract_atom("v"), lmp.numpy.extract_atom("omega")
         centres, owned = self._centres(n)
         # partial sums over this rank's discs; the moment is summed about the origin and moved to
-        # the centre of mass X (which only the body's owner knows) once the sums are complete:
+        # the centre of mass X (which only a clump's owner knows) once the sums are complete:
         #   M = sum_i [(r_i - X) x f_i + tau_i] = sum_i (r_i x f_i + tau_i) - X x F
         # Every disc of a rigid body moves with v_i = V + omega z x (r_i - X) and carries the body's
         # omega (fix rigid/small sets both), so the velocity of the centre of mass is
         #   V = v_i - omega z x r_i + omega z x X,  the same from any disc: its mean is exact.
-        fx, fy = f[mine, 0], f[mine, 1]
-        xa, ya = x[mine, 0], x[mine, 1]
-        w = spin[mine, 2]
+        fx, fy = f[:nlocal, 0], f[:nlocal, 1]
+        xa, ya = x[:, 0], x[:, 1]
+        w = spin[:nlocal, 2]
         sums = np.empty((n, 9))
         sums[:, 0] = np.bincount(r, fx, n)
         sums[:, 1] = np.bincount(r, fy, n)
-        sums[:, 2] = np.bincount(r, xa * fy - ya * fx + torque[mine, 2], n)
-        sums[:, 3] = np.bincount(r, xa, n)  # disc positions: the lever of the shares
+        sums[:, 2] = np.bincount(r, xa * fy - ya * fx + torque[:nlocal, 2], n)
+        sums[:, 3] = np.bincount(r, xa, n)  # disc positions: the lever of the shares, a lone disc's centre
         sums[:, 4] = np.bincount(r, ya, n)
-        sums[:, 5] = np.bincount(r, v[mine, 0] + w * ya, n)  # v_i - omega z x r_i
-        sums[:, 6] = np.bincount(r, v[mine, 1] - w * xa, n)
+        sums[:, 5] = np.bincount(r, v[:nlocal, 0] + w * ya, n)  # v_i - omega z x r_i
+        sums[:, 6] = np.bincount(r, v[:nlocal, 1] - w * xa, n)
         sums[:, 7] = np.bincount(r, w, n)
         sums[:, 8] = np.bincount(r, None, n)  # discs of the body on this rank
         if self.parallel:
             sums, centres = self._share_split_bodies(sums, centres, owned)
         count = np.maximum(sums[:, 8], 1.0)
+        centres[self._lone] = sums[self._lone, 3:5] / count[self._lone, None]
         com_x, com_y = centres.T
         omega = sums[:, 7] / count
         vx = sums[:, 5] / count - omega * com_y
         vy = sums[:, 6] / count + omega * com_x
+        if self.affine:
+            ax, ay = affine_velocity(com_x, com_y, *self._wall_frame(int(step)))
+            vx, vy = vx - ax, vy - ay
         force_x, force_y = sums[:, 0], sums[:, 1]
         moment = sums[:, 2] - (com_x * force_y - com_y * force_x)
         damp_x = cundall_damping(force_x, vx, self.alpha)
@@ -163,9 +193,9 @@ class RigidBodyDamping:
         lever_x = sums[:, 3] / self.n_discs - com_x
         lever_y = sums[:, 4] / self.n_discs - com_y
         torque_share = (damp_m - (lever_x * damp_y - lever_y * damp_x)) / self.n_discs
-        fext[mine, 0] = share_x[r]
-        fext[mine, 1] = share_y[r]
-        torque[mine, 2] += torque_share[r]
+        fext[:, 0] = share_x[r]
+        fext[:, 1] = share_y[r]
+        torque[:nlocal, 2] += torque_share[r]
 
     def _share_split_bodies(self, sums: np.ndarray, centres: np.ndarray,
                             owned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -62,7 +62,8 @@ def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, check
     physics = Physics(kn_particle=params.kn_particle_N_m, kn_wall=params.kn_wall_N_m, kn_ks_ratio=params.kn_ks_ratio,
                       friction=params.friction, wall_friction=params.wall_friction, local_damping=params.local_damping,
                       contact_damping_ratio=params.contact_damping_ratio, timestep=params.timestep_s,
-                      skin=float(state.atoms["radius"].min()), servo_steps=servo_interval_steps(params))
+                      skin=float(state.atoms["radius"].min()), servo_steps=servo_interval_steps(params),
+                      local_damping_affine=params.local_damping_affine == 1.0)
 
     mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
     with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps", mass_scale) as sim:

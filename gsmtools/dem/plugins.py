@@ -1,7 +1,7 @@
 """The project's compiled LAMMPS plugin: built once per LAMMPS wheel and compiler, then cached.
 
-``gsmtools/dem/cxx/fix_damping_clump.cpp`` defines ``fix gsm/damping/clump``, the local
-damping of rigid clumps as bodies (:mod:`gsmtools.dem.damping` gives the law). The wheel
+``gsmtools/dem/cxx/fix_damping_body.cpp`` defines ``fix gsm/damping/body``, the local
+damping of every body, rigid clumps as bodies (:mod:`gsmtools.dem.damping` gives the law). The wheel
 ships LAMMPS' public headers and ``liblammps.so`` but no compiled plugin, so
 :func:`damping_plugin` compiles it with the machine's C++ compiler against exactly the
 LAMMPS and MPI of this environment, into a cache folder keyed by a hash of the source, the
@@ -10,7 +10,7 @@ a few seconds, once; concurrent builds (two DEM jobs) write to temporary files a
 so a half-written library is never loaded.
 
 Without a compiler (or when the build fails) it returns ``None`` with the reason, and the
-driver falls back to the same law in Python (:class:`gsmtools.dem.damping.RigidBodyDamping`,
+driver falls back to the same law in Python (:class:`gsmtools.dem.damping.BodyDamping`,
 a ``fix external`` callback), which costs far more per step (``bench/results/damping_cost.md``).
 
 The cache folder is ``$GSMTOOLS_CACHE`` or ``$XDG_CACHE_HOME/gsmtools`` (``~/.cache/gsmtools``);
@@ -32,7 +32,7 @@ from gsmtools.dem.deck import safe_path
 
 log = logging.getLogger("gsmtools")
 
-SOURCE = Path(__file__).with_name("cxx") / "fix_damping_clump.cpp"
+SOURCE = Path(__file__).with_name("cxx") / "fix_damping_body.cpp"
 BUILD_TIMEOUT_S = 300
 
 
@@ -87,30 +87,30 @@ def _key(compiler: str) -> str:
 
 
 def damping_plugin() -> tuple[Path | None, str]:
-    """Path of the built ``fix gsm/damping/clump`` plugin (building it if needed), or ``None``.
+    """Path of the built ``fix gsm/damping/body`` plugin (building it if needed), or ``None``.
 
     Returns the path (or ``None``) and a line saying what happened, for the log.
     ``GSMTOOLS_NO_PLUGIN=1`` skips the plugin (the Python fallback runs instead).
     """
     if os.environ.get("GSMTOOLS_NO_PLUGIN"):
-        return None, "GSMTOOLS_NO_PLUGIN is set: clump damping in Python"
+        return None, "GSMTOOLS_NO_PLUGIN is set: body damping in Python"
     compiler = _compiler()
     if compiler is None:
-        return None, "no C++ compiler found (set CXX): clump damping in Python, slower"
+        return None, "no C++ compiler found (set CXX): body damping in Python, slower"
     try:
         target = cache_dir() / f"gsmdamping-{_key(compiler)}.so"
         safe_path(target)
         if target.exists():
-            return target, f"clump damping plugin {target}"
+            return target, f"body damping plugin {target}"
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
             out = Path(tmp) / target.name
             done = subprocess.run(build_command(compiler, out), capture_output=True, text=True,
                                   timeout=BUILD_TIMEOUT_S)
             if done.returncode != 0:
-                return None, (f"building the clump damping plugin failed ({compiler}): "
-                              f"{done.stderr.strip()[-500:]}; clump damping in Python, slower")
+                return None, (f"building the body damping plugin failed ({compiler}): "
+                              f"{done.stderr.strip()[-500:]}; body damping in Python, slower")
             os.replace(out, target)
-        return target, f"built the clump damping plugin {target}"
+        return target, f"built the body damping plugin {target}"
     except (OSError, ValueError, subprocess.SubprocessError) as exc:
-        return None, f"cannot build the clump damping plugin ({exc}); clump damping in Python, slower"
+        return None, f"cannot build the body damping plugin ({exc}); body damping in Python, slower"

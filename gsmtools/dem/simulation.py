@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gsmtools.dem import lammps_env
-from gsmtools.dem.damping import RigidBodyDamping
+from gsmtools.dem.damping import BodyDamping
 from gsmtools.dem.deck import fill, read_templates, write_data_file, write_rigid_file
 from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
@@ -38,6 +38,7 @@ class Physics:
     kn_ks_ratio : normal over tangential stiffness, dimensionless
     friction, wall_friction : Coulomb friction coefficients, dimensionless
     local_damping : Cundall local damping coefficient of every body, in [0, 1)
+    local_damping_affine : damp velocities relative to the walls' affine deformation, not the lab frame
     contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
         (0: no dashpots, the paper's PFC set-up)
     timestep : s
@@ -55,6 +56,7 @@ class Physics:
     timestep: float
     skin: float
     servo_steps: int
+    local_damping_affine: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.local_damping < 1.0:
@@ -114,12 +116,11 @@ def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict
 
     ``forces``: further commands that add forces (numbers only), placed before the damping so
     that it damps them too (the tests' constant forces). Without local damping the damping
-    fixes are left out; the clumps are damped by the compiled plugin when ``values`` names
+    fixes are left out; the bodies are damped by the compiled plugin when ``values`` names
     its ``plugin_file``, else by the Python callback.
     """
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
-    clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
-    damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
+    damping = ("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",) if physics.local_damping > 0 else ()
     templates = read_templates() if templates is None else templates
     decks = [fill(name, values, templates) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
                                                         "wall_forces.lmp")]
@@ -197,16 +198,18 @@ class Simulation:
                 log.info("%s", note)
         if plugin is not None:
             values["plugin_file"] = plugin
+        values["affine_frame"] = int(physics.local_damping_affine)
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
         self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
         """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
         self._plugin = plugin
-        self.clump_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
-        """How the clumps are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
-        if self.clump_damping == "python":
-            self._damping = RigidBodyDamping(self.lmp, comm, physics.local_damping, self.atom_body, self.atom_type)
-            self._damping.attach("clumpdamping")
+        self.body_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
+        """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
+        if self.body_damping == "python":
+            self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
+                                        physics.local_damping_affine)
+            self._damping.attach("bodydamping")
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         # mean wall forces over each servo interval (the servo and the records use these, not the
@@ -269,12 +272,11 @@ class Simulation:
         t = self._templates
         decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values, t),
                  fill("wall_law.lmp", values, t)]
-        if self.physics.local_damping > 0:
-            decks.append(fill("damping.lmp", values, t))
-            if self.clump_damping == "plugin":
-                decks.append(fill("damping_clumps.lmp", {**values, "plugin_file": self._plugin}, t))
+        if self.body_damping == "plugin":
+            decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
+                                              "affine_frame": int(physics.local_damping_affine)}, t))
         self.commands("\n".join(decks))
-        if self.clump_damping == "python":
+        if self.body_damping == "python":
             self._damping.alpha = physics.local_damping
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
 

@@ -83,6 +83,7 @@ class StageParams:
     solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
     fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
     inertial_number: float = 0.0  # shearing: I of the loading rate for the coarse size (0 in packing)
+    local_damping_affine: float = 0.0  # 1: local damping relative to the walls' affine field (dem.local_damping_frame)
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):

@@ -99,7 +99,7 @@ start = body(sim)
 sim.run(100)
 end = body(sim)
 if comm.Get_rank() == 0:
-    print(dict(start=start, end=end, how=sim.clump_damping))
+    print(dict(start=start, end=end, how=sim.body_damping))
 '''
 
 
@@ -236,3 +236,37 @@ def test_viscous_contacts_have_one_damping_ratio_whatever_the_masses(tmp_path):
     e = np.exp(-np.pi * 0.3 / np.sqrt(1 - 0.09))
     for case in ("light", "heavy", "wall"):
         assert out[case] == pytest.approx(e, rel=0.02), case
+
+
+AFFINE = '''
+import sys
+from pathlib import Path
+from gsmtools.dem.simulation import Physics, Simulation
+work = Path(sys.argv[1])
+# the x walls (at 0 and 0.1 m) move apart at 1 m/s each: the affine field is +0.5 m/s at x = 0.075 m,
+# where the lone disc rests; it is pushed by +0.2 N/m. In the affine frame it moves at -0.5 m/s,
+# against the push: it speeds up at (1 + alpha) F / m; in the lab frame it moves along the push: (1 - alpha).
+out = {}
+for frame in (False, True):
+    state = clump_state(centre=(0.05, 0.08))
+    state.atoms["x"][-1] = 0.075
+    physics = Physics(kn_particle=1e6, kn_wall=1e6, kn_ks_ratio=1.25, friction=0.5, wall_friction=0.0,
+                      local_damping=0.7, contact_damping_ratio=0.0, timestep=1e-5, skin=0.001, servo_steps=10,
+                      local_damping_affine=frame)
+    forces = "fix push all addforce v_fx 0.0 0.0\\nvariable fx atom 0.2*(type==2)"
+    sim = Simulation(comm, state, physics, work / str(frame), forces=forces)
+    sim.set_wall_velocities(np.array([-1.0, 1.0, 0.0, 0.0]))
+    start = body(sim)["lone_vx"]
+    sim.run(100)
+    out["affine" if frame else "lab"] = body(sim)["lone_vx"] - start
+    sim.close()
+if comm.Get_rank() == 0:
+    print(out)
+'''
+
+
+def test_in_the_affine_frame_the_damping_opposes_motion_relative_to_the_walls_deformation(tmp_path, implementation):
+    out = run_case(tmp_path, AFFINE, implementation)
+    free = 0.2 / 0.01 * 100 * 1e-5  # F / m over 100 steps, m/s
+    assert out["lab"] == pytest.approx((1 - ALPHA) * free, rel=0.02)
+    assert out["affine"] == pytest.approx((1 + ALPHA) * free, rel=0.02)

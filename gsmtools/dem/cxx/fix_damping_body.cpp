@@ -1,27 +1,33 @@
-// gsmtools: fix gsm/damping/clump, PFC local (Cundall) damping of rigid clumps as bodies.
+// gsmtools: fix gsm/damping/body, PFC local (Cundall) damping of every body: rigid clumps as
+// bodies, lone discs as themselves.
 //
-//   fix ID group gsm/damping/clump alpha centres
+//   fix ID group gsm/damping/body alpha centres affine
 //
 //   alpha   = damping coefficient in [0, 1)
 //   centres = ID of a `compute rigid/local ... bodies mol x y` of the fix rigid/small that
-//             integrates the group (columns: body id, centre of mass x, y)
+//             integrates the clumps (columns: body id, centre of mass x, y)
+//   affine  = 0: velocities in the lab frame (PFC's); 1: relative to the affine velocity field
+//             of the four walls, read each step from the equal-style variables xlo xhi ylo yhi
 //
-// Each step (post_force, after every force fix defined before it) the net force F and the
-// net moment M about the centre of mass X of every clump of the group are summed over its
-// discs (disc torques included, as fix rigid/small adds them), and the clump gets
+// Bodies are the atoms' molecule ids. Each step (post_force, after every force fix defined
+// before it) the net force F and the net moment M about the centre of mass X of every body
+// of the group are summed over its discs (disc torques included, as fix rigid/small adds
+// them), and the body gets
 //
-//   F_d,k = -alpha |F_k| sign(V_k),   M_d = -alpha |M| sign(omega)
+//   F_d,k = -alpha |F_k| sign(V_k - A_k(X)),   M_d = -alpha |M| sign(omega)
 //
-// with V the velocity of its centre of mass and omega its angular velocity. F_d is shared
-// equally by the discs; disc torques make the moment of the shares about X exactly M_d.
-// V follows from any disc: v_i = V + omega z x (r_i - X) (fix rigid/small sets the discs'
-// velocities and omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X.
-// Quasi-2D only (z forces and torques are left alone), x and y not periodic.
+// with V the velocity of its centre of mass, omega its angular velocity and A the affine
+// field (zero in the lab frame): A_x(x) = u_xlo + (x - xlo) / (xhi - xlo) (u_xhi - u_xlo), A_y
+// likewise, u the walls' velocities over the last step. F_d is shared equally by the discs;
+// disc torques make the moment of the shares about X exactly M_d. V follows from any disc
+// of a clump: v_i = V + omega z x (r_i - X) (fix rigid/small sets the discs' velocities and
+// omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X; a lone disc is
+// its own centre. Quasi-2D only (z forces and torques are left alone), x and y not periodic.
 //
 // Clumps whose discs lie on several MPI ranks have their partial sums, and the centre of
 // mass that only the owning rank's compute rigid/local lists, added up in one MPI_Allreduce
-// over those clumps only. The same law as gsmtools.dem.damping.RigidBodyDamping, which is
-// the fallback when this plugin cannot be compiled.
+// over those clumps only. The same law as gsmtools.dem.damping.BodyDamping, which is the
+// fallback when this plugin cannot be compiled.
 
 #include "atom.h"
 #include "comm.h"
@@ -29,9 +35,11 @@
 #include "domain.h"
 #include "error.h"
 #include "fix.h"
+#include "input.h"
 #include "lammps.h"
 #include "modify.h"
 #include "update.h"
+#include "variable.h"
 
 #include <algorithm>
 #include <cmath>
@@ -47,14 +55,16 @@ constexpr int NSUM = 9;    // fx fy moment-about-origin sum(x) sum(y) sum(vx + w
 double sign(double v) { return (v > 0.0) - (v < 0.0); }
 }    // namespace
 
-class FixDampingClump : public Fix {
+class FixDampingBody : public Fix {
  public:
-  FixDampingClump(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
+  FixDampingBody(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
   {
-    if (narg != 5) error->all(FLERR, "Illegal fix gsm/damping/clump command: fix ID group gsm/damping/clump alpha centres");
+    if (narg != 6)
+      error->all(FLERR, "Illegal fix gsm/damping/body command: fix ID group gsm/damping/body alpha centres affine");
     alpha = std::stod(arg[3]);
-    if (!(alpha >= 0.0 && alpha < 1.0)) error->all(FLERR, "fix gsm/damping/clump: alpha must lie in [0, 1)");
+    if (!(alpha >= 0.0 && alpha < 1.0)) error->all(FLERR, "fix gsm/damping/body: alpha must lie in [0, 1)");
     centres_id = arg[4];
+    affine = std::stoi(arg[5]) != 0;
   }
 
   int setmask() override { return FixConst::POST_FORCE; }
@@ -63,10 +73,18 @@ class FixDampingClump : public Fix {
   {
     centres = modify->get_compute_by_id(centres_id);
     if (!centres || !centres->local_flag || centres->size_local_cols < 3)
-      error->all(FLERR, "fix gsm/damping/clump: compute {} must be a rigid/local compute of mol x y", centres_id);
+      error->all(FLERR, "fix gsm/damping/body: compute {} must be a rigid/local compute of mol x y", centres_id);
     if (!atom->molecule || !atom->torque_flag || !atom->omega_flag)
-      error->all(FLERR, "fix gsm/damping/clump needs molecule ids, per-atom torque and omega");
-    if (domain->xperiodic || domain->yperiodic) error->all(FLERR, "fix gsm/damping/clump: x and y must not be periodic");
+      error->all(FLERR, "fix gsm/damping/body needs molecule ids, per-atom torque and omega");
+    if (domain->xperiodic || domain->yperiodic) error->all(FLERR, "fix gsm/damping/body: x and y must not be periodic");
+    if (affine) {
+      const char *names[4] = {"xlo", "xhi", "ylo", "yhi"};
+      for (int k = 0; k < 4; k++) {
+        wall_var[k] = input->variable->find(names[k]);
+        if (wall_var[k] < 0 || !input->variable->equalstyle(wall_var[k]))
+          error->all(FLERR, "fix gsm/damping/body: affine frame needs an equal-style variable {}", names[k]);
+      }
+    }
     // bodies are indexed by molecule id; count the discs of each over all ranks
     tagint local_max = 0;
     for (int i = 0; i < atom->nlocal; i++)
@@ -131,6 +149,7 @@ class FixDampingClump : public Fix {
     }
 
     if (comm->nprocs > 1) share_split_bodies();
+    if (affine) update_walls();
 
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
@@ -140,7 +159,11 @@ class FixDampingClump : public Fix {
       const bool lone = n == 1.0;    // a lone disc is its own body: its centre, no rigid-body row
       const double cx = lone ? x[i][0] : com[2 * b], cy = lone ? x[i][1] : com[2 * b + 1];
       const double w = s[7] / here;
-      const double vx = s[5] / here - w * cy, vy = s[6] / here + w * cx;
+      double vx = s[5] / here - w * cy, vy = s[6] / here + w * cx;
+      if (affine) {    // relative to the walls' homogeneous deformation at the centre of mass
+        vx -= wall_u[0] + (cx - wall_x[0]) / (wall_x[1] - wall_x[0]) * (wall_u[1] - wall_u[0]);
+        vy -= wall_u[2] + (cy - wall_x[2]) / (wall_x[3] - wall_x[2]) * (wall_u[3] - wall_u[2]);
+      }
       const double fx = s[0], fy = s[1];
       const double moment = s[2] - (cx * fy - cy * fx);
       const double dx = -alpha * std::fabs(fx) * sign(vx);
@@ -154,6 +177,20 @@ class FixDampingClump : public Fix {
   }
 
  private:
+  // wall positions now and their velocities over the last step (once per step: a run's set-up
+  // calls post_force again on the step the last run ended on)
+  void update_walls()
+  {
+    const bigint step = update->ntimestep;
+    if (step == wall_step) return;
+    double now[4];
+    for (int k = 0; k < 4; k++) now[k] = input->variable->compute_equal(wall_var[k]);
+    for (int k = 0; k < 4; k++)
+      wall_u[k] = wall_step >= 0 ? (now[k] - wall_x[k]) / ((step - wall_step) * update->dt) : 0.0;
+    std::copy_n(now, 4, wall_x);
+    wall_step = step;
+  }
+
   // bodies with discs on this rank but not all of them: add their sums (and the owner's
   // centre of mass) over the ranks that hold them
   void share_split_bodies()
@@ -195,6 +232,10 @@ class FixDampingClump : public Fix {
   }
 
   double alpha = 0.0;
+  bool affine = false;
+  int wall_var[4] = {-1, -1, -1, -1};
+  double wall_x[4] = {0.0, 0.0, 0.0, 0.0}, wall_u[4] = {0.0, 0.0, 0.0, 0.0};
+  bigint wall_step = -1;
   std::string centres_id;
   Compute *centres = nullptr;
   int nbody = 0;
@@ -224,7 +265,7 @@ typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
 
 static void *create_fix(void *lmp, int argc, char **argv)
 {
-  return new LAMMPS_NS::FixDampingClump((LAMMPS_NS::LAMMPS *) lmp, argc, argv);
+  return new LAMMPS_NS::FixDampingBody((LAMMPS_NS::LAMMPS *) lmp, argc, argv);
 }
 
 void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
@@ -232,8 +273,8 @@ void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
   lammpsplugin_t plugin;
   plugin.version = ((LAMMPS_NS::LAMMPS *) lmp)->version;    // built against this very library
   plugin.style = "fix";
-  plugin.name = "gsm/damping/clump";
-  plugin.info = "gsmtools: PFC local damping of rigid clumps as bodies";
+  plugin.name = "gsm/damping/body";
+  plugin.info = "gsmtools: PFC local damping of every body, rigid clumps as bodies";
   plugin.author = "gsmtools";
   plugin.creator.v2 = &create_fix;
   plugin.handle = handle;
