@@ -178,6 +178,7 @@ class Simulation:
         self.time0 = state.time
         self.n_atoms = state.n_atoms
         self._started = False
+        self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
         self._wall_speeds = np.zeros(4)  # what the driver set, m/s
         self._measured_speeds = np.zeros(4)  # how fast each wall moved in the last run, m/s
         self.lmp = lammps_env.open_lammps(comm=comm)
@@ -233,6 +234,9 @@ class Simulation:
 
     def run(self, steps: int) -> None:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
+        if self._before_next_run:
+            self.commands("\n".join(self._before_next_run))
+            self._before_next_run = []
         flags = "" if not self._started else " pre no post no"
         walls = self.walls()
         try:
@@ -254,8 +258,12 @@ class Simulation:
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
 
     def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
-        """From now on the bodies' local damping is ``local_damping`` and every contact, disc-disc and
-        disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+        """From the next run on the bodies' local damping is ``local_damping`` and every contact,
+        disc-disc and disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+
+        The commands wait for :meth:`run`: a replaced pair style is not set up until a run, and
+        ``compute pair/local`` read in between (:meth:`contacts`) walks freed neighbour lists
+        (a segmentation fault on one rank in one of six 2-rank packings).
 
         The pair law is replaced (``pair_elastic.lmp`` / ``pair_viscous.lmp``) and the wall and
         damping fixes in place (``wall_law.lmp``, ``damping*.lmp``), which drops the contacts'
@@ -275,16 +283,18 @@ class Simulation:
         if self.body_damping == "plugin":
             decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
                                               "affine_frame": int(physics.local_damping_affine)}, t))
-        self.commands("\n".join(decks))
+        self._before_next_run.extend(decks)
         if self.body_damping == "python":
             self._damping.alpha = physics.local_damping
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
 
     def rebalance(self) -> None:
-        """Move the cuts between the ranks' sub-domains to where the discs are now (the walls
-        have moved them); nothing on one rank."""
+        """Before the next run, move the cuts between the ranks' sub-domains to where the discs
+        are then (the walls have moved them); nothing on one rank. Deferred to :meth:`run` like
+        :meth:`set_damping`: discs change ranks, and the neighbour lists that the local computes
+        walk are rebuilt only by a run's set-up."""
         if self.comm.Get_size() > 1:
-            self.commands("balance 1.0 shift xy 20 1.0")  # discs change ranks: the next run sets up again
+            self._before_next_run.append("balance 1.0 shift xy 20 1.0")
 
     def _select_near_walls(self, steps: int) -> None:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.

@@ -27,6 +27,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
@@ -285,7 +286,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         cycle += 1
         if cycle % 50 == 0:
             sim.rebalance()  # the walls close in: the sample shrinks away from the cuts
-            mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
+            mode = ("fast approach" if fast else "approach, dashpots on" if approaching
+                    else f"unbalanced {ratio:.2e}" if math.isfinite(ratio) else "settling")
             _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
         if cycle % PACK_CHECKPOINT_INTERVALS == 0:
             checkpoint(recorder)

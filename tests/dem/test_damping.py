@@ -270,3 +270,35 @@ def test_in_the_affine_frame_the_damping_opposes_motion_relative_to_the_walls_de
     free = 0.2 / 0.01 * 100 * 1e-5  # F / m over 100 steps, m/s
     assert out["lab"] == pytest.approx((1 - ALPHA) * free, rel=0.02)
     assert out["affine"] == pytest.approx((1 + ALPHA) * free, rel=0.02)
+
+
+SWITCH = '''
+import sys
+from pathlib import Path
+# the clump and a chain of lone discs pressed together across the cut between the two ranks
+state = clump_state()
+n = 8
+chain = dict(atom_id=np.arange(5, 5 + n), atom_type=np.full(n, 2), atom_body=np.arange(3, 3 + n),
+             radius=np.full(n, 0.003), x=0.025 + 0.0058 * np.arange(n), y=np.full(n, 0.03),
+             vx=np.zeros(n), vy=np.zeros(n), omega=np.zeros(n), mass=np.full(n, 0.01))
+for key, values in chain.items():
+    state.atoms[key] = np.append(state.atoms[key], values)
+sim = simulation(comm, state, Path(sys.argv[1]), forces="")
+before = sim.contacts()
+sim.set_damping(0.7, 0.3)  # a new pair law and wall law, and the balance: both wait for the next run
+sim.rebalance()
+after = sim.contacts()
+sim.run(0)
+if comm.Get_rank() == 0:
+    print(dict(pairs=len(before["fn"]), same=bool(np.array_equal(before["atom1"], after["atom1"])
+               and np.allclose(before["fn"], after["fn"], rtol=1e-12, atol=0.0)),
+               fn=float(before["fn"].min())))
+'''
+
+
+def test_contacts_read_between_a_damping_switch_and_the_next_run_are_those_of_the_last_run(tmp_path):
+    """A replaced pair law or a new decomposition is set up only by a run: read in between, compute
+    pair/local walked freed neighbour lists (garbage forces, a segfault in one 2-rank packing of six)."""
+    out = run_case(tmp_path, SWITCH, "plugin", ranks=2)
+    assert out["pairs"] == 7 and out["fn"] > 0
+    assert out["same"]
