@@ -3,7 +3,7 @@
     python bench/pair_style.py --start results/runs/SC20B/pack.h5 --out bench/results
 
 Both model the same law (linear normal stiffness kn, tangential kt = kn / 1.25, Coulomb
-friction 0.5, the same viscous normal damping); timed side by side on one core from the
+friction 0.5, no dashpots: the default deck `pair_elastic.lmp`); timed side by side on one core from the
 same packed sample. Writes ``pair_style.json`` and ``.md``.
 """
 
@@ -30,7 +30,7 @@ def main() -> None:
 
     lammps_env.preload_mpi()
     from mpi4py import MPI
-    from packed_start import FRICTION, GAMMA_N, shearing_start
+    from packed_start import FRICTION, shearing_start
 
     from gsmtools.dem.deck import number
     from gsmtools.dem.simulation import Simulation
@@ -38,8 +38,8 @@ def main() -> None:
 
     state, params, physics = shearing_start(args.start)
     kn, ratio = params["kn_particle_N_m"], params["kn_ks_ratio"]
-    granular = (f"pair_style granular\npair_coeff * * hooke {number(kn)} {number(GAMMA_N)} tangential linear_history "
-                f"{number(kn / ratio)} 0.0 {number(FRICTION)} damping mass_velocity")
+    granular = (f"pair_style granular\npair_coeff * * hooke {number(kn)} 0.0 tangential linear_history "
+                f"{number(kn / ratio)} 0.0 {number(FRICTION)} damping mass_velocity")  # no dashpots, as the deck
     times = {}
     for style in ("gran/hooke/history", "granular"):
         with Simulation(MPI.COMM_SELF, state, physics, Path("/tmp/gsm-bench-pair")) as sim:
@@ -56,7 +56,8 @@ def main() -> None:
              "| pair style | s | atom-steps/s |", "|---|---:|---:|"]
     lines += [f"| {k} | {times[k]:.2f} | {rate[k]:.3g} |" for k in times]
     lines += ["", f"granular takes {result['granular_over_hooke_time']:.2f}x the time of gran/hooke/history; "
-              "the decks use gran/hooke/history.", ""]
+              "the elastic deck (no dashpots, the default) uses gran/hooke/history; "
+              "the viscous option needs granular (one damping ratio per pair).", ""]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "pair_style.json").write_text(json.dumps(result, indent=2))
     (args.out / "pair_style.md").write_text("\n".join(lines))

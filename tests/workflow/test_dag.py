@@ -122,6 +122,15 @@ def test_residual_window_reruns_only_the_analysis_and_report(study, repo_root):
     assert set(jobs) == {*ANALYSIS_RULES, "all"}
 
 
+def test_more_replicates_run_only_the_new_replicates_and_their_summaries(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "replicates", lambda c: c["study"].__setitem__("replicates", 3))
+    new_runs = 2  # the tiny study's one sample, replicates 2 and 3
+    for rule in ("sample", "pack_params", "pack", "shear_params", "shear", "analysis", "run_figure"):
+        assert jobs.get(rule) == new_runs, (rule, jobs)
+    assert {"scenes", "contours", "library", "clumps"}.isdisjoint(jobs)
+    assert jobs.get("analysis_table") == 1 and jobs.get("report") == 1
+
+
 @pytest.mark.parametrize(("section", "key", "value"),
                          [("dem", "kn_particle_N_m", -1.0), ("clumps", "max_hausdorff_coarse", 0.0)])
 def test_bad_config_stops_before_any_work(tmp_path, repo_root, section, key, value):
