@@ -14,6 +14,11 @@ stress), the volumetric strain at the end, Z at the critical state, and the core
 of packing plus shearing. Writes ``clump_mechanics.json`` and ``.md``, each figure also as
 its change against the demo's tolerance set.
 
+Resumable: each finished row is kept as ``row.json`` in its run folder under ``--work``
+(default ``/tmp/gsm-clump-mechanics``), and a stage killed midway resumes from its
+checkpoint, so a rerun after an interruption computes only what is missing. Each row also
+keeps the run's quasi-static verdict (:mod:`gsmtools.analysis.quasistatic`).
+
 ``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
 script runs, not a measurement.
 """
@@ -79,6 +84,8 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
         folder.mkdir(parents=True, exist_ok=True)
         clumps = clumps_config(cfg, tolerance)
         for material in materials:
+            if (folder / f"{material}.h5").exists():
+                continue
             knobs = clump_knobs(clumps, cfg["materials"][material]["class"])
             make_clump_templates(libraries / f"{material}.h5", knobs, folder / f"{material}.h5",
                                  folder / f"{material}.png")
@@ -86,22 +93,36 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
             s = cfg["samples"][sample]
             run_dir = folder / sample
             run_dir.mkdir(exist_ok=True)
+            done = run_dir / "row.json"
+            if done.exists():
+                rows.append(json.loads(done.read_text()))
+                continue
             start = run_dir / "sample.h5"
             sand = folder / "sand.h5" if s["sand_content_percent"] > 0 else None
-            make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), folder / f"{s['coarse']}.h5",
-                        sand, start, run_dir / "sample.png")
-            t0 = time.process_time()
+            if not start.exists():
+                make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), folder / f"{s['coarse']}.h5",
+                            sand, start, run_dir / "sample.png")
+            core_s = 0.0
             for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
+                if (run_dir / f"{stage}.h5").exists():
+                    core_s += json.loads((run_dir / f"{stage}.core_s").read_text())
+                    continue
+                t0 = time.process_time()
                 params, _ = stage_params(stage, dem_knobs(dem, stage), start)
                 (run_dir / f"{stage}.json").write_text(json.dumps(params))
                 run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
-            core_s = time.process_time() - t0
+                spent = time.process_time() - t0
+                (run_dir / f"{stage}.core_s").write_text(json.dumps(spent))
+                core_s += spent
             make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
             summary = read_series(run_dir / "analysis.h5").summary
             smp = read_sample(start)
             row = {"tolerance": name, "clumps": {k: v for k, v in clumps.items() if k != "max_discs"},
                    "sample": sample, "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
-                   **{key: float(summary[src]) for key, src in SUMMARY}}
+                   **{key: float(summary[src]) for key, src in SUMMARY},
+                   "inertial_number": float(summary["qs_inertial_number"]),
+                   "quasi_static": bool(summary["qs_quasi_static"])}
+            done.write_text(json.dumps(row))
             rows.append(row)
             print(json.dumps(row), flush=True)
     for row in rows:
@@ -120,12 +141,12 @@ def markdown(result: dict) -> str:
              "sets: all discs = one disc per body; loose 0.05 / 0.08 / 0.85, tight 0.02 / 0.035 / 0.93 "
              "(|dEI| / Hausdorff d_eq / area IoU, both classes); demo = the config's. d: change against demo.", "",
              "| sample | tolerance | bodies | discs | phi_p deg | d | phi_c deg | d | eps_v end | d | Z_cs | d "
-             "| core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "| QS | core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
     for r in sorted(result["rows"], key=lambda r: (r["sample"], list(TOLERANCE_SETS).index(r["tolerance"]))):
         lines.append(f"| {r['sample']} | {r['tolerance']} | {r['bodies']} | {r['discs']} | {r['phi_p_deg']:.1f} "
                      f"| {r['d_phi_p_deg']:+.1f} | {r['phi_c_deg']:.1f} | {r['d_phi_c_deg']:+.1f} "
                      f"| {r['eps_v_end']:+.4f} | {r['d_eps_v_end']:+.4f} | {r['Z_cs']:.2f} | {r['d_Z_cs']:+.2f} "
-                     f"| {r['core_s']:.0f} |")
+                     f"| {'yes' if r.get('quasi_static') else 'no'} | {r['core_s']:.0f} |")
     return "\n".join(lines + [""])
 
 
@@ -136,6 +157,8 @@ def main() -> None:
     parser.add_argument("--samples", nargs="+", default=["SC0B", "SC0C", "SC20C"])
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--sets", nargs="+", choices=list(TOLERANCE_SETS), default=list(TOLERANCE_SETS))
+    parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "gsm-clump-mechanics",
+                        help="run folders, kept for resuming")
     parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
     args = parser.parse_args()
     cfg = load_config(args.config)
@@ -147,8 +170,7 @@ def main() -> None:
         name = "clump_mechanics_quick"
     lammps_env.preload_mpi()
     logging.basicConfig(level=logging.WARNING)
-    with tempfile.TemporaryDirectory(prefix="gsm-bench-clumps-") as work:
-        result = run(cfg, args.libraries, args.samples, args.sets, Path(work))
+    result = run(cfg, args.libraries, args.samples, args.sets, args.work / name)
     save(args.out if not args.quick else Path(tempfile.gettempdir()), name, result, markdown(result))
 
 
