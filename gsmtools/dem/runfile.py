@@ -22,7 +22,7 @@ Root attributes: ``stage``, ``params`` (JSON), ``summary`` (JSON of the reported
 plus the provenance of :func:`gsmtools.io.h5.atomic_h5`.
 
 A checkpoint has the same layout with ``state/`` (where to resume) instead of
-``final_state/``, and the attribute ``params_digest``.
+``final_state/`` (:mod:`gsmtools.dem.checkpoint`).
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ _UNITS = {"time": "s", "step": "1", "axial_strain": "1", "walls": "m", "wall_for
           "wall_contacts": "1", "max_speed": "m/s"}
 
 
-def _write_frames(f: h5py.File, recorder: Recorder) -> None:
+def write_frames(f: h5py.File, recorder: Recorder) -> None:
     for k, frame in enumerate(recorder.frames):
         g = f.create_group(f"frames/{k:04d}")
         g.attrs.update(axial_strain=frame["strain"], time=frame["time"], walls=frame["walls"])
@@ -68,32 +68,14 @@ def write_run(path: str | os.PathLike, stage: str, params_json: str, recorder: R
     with atomic_h5(path, provenance) as f:
         f.attrs.update(stage=stage, params=params_json, summary=json.dumps(summary, sort_keys=True))
         write_history(f, recorder)
-        _write_frames(f, recorder)
+        write_frames(f, recorder)
         write_state(f.create_group("final_state"), final)
         f.create_dataset("body_class", data=np.asarray(body_class).astype("S"))
 
 
-def write_checkpoint(path: str | os.PathLike, digest: str, recorder: Recorder, state: AssemblyState,
-                     extra: dict[str, float]) -> None:
-    """Write a checkpoint atomically: the stage resumes from ``state`` with this history."""
-    with atomic_h5(path) as f:
-        f.attrs.update(params_digest=digest, extra=json.dumps(extra))
-        write_history(f, recorder)
-        _write_frames(f, recorder)
-        write_state(f.create_group("state"), state)
-
-
-def read_checkpoint(path: str | os.PathLike, digest: str, body_class: np.ndarray) -> tuple[AssemblyState, Recorder, dict] | None:
-    """The state, history and frames of a checkpoint made with the same parameters, else None."""
-    try:
-        with h5py.File(path, "r") as f:
-            if f.attrs.get("params_digest") != digest:
-                return None
-            history = {k: list(f[f"history/{k}"][...]) for k in HISTORY_FIELDS}
-            frames = [_read_frame(f[f"frames/{k}"]) for k in sorted(f["frames"])] if "frames" in f else []
-            return read_state(f["state"]), Recorder(body_class, history, frames, len(frames)), json.loads(f.attrs["extra"])
-    except (OSError, KeyError):
-        return None  # a damaged checkpoint is ignored: the stage starts again
+def read_frames(f: h5py.File) -> list[dict[str, Any]]:
+    """The frames of a run file or checkpoint, as :class:`~gsmtools.dem.stages.Recorder` holds them."""
+    return [_read_frame(f[f"frames/{k}"]) for k in sorted(f["frames"])] if "frames" in f else []
 
 
 def _read_frame(g: h5py.Group) -> dict[str, Any]:

@@ -123,6 +123,17 @@ class AdaptiveServo:
         self._errors: list[np.ndarray] = []  # the last ADAPT_WINDOW + 1 errors per axis
         self.engaged = np.zeros(2, dtype=bool)  # axes that have reached APPROACH of the target once
 
+    def state(self) -> dict:
+        """What the servo has learnt so far (JSON-able), for a checkpoint."""
+        return {"stiffness": None if self.stiffness is None else self.stiffness.tolist(),
+                "errors": [e.tolist() for e in self._errors], "engaged": self.engaged.tolist()}
+
+    def restore(self, state: dict) -> None:
+        """Continue from :meth:`state` of a servo of a checkpoint."""
+        self.stiffness = None if state["stiffness"] is None else np.array(state["stiffness"], dtype=np.float64)
+        self._errors = [np.array(e, dtype=np.float64) for e in state["errors"]]
+        self.engaged = np.array(state["engaged"], dtype=bool)
+
     def velocities(self, forces: np.ndarray, contacts: np.ndarray, walls: np.ndarray, target_Pa: float,
                    tau_s: float, v_max: float) -> np.ndarray:
         """Wall velocities (m/s), as :func:`servo_velocities`, after adapting the stiffness."""

@@ -17,7 +17,7 @@ import numpy as np
 
 from gsmtools.dem import lammps_env
 from gsmtools.dem.damping import RigidBodyDamping
-from gsmtools.dem.deck import fill, read_templates, write_data_file, write_rigid_file
+from gsmtools.dem.deck import fill, read_templates, safe_path, write_data_file, write_rigid_file
 from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
@@ -109,20 +109,41 @@ def law_values(physics: Physics) -> dict[str, float]:
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction}
 
 
+@dataclass(frozen=True)
+class Resume:
+    """Where a :class:`Simulation` resumed from a checkpoint starts.
+
+    restart_file : Path
+        LAMMPS restart file (:meth:`Simulation.write_restart`); LAMMPS wrote the rigid bodies'
+        file beside it, ``restart_file`` + ``.rigid``, when the assembly has rigid bodies.
+    carried : dict
+        What the restart file does not keep (:meth:`Simulation.resume_state`).
+    """
+
+    restart_file: Path
+    carried: dict
+
+    @property
+    def rigid_file(self) -> Path:
+        return self.restart_file.with_name(self.restart_file.name + ".rigid")
+
+
 def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict[str, str] | None = None) -> str:
     """The LAMMPS input of a stage: the templates filled with ``values``, in the order they must run.
 
     ``forces``: further commands that add forces (numbers only), placed before the damping so
     that it damps them too (the tests' constant forces). Without local damping the damping
     fixes are left out; the clumps are damped by the compiled plugin when ``values`` names
-    its ``plugin_file``, else by the Python callback.
+    its ``plugin_file``, else by the Python callback. The atoms come from ``values``'
+    ``restart_file`` when it names one (a resumed stage), else from its ``data_file``.
     """
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
     clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
     damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
     templates = read_templates() if templates is None else templates
-    decks = [fill(name, values, templates) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
-                                                        "wall_forces.lmp")]
+    atoms = "atoms_restart.lmp" if "restart_file" in values else "atoms.lmp"
+    decks = [fill(name, values, templates) for name in ("settings.lmp", atoms, "system.lmp", pair, "contacts.lmp",
+                                                        "walls.lmp", "wall_law.lmp", "wall_forces.lmp")]
     return "\n".join([*decks, forces, *(fill(name, values, templates) for name in (*damping, "bodies.lmp"))])
 
 
@@ -153,10 +174,15 @@ class Simulation:
         the snapshots and frames keep reporting the true masses of ``state``.
     forces : str, optional
         LAMMPS commands that add forces (numbers only), run before the damping (see :func:`stage_deck`).
+    resume : Resume, optional
+        Resume a stage from a checkpoint: the discs, their contacts' tangential history, the
+        step and the time from its restart file, the rest from ``resume.carried``; ``state``
+        is the checkpoint's (the same assembly). The first wall forces read are those of the
+        interval before the checkpoint, and no interval is run at rest.
     """
 
     def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path,
-                 mass_scale: np.ndarray | None = None, forces: str = "") -> None:
+                 mass_scale: np.ndarray | None = None, forces: str = "", resume: Resume | None = None) -> None:
         self.comm, self.physics = comm, physics
         self.rank = comm.Get_rank()
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
@@ -164,9 +190,11 @@ class Simulation:
             workdir.mkdir(parents=True, exist_ok=True)
         inertial = state if mass_scale is None else with_body_mass_scale(state, mass_scale)
         if self.rank == 0:
-            write_data_file(data, inertial)
-            write_rigid_file(rigid, inertial)
+            if resume is None:
+                write_data_file(data, inertial)
+            write_rigid_file(rigid, inertial)  # a resumed stage's rigid bodies come from LAMMPS' own file, if any
         comm.Barrier()
+        carried = {} if resume is None else resume.carried
         self.atom_body = state.atoms["atom_body"].astype(np.int64)
         self.atom_type = state.atoms["atom_type"].astype(np.int64)
         self.radius = state.atoms["radius"].copy()
@@ -174,13 +202,21 @@ class Simulation:
         self._body_mass = body_mass_of_atoms(inertial)  # what LAMMPS integrates, per atom, kg/m
         self.bodies = {k: v.copy() for k, v in state.bodies.items()}
         self.angle0 = dict(zip(state.bodies["body_id"].astype(np.int64).tolist(), state.bodies["angle"].tolist()))
-        self.time0 = state.time
+        self.time0 = float(carried.get("time0", state.time))  # the stage's time when this LAMMPS run's time was 0
         self.n_atoms = state.n_atoms
         self._started = False
-        self._wall_speeds = np.zeros(4)  # what the driver set, m/s
-        self._measured_speeds = np.zeros(4)  # how fast each wall moved in the last run, m/s
+        self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
+        self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
+        self._lateral_carry = np.array(carried.get("lateral_carry", np.zeros(2)))  # x walls: servo integral carried over a resume, m/s
+        self._pending_forces = None if resume is None else np.array(carried["wall_forces"])  # until the first run
+        self._servo = False
         self.lmp = lammps_env.open_lammps(comm=comm)
-        xlo, xhi, ylo, yhi = state.walls
+        # a resumed servo's integral moves the x walls as a speed from the first step on, one step's travel
+        # earlier than the servo would: the walls start that travel back (see resume_state)
+        step = np.array(carried.get("lateral_integral_step", np.zeros(2)))
+        xlo, xhi, ylo, yhi = np.asarray(state.walls) + np.array([step[0], -step[1], 0.0, 0.0])
+        if resume is not None and len(state.bodies["body_id"]):
+            rigid = resume.rigid_file
         values = {
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
             "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
@@ -189,6 +225,8 @@ class Simulation:
             **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
             **law_values(physics),
         }
+        if resume is not None:
+            values["restart_file"] = resume.restart_file
         plugin = None
         if physics.local_damping > 0:
             built = damping_plugin() if self.rank == 0 else None
@@ -209,6 +247,8 @@ class Simulation:
             self._damping.attach("clumpdamping")
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
+        if resume is not None:
+            self.rebalance()  # after the set-up, where the contact history was taken back from the restart file
         # mean wall forces over each servo interval (the servo and the records use these, not the
         # noisy value of one step); defined after the set-up so that it never averages unset arrays
         every = max(1, physics.servo_steps // 10)  # 10 samples an interval: sampling each step costs 3x a step
@@ -216,7 +256,9 @@ class Simulation:
                       "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
         # one interval at rest, so that the first wall forces read are a mean and not the unset
         # value (0): a shearing servo that read it drove the lateral walls in to 20 times the target
-        self.run(physics.servo_steps)
+        # (a resumed stage reads the mean of the interval before its checkpoint instead)
+        if resume is None:
+            self.run(physics.servo_steps)
 
     # ---- running ------------------------------------------------------------------------
     def commands(self, text: str) -> None:
@@ -243,12 +285,63 @@ class Simulation:
         self._started = True
         if steps > 0:
             self._measured_speeds = np.abs(self.walls() - walls) / (steps * self.physics.timestep)
+            self._pending_forces = None
         if self.lmp.get_natoms() != self.n_atoms:
             raise StageError(f"atoms were lost at step {self.step} ({self.lmp.get_natoms()} of {self.n_atoms} left); "
                              f"lower dem.timestep_factor")
-        vmax = self.max_speed()
-        if not math.isfinite(vmax):
-            raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
+        vmax, nonfinite = self.max_speed(), self.nonfinite_discs()
+        if nonfinite or not math.isfinite(vmax):
+            raise StageError(f"non-finite velocities at step {self.step} ({nonfinite} of {self.n_atoms} discs): the "
+                             f"run blew up; lower dem.timestep_factor")
+
+    def nonfinite_discs(self) -> int:
+        """How many discs have a non-finite velocity or spin (all ranks): LAMMPS' ``reduce max``
+        of the speed skips NaN, so :meth:`max_speed` alone does not see them."""
+        nlocal = int(self.lmp.extract_global("nlocal"))
+        bad = 0
+        if nlocal:
+            v = self.lmp.numpy.extract_atom("v")[:nlocal, :2]
+            omega = self.lmp.numpy.extract_atom("omega")[:nlocal, 2]
+            bad = int(np.count_nonzero(~(np.isfinite(v).all(axis=1) & np.isfinite(omega))))
+        return int(self.comm.allreduce(bad))
+
+    def largest_overlap(self) -> float:
+        """Largest overlap of two touching discs over the smaller one's radius, now (all ranks; 0
+        without contacts): from each rank's own pairs, ``contacts.lmp``'s ``overlapdist``."""
+        from mpi4py import MPI
+
+        local = 0.0
+        dist = self._local("overlapdist", 1)
+        if dist is not None and len(dist):
+            ids = self._local("pairids", 2).astype(np.int64) - 1
+            r1, r2 = self.radius[ids[:, 0]], self.radius[ids[:, 1]]
+            local = float(np.max((r1 + r2 - dist[:, 0]) / np.minimum(r1, r2), initial=0.0))
+        return float(self.comm.allreduce(local, op=MPI.MAX))
+
+    def write_restart(self, path: Path) -> None:
+        """Write a LAMMPS restart file of the assembly now (collective; rank 0 writes it, and
+        ``path`` + ``.rigid`` with the rigid bodies). LAMMPS moves discs between ranks to write it:
+        the next run sets up again."""
+        self.commands(f"write_restart {safe_path(path)}")
+
+    def resume_state(self) -> dict:
+        """What a LAMMPS restart file does not keep and :class:`Resume` needs (JSON-able; the same
+        on every rank): the stage's time offset, the walls' set and measured speeds, the mean wall
+        forces of the last interval, and the lateral servo's integral.
+
+        ``fix controller`` keeps its integral to itself: resumed, it starts again from 0. The
+        speed that integral gave each x wall (``lateral_carry``, m/s, along +x) is carried over as
+        a wall speed instead; as a speed it moves the wall from the first step, one step before
+        the servo would, so the resumed walls start ``lateral_integral_step`` (m, outward) back.
+        """
+        carry, step = self._lateral_carry.copy(), np.zeros(2)
+        if self._servo:
+            step = np.array([float(self.lmp.extract_fix(f"servo_{w}", 0, 1, 1)) for w in ("xlo", "xhi")])
+            carry += np.array([-step[0], step[1]]) / self.physics.timestep  # xopen grows outward
+        forces, _ = self.wall_forces()
+        return {"time0": self.time0, "wall_speeds": self._wall_speeds.tolist(),
+                "measured_speeds": self._measured_speeds.tolist(), "wall_forces": forces.tolist(),
+                "lateral_carry": carry.tolist(), "lateral_integral_step": step.tolist()}
 
     def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
         """From now on the bodies' local damping is ``local_damping`` and every contact, disc-disc and
@@ -331,7 +424,8 @@ class Simulation:
         lmp = self.lmp
         opening = np.array([-float(lmp.extract_variable("xopenlo")), float(lmp.extract_variable("xopenhi")), 0.0, 0.0])
         lmp.set_internal_variable("t0", t)
-        for name, pos, vel in zip(WALLS, now - opening, velocities):  # the servo's travel is added to x0
+        moving = self._wall_speeds + np.concatenate([self._lateral_carry, np.zeros(2)])  # a resumed servo's integral
+        for name, pos, vel in zip(WALLS, now - opening, moving):  # the servo's travel is added to x0
             lmp.set_internal_variable(f"{name}0", float(pos))
             lmp.set_internal_variable(f"v{name}", float(vel))
 
@@ -340,6 +434,7 @@ class Simulation:
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
         :meth:`set_lateral_servo` gives it gains."""
         self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}, self._templates))
+        self._servo = True
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
@@ -359,11 +454,14 @@ class Simulation:
         return np.array([float(self.lmp.extract_compute(f"dashpot_{w}", 0, 0)) for w in ("xlo", "xhi")])
 
     def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
-        """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""
+        """Force each wall pushes into the sample (N/m), the mean over the last interval, and its number
+        of contacts now (same on all ranks); resumed, the mean of the checkpoint's until the first run."""
         forces, contacts = np.zeros(4), np.zeros(4)
         for i, name in enumerate(WALLS):
             contacts[i] = float(self.lmp.numpy.extract_compute(f"f{name}", 0, 1)[1])
             forces[i] = _INTO_SAMPLE[i] * float(self.lmp.extract_fix("wallmean", 0, 1, i))
+        if self._pending_forces is not None:
+            forces = self._pending_forces.copy()
         if not np.all(np.isfinite(forces)):
             raise StageError(f"non-finite wall forces at step {self.step}: the run blew up; lower dem.timestep_factor")
         return forces, contacts

@@ -17,9 +17,11 @@ the walls must keep moving as the sample dilates, and a purely proportional serv
 them only with a standing stress error.
 
 Both record the walls every servo interval and a full frame (bodies and contacts) at
-fixed strain intervals (shearing) or at the start and end (packing), and write
-checkpoints from which an interrupted stage resumes. A finished shearing stage reports its
-quasi-static evidence (:mod:`gsmtools.analysis.quasistatic`) in its summary.
+fixed strain intervals (shearing) or at the start and end (packing), and hand every interval
+to the driver (``after_interval``: its guards, checkpoints and stop on SIGTERM), with
+whether a checkpoint is due and the loop's own state, from which an interrupted stage
+resumes. A finished shearing stage reports its quasi-static evidence
+(:mod:`gsmtools.analysis.quasistatic`) in its summary.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import hashlib
 import json
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -217,8 +219,13 @@ def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, 
                  time.perf_counter() - started)
 
 
+AfterInterval = Callable[[Recorder, dict, bool], None]
+"""``after_interval(recorder, loop, due)``: called once every servo interval; ``loop`` is the stage
+loop's state to resume from (JSON-able), ``due`` whether the stage's schedule asks for a checkpoint."""
+
+
 def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
-         checkpoint: Callable[[Recorder], None]) -> dict[str, float]:
+         after_interval: AfterInterval, resumed: Mapping | None = None) -> dict[str, float]:
     """Servo all walls to the confining stress until equilibrium; return the final figures.
 
     While the solid fraction is below ``params.fast_approach_solid_fraction`` and no wall
@@ -243,6 +250,9 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     sample crept on (rearrangements) with the unbalanced-force ratio near 2e-3 at 86,000
     steps. With dashpots until the target is held, then local damping alone: equilibrium
     (ratio 6.6e-4) in 50,100 steps, as dashpots alone (53,100).
+
+    ``resumed``: the loop state of a checkpoint (its damping phase, its servo's learnt
+    stiffness, its interval count), where a resumed stage goes on from.
     """
     target, tau = params.confining_stress_Pa, SERVO_INTERVAL_STEPS * params.timestep_s
     v_max = _max_wall_speed(state, params)
@@ -253,9 +263,12 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     stresses = wall_stresses(forces, sim.walls())
     approaching = not np.all(np.abs(stresses / target - 1.0) <= params.stress_tolerance)
     own_from = sim.step
+    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
+    if resumed:
+        cycle, ratio, approaching, own_from = (resumed[k] for k in ("cycle", "ratio", "approaching", "own_from"))
+        servo.restore(resumed["servo"])
     if approaching:
         sim.set_damping(0.0, max(params.contact_damping_ratio, APPROACH_DAMPING_RATIO))
-    servo = AdaptiveServo(params.kn_wall_N_m, params.kn_particle_N_m, params.stress_tolerance / 4)
     while True:
         forces, contacts = sim.wall_forces()
         walls = sim.walls()
@@ -286,8 +299,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             sim.rebalance()  # the walls close in: the sample shrinks away from the cuts
             mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
             _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
-        if cycle % PACK_CHECKPOINT_INTERVALS == 0:
-            checkpoint(recorder)
+        after_interval(recorder, {"cycle": cycle, "ratio": ratio, "approaching": approaching, "own_from": own_from,
+                                  "servo": servo.state()}, cycle % PACK_CHECKPOINT_INTERVALS == 0)
         if sim.step > params.max_steps:
             raise StageError(
                 f"packing did not reach {target:.0f} Pa within {params.stress_tolerance:.0%} and unbalanced-force "
@@ -305,13 +318,14 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
 
 
 def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
-          checkpoint: Callable[[Recorder], None], height0: float) -> dict[str, float]:
+          after_interval: AfterInterval, height0: float) -> dict[str, float]:
     """Compress axially at a constant rate with servo-controlled lateral walls to the final strain.
 
     The lateral walls' servo runs inside LAMMPS at every step (:meth:`Simulation.servo_lateral_walls`);
     between runs the driver only sets its gains from the walls' contacts
     (:func:`~gsmtools.dem.servo.lateral_gains`) and moves the axial walls. A stage resumed from a
-    checkpoint starts the lateral walls at the speed they had (the servo's integral starts again).
+    checkpoint goes on with the servo's integral the simulation carried over
+    (:meth:`~gsmtools.dem.simulation.Simulation.resume_state`).
     """
     interval = servo_interval_steps(params)
     target, dt = params.confining_stress_Pa, params.timestep_s
@@ -319,9 +333,6 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
     sim.servo_lateral_walls(LATERAL_INTEGRAL / dt)
     velocities = np.zeros(4)
-    times, walls = recorder.history["time"], recorder.history["walls"]
-    if len(times) >= 2 and times[-1] > times[-2]:  # resumed: the lateral walls' last speed
-        velocities[:2] = (walls[-1][:2] - walls[-2][:2]) / (times[-1] - times[-2])
     strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0
     next_frame = params.output_strain_interval * recorder.count
     next_ckpt = params.checkpoint_strain_interval * (np.floor(strain / params.checkpoint_strain_interval) + 1)
@@ -347,9 +358,10 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
             recorder.frame(sim, strain, params.friction)
             next_frame += params.output_strain_interval
             sim.rebalance()
-        if strain >= next_ckpt:
-            checkpoint(recorder)
+        due = strain >= next_ckpt
+        if due:
             next_ckpt += params.checkpoint_strain_interval
+        after_interval(recorder, {}, due)
         if cycle % (50 * SERVO_INTERVAL_STEPS // interval) == 0:
             _progress("shear", sim, strain, wall_stresses(forces, walls), started)
         if sim.step > params.max_steps:
