@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from gsmtools.dem import lammps_env
-from gsmtools.dem.damping import RigidBodyDamping
+from gsmtools.dem.damping import BodyDamping
 from gsmtools.dem.deck import fill, read_templates, safe_path, write_data_file, write_rigid_file
 from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
@@ -38,6 +38,7 @@ class Physics:
     kn_ks_ratio : normal over tangential stiffness, dimensionless
     friction, wall_friction : Coulomb friction coefficients, dimensionless
     local_damping : Cundall local damping coefficient of every body, in [0, 1)
+    local_damping_affine : damp velocities relative to the walls' affine deformation, not the lab frame
     contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
         (0: no dashpots, the paper's PFC set-up)
     timestep : s
@@ -55,6 +56,7 @@ class Physics:
     timestep: float
     skin: float
     servo_steps: int
+    local_damping_affine: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.local_damping < 1.0:
@@ -133,13 +135,12 @@ def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict
 
     ``forces``: further commands that add forces (numbers only), placed before the damping so
     that it damps them too (the tests' constant forces). Without local damping the damping
-    fixes are left out; the clumps are damped by the compiled plugin when ``values`` names
+    fixes are left out; the bodies are damped by the compiled plugin when ``values`` names
     its ``plugin_file``, else by the Python callback. The atoms come from ``values``'
     ``restart_file`` when it names one (a resumed stage), else from its ``data_file``.
     """
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
-    clumps = "damping_clumps.lmp" if "plugin_file" in values else "damping_clumps_callback.lmp"
-    damping = ("damping.lmp", clumps) if physics.local_damping > 0 else ()
+    damping = ("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",) if physics.local_damping > 0 else ()
     templates = read_templates() if templates is None else templates
     atoms = "atoms_restart.lmp" if "restart_file" in values else "atoms.lmp"
     decks = [fill(name, values, templates) for name in ("settings.lmp", atoms, "system.lmp", pair, "contacts.lmp",
@@ -205,6 +206,7 @@ class Simulation:
         self.time0 = float(carried.get("time0", state.time))  # the stage's time when this LAMMPS run's time was 0
         self.n_atoms = state.n_atoms
         self._started = False
+        self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
         self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
         self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
         self._lateral_carry = np.array(carried.get("lateral_carry", np.zeros(2)))  # x walls: servo integral carried over a resume, m/s
@@ -235,16 +237,18 @@ class Simulation:
                 log.info("%s", note)
         if plugin is not None:
             values["plugin_file"] = plugin
+        values["affine_frame"] = int(physics.local_damping_affine)
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
         self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
         """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
         self._plugin = plugin
-        self.clump_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
-        """How the clumps are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
-        if self.clump_damping == "python":
-            self._damping = RigidBodyDamping(self.lmp, comm, physics.local_damping, self.atom_body, self.atom_type)
-            self._damping.attach("clumpdamping")
+        self.body_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
+        """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
+        if self.body_damping == "python":
+            self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
+                                        physics.local_damping_affine)
+            self._damping.attach("bodydamping")
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         if resume is not None:
@@ -272,6 +276,9 @@ class Simulation:
 
     def run(self, steps: int) -> None:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
+        if self._before_next_run:
+            self.commands("\n".join(self._before_next_run))
+            self._before_next_run = []
         flags = "" if not self._started else " pre no post no"
         walls = self.walls()
         try:
@@ -344,8 +351,12 @@ class Simulation:
                 "lateral_carry": carry.tolist(), "lateral_integral_step": step.tolist()}
 
     def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
-        """From now on the bodies' local damping is ``local_damping`` and every contact, disc-disc and
-        disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+        """From the next run on the bodies' local damping is ``local_damping`` and every contact,
+        disc-disc and disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+
+        The commands wait for :meth:`run`: a replaced pair style is not set up until a run, and
+        ``compute pair/local`` read in between (:meth:`contacts`) walks freed neighbour lists
+        (a segmentation fault on one rank in one of six 2-rank packings).
 
         The pair law is replaced (``pair_elastic.lmp`` / ``pair_viscous.lmp``) and the wall and
         damping fixes in place (``wall_law.lmp``, ``damping*.lmp``), which drops the contacts'
@@ -362,20 +373,21 @@ class Simulation:
         t = self._templates
         decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values, t),
                  fill("wall_law.lmp", values, t)]
-        if self.physics.local_damping > 0:
-            decks.append(fill("damping.lmp", values, t))
-            if self.clump_damping == "plugin":
-                decks.append(fill("damping_clumps.lmp", {**values, "plugin_file": self._plugin}, t))
-        self.commands("\n".join(decks))
-        if self.clump_damping == "python":
+        if self.body_damping == "plugin":
+            decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
+                                              "affine_frame": int(physics.local_damping_affine)}, t))
+        self._before_next_run.extend(decks)
+        if self.body_damping == "python":
             self._damping.alpha = physics.local_damping
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
 
     def rebalance(self) -> None:
-        """Move the cuts between the ranks' sub-domains to where the discs are now (the walls
-        have moved them); nothing on one rank."""
+        """Before the next run, move the cuts between the ranks' sub-domains to where the discs
+        are then (the walls have moved them); nothing on one rank. Deferred to :meth:`run` like
+        :meth:`set_damping`: discs change ranks, and the neighbour lists that the local computes
+        walk are rebuilt only by a run's set-up."""
         if self.comm.Get_size() > 1:
-            self.commands("balance 1.0 shift xy 20 1.0")  # discs change ranks: the next run sets up again
+            self._before_next_run.append("balance 1.0 shift xy 20 1.0")
 
     def _select_near_walls(self, steps: int) -> None:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.

@@ -29,6 +29,7 @@ from __future__ import annotations
 import hashlib
 import json
 import logging
+import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
@@ -85,6 +86,7 @@ class StageParams:
     solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
     fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
     inertial_number: float = 0.0  # shearing: I of the loading rate for the coarse size (0 in packing)
+    local_damping_affine: float = 0.0  # 1: local damping relative to the walls' affine field (dem.local_damping_frame)
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):
@@ -297,7 +299,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
         cycle += 1
         if cycle % 50 == 0:
             sim.rebalance()  # the walls close in: the sample shrinks away from the cuts
-            mode = "fast approach" if fast else f"unbalanced {ratio:.2e}"
+            mode = ("fast approach" if fast else "approach, dashpots on" if approaching
+                    else f"unbalanced {ratio:.2e}" if math.isfinite(ratio) else "settling")
             _progress("pack", sim, 0.0, stresses, started, f"solid fraction {fraction:.3f} {mode} ")
         after_interval(recorder, {"cycle": cycle, "ratio": ratio, "approaching": approaching, "own_from": own_from,
                                   "servo": servo.state()}, cycle % PACK_CHECKPOINT_INTERVALS == 0)
