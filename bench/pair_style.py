@@ -44,7 +44,7 @@ def main() -> None:
     for style in ("gran/hooke/history", "granular"):
         with Simulation(MPI.COMM_SELF, state, physics, Path("/tmp/gsm-bench-pair")) as sim:
             if style == "granular":
-                sim.commands("uncompute pairs\nuncompute pairids\n" + granular)
+                sim.commands(granular)
             sim.run(SERVO_INTERVAL_STEPS)
             t0 = time.perf_counter()
             sim.run(args.steps)

@@ -176,7 +176,7 @@ class StageLock:
 
     The kernel releases the lock when the holder's process ends, however it ends (a killed or
     aborted driver leaves the file, unlocked: no stale lock); the file records the holder for
-    the refusal's message.
+    the refusal's message, and a driver that finishes removes it.
     """
 
     def __init__(self, path: Path) -> None:
@@ -203,7 +203,10 @@ class StageLock:
         return None
 
     def release(self) -> None:
+        """Remove the file and release the lock (a driver that waits for none cannot lock the
+        removed file: it opens a new one)."""
         if self._fd is not None:
+            self.path.unlink(missing_ok=True)
             os.close(self._fd)  # closing the descriptor releases the lock
             self._fd = None
 

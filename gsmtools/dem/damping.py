@@ -110,6 +110,16 @@ class BodyDamping:
         self.parallel = comm.Get_size() > 1
         self._walls, self._speeds, self._step = np.zeros(4), np.zeros(4), -1
 
+    def wall_state(self) -> dict:
+        """The walls' last positions (m), velocities (m/s) and step (JSON-able), for a checkpoint:
+        what the compiled plugin keeps in LAMMPS restart files."""
+        return {"walls": self._walls.tolist(), "speeds": self._speeds.tolist(), "step": int(self._step)}
+
+    def restore_wall_state(self, state: dict) -> None:
+        """Continue from :meth:`wall_state` of a checkpoint."""
+        self._walls, self._speeds = np.array(state["walls"], dtype=np.float64), np.array(state["speeds"], dtype=np.float64)
+        self._step = int(state["step"])
+
     def attach(self, fix_id: str) -> None:
         """Make this object the callback of the deck's ``fix external`` ``fix_id``."""
         self.lmp.set_fix_external_callback(fix_id, self._callback)

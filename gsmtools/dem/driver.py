@@ -38,11 +38,12 @@ import numpy as np
 from gsmtools.dem import lammps_env
 from gsmtools.dem.checkpoint import (StageLock, identity, read_checkpoint, remove_checkpoint, restart_path,
                                      write_checkpoint)
-from gsmtools.dem.guards import check_overlap
+from gsmtools.dem.guards import OverlapGuard, check_speed, contact_speed
 from gsmtools.dem.runfile import read_final_state, write_run
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Resume, Simulation, StageError
-from gsmtools.dem.stages import Recorder, StageParams, pack, servo_interval_steps, shear
+from gsmtools.dem.stages import (Recorder, StageParams, frame_bodies, pack, servo_interval_steps, shear,
+                                 smallest_body_radius)
 from gsmtools.dem.state import state_from_sample
 
 log = logging.getLogger("gsmtools")
@@ -78,6 +79,15 @@ def _start(stage: str, path: Path) -> tuple:
         sample = read_sample(path)
         return state_from_sample(sample), np.asarray(sample.body_class)
     return read_final_state(path)
+
+
+def speed_scale(state, body_class: np.ndarray, params: StageParams) -> float:
+    """:func:`~gsmtools.dem.guards.contact_speed` of a stage, m/s: its lightest body as integrated
+    (fines mass scaling included) and its smallest body."""
+    bodies = frame_bodies(state, body_class)
+    mass = bodies["mass"] * np.where(bodies["class"] == "sand", params.fines_mass_scale, 1.0)
+    return contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, float(mass.min()),
+                         2.0 * smallest_body_radius(state))
 
 
 def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, checkpoint_dir: Path,
@@ -140,10 +150,13 @@ def _run_locked(comm, stage: str, start: Path, out: Path, params_json: str, para
                 write_checkpoint(ckpt, ident, rec, snap, extra, carried, loop_state, restart)
             comm.Barrier()
 
+        guard, v_c = OverlapGuard(params.confining_stress_Pa, params.kn_particle_N_m), speed_scale(state, body_class, params)
+
         def after_interval(rec: Recorder, loop_state: dict, due: bool) -> None:
-            check_overlap(sim.largest_overlap(), rec.history["wall_stress"][-1], params.confining_stress_Pa,
-                          params.kn_particle_N_m, sim.step)
+            if stage == "shear":
+                check_speed(rec.history["max_speed"][-1], v_c, sim.step)
             stopping = comm.allreduce(int(stop is not None and stop.received)) > 0
+            guard(sim, rec.history["wall_stress"][-1], now=due or stopping)
             if due or stopping:
                 save(rec, loop_state)
             if stopping:

@@ -22,6 +22,7 @@ from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
+CONTACT_COMPUTES = ("pairs", "pairids", "overlapdist")  # the computes of contacts.lmp
 log = logging.getLogger("gsmtools")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
 
@@ -206,17 +207,15 @@ class Simulation:
         self.time0 = float(carried.get("time0", state.time))  # the stage's time when this LAMMPS run's time was 0
         self.n_atoms = state.n_atoms
         self._started = False
+        self._locals_current = False  # may the contact computes be read now (:meth:`_current_locals`)
         self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
         self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
         self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
-        self._lateral_carry = np.array(carried.get("lateral_carry", np.zeros(2)))  # x walls: servo integral carried over a resume, m/s
+        self._lateral_sums = list(carried.get("lateral_sums", (0.0, 0.0)))  # the lateral servo's integrals, m
         self._pending_forces = None if resume is None else np.array(carried["wall_forces"])  # until the first run
         self._servo = False
         self.lmp = lammps_env.open_lammps(comm=comm)
-        # a resumed servo's integral moves the x walls as a speed from the first step on, one step's travel
-        # earlier than the servo would: the walls start that travel back (see resume_state)
-        step = np.array(carried.get("lateral_integral_step", np.zeros(2)))
-        xlo, xhi, ylo, yhi = np.asarray(state.walls) + np.array([step[0], -step[1], 0.0, 0.0])
+        xlo, xhi, ylo, yhi = state.walls
         if resume is not None and len(state.bodies["body_id"]):
             rigid = resume.rigid_file
         values = {
@@ -249,6 +248,8 @@ class Simulation:
             self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
                                         physics.local_damping_affine)
             self._damping.attach("bodydamping")
+            if "damping_walls" in carried:  # the plugin keeps this in the restart file
+                self._damping.restore_wall_state(carried["damping_walls"])
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         if resume is not None:
@@ -273,12 +274,21 @@ class Simulation:
         except Exception as exc:  # LAMMPS raises a bare Exception carrying its message and input line
             raise StageError(f"LAMMPS refused the deck: {exc}") from None
         self._started = False
+        self._locals_current = False
 
     def run(self, steps: int) -> None:
-        """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
+        """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`.
+
+        A run that sets up again first applies what waits for it (:meth:`set_damping`,
+        :meth:`rebalance`) and defines the contact computes again (``contacts.lmp``: lists built
+        before the set-up would be taken as current after it)."""
         if self._before_next_run:
             self.commands("\n".join(self._before_next_run))
             self._before_next_run = []
+        setup = not self._started
+        if setup:
+            self.commands("\n".join(f"uncompute {c}" for c in CONTACT_COMPUTES) + "\n"
+                          + fill("contacts.lmp", {}, self._templates))
         flags = "" if not self._started else " pre no post no"
         walls = self.walls()
         try:
@@ -290,6 +300,7 @@ class Simulation:
                 f"or the loading rate"
             ) from None
         self._started = True
+        self._locals_current = setup  # the contact computes' lists are built at their first read from now
         if steps > 0:
             self._measured_speeds = np.abs(self.walls() - walls) / (steps * self.physics.timestep)
             self._pending_forces = None
@@ -318,9 +329,9 @@ class Simulation:
         from mpi4py import MPI
 
         local = 0.0
-        dist = self._local("overlapdist", 1)
+        dist, ids = self._pair_rows("overlapdist", 1)
         if dist is not None and len(dist):
-            ids = self._local("pairids", 2).astype(np.int64) - 1
+            ids = ids.astype(np.int64) - 1
             r1, r2 = self.radius[ids[:, 0]], self.radius[ids[:, 1]]
             local = float(np.max((r1 + r2 - dist[:, 0]) / np.minimum(r1, r2), initial=0.0))
         return float(self.comm.allreduce(local, op=MPI.MAX))
@@ -334,21 +345,18 @@ class Simulation:
     def resume_state(self) -> dict:
         """What a LAMMPS restart file does not keep and :class:`Resume` needs (JSON-able; the same
         on every rank): the stage's time offset, the walls' set and measured speeds, the mean wall
-        forces of the last interval, and the lateral servo's integral.
-
-        ``fix controller`` keeps its integral to itself: resumed, it starts again from 0. The
-        speed that integral gave each x wall (``lateral_carry``, m/s, along +x) is carried over as
-        a wall speed instead; as a speed it moves the wall from the first step, one step before
-        the servo would, so the resumed walls start ``lateral_integral_step`` (m, outward) back.
-        """
-        carry, step = self._lateral_carry.copy(), np.zeros(2)
+        forces of the last interval, the lateral servo's integrals (``lateral_servo.lmp``) and,
+        with the Python damping, its walls' state (the compiled plugin's is in the restart file)."""
+        sums = self._lateral_sums
         if self._servo:
-            step = np.array([float(self.lmp.extract_fix(f"servo_{w}", 0, 1, 1)) for w in ("xlo", "xhi")])
-            carry += np.array([-step[0], step[1]]) / self.physics.timestep  # xopen grows outward
+            sums = [float(self.lmp.extract_variable(f"sum{w}")) for w in ("lo", "hi")]
         forces, _ = self.wall_forces()
-        return {"time0": self.time0, "wall_speeds": self._wall_speeds.tolist(),
-                "measured_speeds": self._measured_speeds.tolist(), "wall_forces": forces.tolist(),
-                "lateral_carry": carry.tolist(), "lateral_integral_step": step.tolist()}
+        carried = {"time0": self.time0, "wall_speeds": self._wall_speeds.tolist(),
+                   "measured_speeds": self._measured_speeds.tolist(), "wall_forces": forces.tolist(),
+                   "lateral_sums": list(sums)}
+        if self.body_damping == "python":
+            carried["damping_walls"] = self._damping.wall_state()
+        return carried
 
     def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
         """From the next run on the bodies' local damping is ``local_damping`` and every contact,
@@ -436,16 +444,17 @@ class Simulation:
         lmp = self.lmp
         opening = np.array([-float(lmp.extract_variable("xopenlo")), float(lmp.extract_variable("xopenhi")), 0.0, 0.0])
         lmp.set_internal_variable("t0", t)
-        moving = self._wall_speeds + np.concatenate([self._lateral_carry, np.zeros(2)])  # a resumed servo's integral
-        for name, pos, vel in zip(WALLS, now - opening, moving):  # the servo's travel is added to x0
+        for name, pos, vel in zip(WALLS, now - opening, velocities):  # the servo's travel is added to x0
             lmp.set_internal_variable(f"{name}0", float(pos))
             lmp.set_internal_variable(f"v{name}", float(vel))
 
     def servo_lateral_walls(self, integral_rate: float) -> None:
         """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
-        :meth:`set_lateral_servo` gives it gains."""
-        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}, self._templates))
+        :meth:`set_lateral_servo` gives it gains. A resumed stage's servo goes on with the integrals
+        of its checkpoint (:meth:`resume_state`)."""
+        values = {"integral_rate": integral_rate, "sum_lo": self._lateral_sums[0], "sum_hi": self._lateral_sums[1]}
+        self.commands(fill("lateral_servo.lmp", values, self._templates))
         self._servo = True
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
@@ -499,8 +508,8 @@ class Simulation:
 
     def contacts(self) -> dict[str, np.ndarray] | None:
         """Disc-disc contacts (rank 0): ids, normal (from atom2 to atom1), forces on atom1, geometry."""
-        pairs = self._gather_rows(self._local("pairs", 4), 4)
-        ids = self._gather_rows(self._local("pairids", 2), 2)
+        local, local_ids = self._pair_rows("pairs", 4)
+        pairs, ids = self._gather_rows(local, 4), self._gather_rows(local_ids, 2)
         x = self._atoms("x", 3)[:, :2]
         if self.rank != 0:
             return None
@@ -516,6 +525,25 @@ class Simulation:
             "atom1": a1, "atom2": a2, "body1": self.atom_body[i1], "body2": self.atom_body[i2],
             "point": point, "normal": normal, "fn": pairs[:, 1], "ft": pairs[:, 2:4], "overlap": overlap,
         }
+
+    def _current_locals(self) -> None:
+        """Set up again (``run 0``) unless nothing ran or changed since the last set-up: the
+        contact computes are only read right after one (``contacts.lmp``). Applies what waits
+        for the next run (:meth:`set_damping`, :meth:`rebalance`); collective."""
+        if not self._locals_current:
+            self._started = False
+            self.run(0)
+
+    def _pair_rows(self, compute_id: str, width: int) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """This rank's rows of a pair/local compute of ``contacts.lmp`` and the atom ids of the same
+        rows (``pairids``), both from lists built now (collective)."""
+        self._current_locals()
+        rows, ids = self._local(compute_id, width), self._local("pairids", 2)
+        counts = [0 if r is None else len(r) for r in (rows, ids)]
+        if counts[0] != counts[1]:
+            raise StageError(f"compute {compute_id} has {counts[0]} rows and pairids {counts[1]} at step {self.step}: "
+                             f"their neighbour lists disagree (a bug: please report it)")
+        return rows, ids
 
     def _local(self, compute_id: str, width: int) -> np.ndarray | None:
         data = self.lmp.numpy.extract_compute(compute_id, 2, 2 if width > 1 else 1)

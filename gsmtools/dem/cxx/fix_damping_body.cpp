@@ -28,6 +28,10 @@
 // mass that only the owning rank's compute rigid/local lists, added up in one MPI_Allreduce
 // over those clumps only. The same law as gsmtools.dem.damping.BodyDamping, which is the
 // fallback when this plugin cannot be compiled.
+//
+// The walls' last positions and velocities go into LAMMPS restart files (restart_global): a
+// stage resumed from one (gsmtools.dem.checkpoint) damps its first step as the run it
+// continues would have, not with walls at rest.
 
 #include "atom.h"
 #include "comm.h"
@@ -50,6 +54,7 @@
 namespace LAMMPS_NS {
 
 namespace {
+constexpr int NWALLSTATE = 9;    // restart: the step of the walls' state, their positions and velocities
 constexpr int NSUM = 9;    // fx fy moment-about-origin sum(x) sum(y) sum(vx + w y) sum(vy - w x) sum(w) count
 
 double sign(double v) { return (v > 0.0) - (v < 0.0); }
@@ -65,6 +70,7 @@ class FixDampingBody : public Fix {
     if (!(alpha >= 0.0 && alpha < 1.0)) error->all(FLERR, "fix gsm/damping/body: alpha must lie in [0, 1)");
     centres_id = arg[4];
     affine = std::stoi(arg[5]) != 0;
+    restart_global = 1;
   }
 
   int setmask() override { return FixConst::POST_FORCE; }
@@ -103,6 +109,25 @@ class FixDampingBody : public Fix {
   }
 
   void setup(int vflag) override { post_force(vflag); }
+
+  void write_restart(FILE *fp) override
+  {
+    if (comm->me != 0) return;
+    double list[NWALLSTATE] = {(double) wall_step};
+    std::copy_n(wall_x, 4, list + 1);
+    std::copy_n(wall_u, 4, list + 5);
+    int size = (int) sizeof(list);
+    fwrite(&size, sizeof(int), 1, fp);
+    fwrite(list, sizeof(double), NWALLSTATE, fp);
+  }
+
+  void restart(char *buf) override
+  {
+    const double *list = (const double *) buf;
+    wall_step = (bigint) list[0];
+    std::copy_n(list + 1, 4, wall_x);
+    std::copy_n(list + 5, 4, wall_u);
+  }
 
   void post_force(int) override
   {
