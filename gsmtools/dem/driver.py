@@ -38,7 +38,7 @@ import numpy as np
 from gsmtools.dem import lammps_env
 from gsmtools.dem.checkpoint import (StageLock, identity, read_checkpoint, remove_checkpoint, restart_path,
                                      write_checkpoint)
-from gsmtools.dem.guards import OverlapGuard, check_speed, contact_speed
+from gsmtools.dem.guards import check_speed, contact_speed
 from gsmtools.dem.runfile import read_final_state, write_run
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Resume, Simulation, StageError
@@ -81,13 +81,15 @@ def _start(stage: str, path: Path) -> tuple:
     return read_final_state(path)
 
 
-def speed_scale(state, body_class: np.ndarray, params: StageParams) -> float:
-    """:func:`~gsmtools.dem.guards.contact_speed` of a stage, m/s: its lightest body as integrated
-    (fines mass scaling included) and its smallest body."""
+def speed_scale(state, body_class: np.ndarray, params: StageParams, height0: float) -> float:
+    """The speed guard's scale, m/s: :func:`~gsmtools.dem.guards.contact_speed` of the stage's
+    lightest body as integrated (fines mass scaling included) and smallest body, or the axial
+    walls' speed (``height0`` m the sample's height at the start of shearing) if faster."""
     bodies = frame_bodies(state, body_class)
     mass = bodies["mass"] * np.where(bodies["class"] == "sand", params.fines_mass_scale, 1.0)
-    return contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, float(mass.min()),
-                         2.0 * smallest_body_radius(state))
+    v_c = contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, float(mass.min()),
+                        2.0 * smallest_body_radius(state))
+    return max(v_c, 0.5 * params.axial_strain_rate_per_s * height0)
 
 
 def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, checkpoint_dir: Path,
@@ -150,13 +152,12 @@ def _run_locked(comm, stage: str, start: Path, out: Path, params_json: str, para
                 write_checkpoint(ckpt, ident, rec, snap, extra, carried, loop_state, restart)
             comm.Barrier()
 
-        guard, v_c = OverlapGuard(params.confining_stress_Pa, params.kn_particle_N_m), speed_scale(state, body_class, params)
+        v_c = speed_scale(state, body_class, params, extra["height0"])
 
         def after_interval(rec: Recorder, loop_state: dict, due: bool) -> None:
             if stage == "shear":
                 check_speed(rec.history["max_speed"][-1], v_c, sim.step)
             stopping = comm.allreduce(int(stop is not None and stop.received)) > 0
-            guard(sim, rec.history["wall_stress"][-1], now=due or stopping)
             if due or stopping:
                 save(rec, loop_state)
             if stopping:

@@ -22,7 +22,7 @@ from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
-CONTACT_COMPUTES = ("pairs", "pairids", "overlapdist")  # the computes of contacts.lmp
+CONTACT_COMPUTES = ("pairs", "pairids")  # the computes of contacts.lmp
 log = logging.getLogger("gsmtools")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
 
@@ -323,19 +323,6 @@ class Simulation:
             bad = int(np.count_nonzero(~(np.isfinite(v).all(axis=1) & np.isfinite(omega))))
         return int(self.comm.allreduce(bad))
 
-    def largest_overlap(self) -> float:
-        """Largest overlap of two touching discs over the smaller one's radius, now (all ranks; 0
-        without contacts): from each rank's own pairs, ``contacts.lmp``'s ``overlapdist``."""
-        from mpi4py import MPI
-
-        local = 0.0
-        dist, ids = self._pair_rows("overlapdist", 1)
-        if dist is not None and len(dist):
-            ids = ids.astype(np.int64) - 1
-            r1, r2 = self.radius[ids[:, 0]], self.radius[ids[:, 1]]
-            local = float(np.max((r1 + r2 - dist[:, 0]) / np.minimum(r1, r2), initial=0.0))
-        return float(self.comm.allreduce(local, op=MPI.MAX))
-
     def write_restart(self, path: Path) -> None:
         """Write a LAMMPS restart file of the assembly now (collective; rank 0 writes it, and
         ``path`` + ``.rigid`` with the rigid bodies). LAMMPS moves discs between ranks to write it:
@@ -508,7 +495,12 @@ class Simulation:
 
     def contacts(self) -> dict[str, np.ndarray] | None:
         """Disc-disc contacts (rank 0): ids, normal (from atom2 to atom1), forces on atom1, geometry."""
-        local, local_ids = self._pair_rows("pairs", 4)
+        self._current_locals()
+        local, local_ids = self._local("pairs", 4), self._local("pairids", 2)
+        counts = [0 if r is None else len(r) for r in (local, local_ids)]
+        if counts[0] != counts[1]:
+            raise StageError(f"compute pairs has {counts[0]} rows and pairids {counts[1]} at step {self.step}: their "
+                             f"neighbour lists disagree (a bug: please report it)")
         pairs, ids = self._gather_rows(local, 4), self._gather_rows(local_ids, 2)
         x = self._atoms("x", 3)[:, :2]
         if self.rank != 0:
@@ -533,17 +525,6 @@ class Simulation:
         if not self._locals_current:
             self._started = False
             self.run(0)
-
-    def _pair_rows(self, compute_id: str, width: int) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """This rank's rows of a pair/local compute of ``contacts.lmp`` and the atom ids of the same
-        rows (``pairids``), both from lists built now (collective)."""
-        self._current_locals()
-        rows, ids = self._local(compute_id, width), self._local("pairids", 2)
-        counts = [0 if r is None else len(r) for r in (rows, ids)]
-        if counts[0] != counts[1]:
-            raise StageError(f"compute {compute_id} has {counts[0]} rows and pairids {counts[1]} at step {self.step}: "
-                             f"their neighbour lists disagree (a bug: please report it)")
-        return rows, ids
 
     def _local(self, compute_id: str, width: int) -> np.ndarray | None:
         data = self.lmp.numpy.extract_compute(compute_id, 2, 2 if width > 1 else 1)

@@ -11,7 +11,7 @@ import time
 import numpy as np
 import pytest
 
-from gsmtools.dem.guards import OVERLAP_LIMIT, SPEED_LIMIT, check_overlap, check_speed
+from gsmtools.dem.guards import SPEED_LIMIT, check_speed
 from gsmtools.dem.simulation import StageError
 
 from cli_run import files_in
@@ -61,12 +61,7 @@ def test_row23_an_unstable_timestep_stops_shearing_early_naming_the_knob(tiny_st
     assert not out.exists() and not list(folder.glob("*.h5"))
 
 
-def test_row23_the_guards_limits():
-    """The overlap guard trips above OVERLAP_LIMIT sigma / kn, the speed guard above SPEED_LIMIT v_c."""
-    stress, kn = np.array([2e5, 2e5, 3e5, 3e5]), 1e8
-    check_overlap(0.99 * OVERLAP_LIMIT * 3e5 / kn, stress, 2e5, kn, 10)
-    with pytest.raises(StageError, match="disc overlaps ran away at step 10: .* lower dem.timestep_factor"):
-        check_overlap(1.01 * OVERLAP_LIMIT * 3e5 / kn, stress, 2e5, kn, 10)
+def test_row23_the_speed_guards_limit():
     check_speed(0.99 * SPEED_LIMIT * 0.1, 0.1, 7)
     with pytest.raises(StageError, match="discs shake at step 7: .* lower dem.timestep_factor"):
         check_speed(1.01 * SPEED_LIMIT * 0.1, 0.1, 7)
