@@ -65,8 +65,9 @@ def test_row19_a_killed_shearing_resumes_as_if_never_stopped_on_1_and_2_ranks(ti
     contacts' tangential history, the servo's integral and the damping's wall state came through.
 
     (Round-off of the resumed set-up, 1e-11 relative, grows chaotically like any perturbation of a granular
-    assembly: about tenfold per 0.05 % strain in this sample, 0.1 % by 0.35 % strain after the resume and
-    0.5 % by 0.7 %; the shearing stops at 0.5 % strain, 0.375 % after the resume.)"""
+    assembly: 4e-5 0.06 % strain after the resume, then 2e-4 to 3e-3; the shearing stops at 0.5 % strain,
+    0.37 % after the first checkpoint. A 6 cm x 12 cm sample sheared on to 1 % reached 0.5 % at 0.7 % strain
+    after its resume, as two uninterrupted runs on 1 and 2 ranks drift apart.)"""
     with h5py.File(killed / CKPT) as f:
         resumed_at = int(f["history/step"][-1])
     assert 0 < resumed_at < sheared["step"][-1]
