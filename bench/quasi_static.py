@@ -12,7 +12,9 @@ each case:
 * ``true_masses``: I = 1e-3 with the sand's true masses (``dem.shearing_fines_mass_scaling``
   off: the timestep about 5x smaller), sand-bearing samples only;
 * ``dashpots``: I = 1e-3 with viscous dashpots of 0.3 of critical on every contact and no
-  local damping (the viscous option), instead of local damping.
+  local damping (the viscous option), instead of local damping;
+* ``lab_frame``: I = 1e-3 with local damping in the lab frame (PFC's) instead of relative to
+  the walls' affine deformation (``dem.local_damping_frame``).
 
 Each run goes through the MPI driver (one rank) to ``--final-strain`` and is analysed; its
 figures go to ``quasi_static/{case}_{sample}.json`` under ``--out`` as soon as it ends, so an
@@ -49,6 +51,7 @@ def cases() -> dict[str, dict]:
     out = {f"rate_{i:.0e}": {"inertial_number": i} for i in RATES}
     out["true_masses"] = {"inertial_number": 1e-3, "shearing_fines_mass_scaling": False, "sand_only": True}
     out["dashpots"] = {"inertial_number": 1e-3, "local_damping": 0.0, "contact_damping_ratio": 0.3}
+    out["lab_frame"] = {"inertial_number": 1e-3, "local_damping_frame": "lab"}
     return out
 
 
@@ -85,6 +88,7 @@ def run_case(name: str, change: dict, sample: str, runs: Path, work: Path, dem: 
     row = {"case": name, "sample": sample, "inertial_number": change["inertial_number"],
            "rate_per_s": params["axial_strain_rate_per_s"], "timestep_s": params["timestep_s"],
            "fines_mass_scale": params["fines_mass_scale"], "local_damping": params["local_damping"],
+           "local_damping_affine": params.get("local_damping_affine", 0.0),
            "contact_damping_ratio": params["contact_damping_ratio"], "final_axial_strain": final_strain,
            "core_seconds": cpu, "wall_seconds": time.perf_counter() - t0,
            **{q: summary[q] for q in QUANTITIES}, **{k: v for k, v in summary.items() if k.startswith("qs_")}}
