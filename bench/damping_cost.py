@@ -7,9 +7,10 @@ shearing contact law, walls at rest, and times N timesteps in one ``run`` in eac
 by side in one run of this script, on 1 and 2 MPI ranks:
 
 * ``none``: no damping at all (no damping fixes in the deck);
-* ``local``: the paper's local damping 0.7 of every body (``templates/damping.lmp``: fix
-  damping/cundall on the lone discs, the clumps' ``fix external`` callback of
-  :class:`gsmtools.dem.damping.RigidBodyDamping`);
+* ``local``: the paper's local damping 0.7 of every body, clump or lone disc, by the
+  compiled plugin ``fix gsm/damping/body`` (``templates/damping.lmp``);
+* ``python``: the same law by the Python fallback (:class:`gsmtools.dem.damping.BodyDamping`,
+  a ``fix external`` callback; what runs without a C++ compiler);
 * ``viscous``: dashpots of damping ratio 0.3 on every contact instead (``pair granular`` with
   ``damping coeff_restitution``), for comparison.
 
@@ -21,14 +22,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
+import os
 import sys
 import time
 from pathlib import Path
 
 STEPS = 3000
 REPEATS = 3
-MODES = {"none": (0.0, 0.0), "local": (0.7, 0.0), "viscous": (0.0, 0.3)}  # (local damping, contact damping ratio)
+MODES = {"none": (0.0, 0.0), "local": (0.7, 0.0), "python": (0.7, 0.0),
+         "viscous": (0.0, 0.3)}  # (local damping, contact damping ratio)
 
 
 def worker(start: Path, steps: int) -> None:
@@ -44,10 +46,14 @@ def worker(start: Path, steps: int) -> None:
     comm = MPI.COMM_WORLD
     row = {"ranks": comm.Get_size(), "steps": steps}
     for mode, (local, ratio) in MODES.items():
+        os.environ.pop("GSMTOOLS_NO_PLUGIN", None)
+        if mode == "python":
+            os.environ["GSMTOOLS_NO_PLUGIN"] = "1"  # gsmtools.dem.plugins: the fallback instead of the plugin
         state, _, physics = shearing_start(start, local_damping=local, contact_damping_ratio=ratio)
         with Simulation(comm, state, physics, Path(f"/tmp/gsm-damping-bench-{comm.Get_size()}-{mode}")) as sim:
             sim.run(100)  # set-up outside the timing
             best = float("inf")
+            row[f"{mode}_implementation"] = sim.body_damping
             for _ in range(REPEATS):
                 comm.Barrier()
                 t0 = time.perf_counter()
@@ -62,12 +68,9 @@ def worker(start: Path, steps: int) -> None:
 
 def measure(start: Path, ranks: int, steps: int) -> dict:
     """One worker run on ``ranks`` ranks through the environment's mpirun: its row, rates added."""
-    from gsmtools.dem.lammps_env import mpirun, subprocess_env
+    from packed_start import worker_row
 
-    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, __file__, "--worker", "--start", str(start),
-           "--steps", str(steps)]
-    out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
-    row = json.loads(out.stdout.strip().splitlines()[-1])
+    row = worker_row(__file__, ranks, ["--start", str(start), "--steps", str(steps)])
     for mode in MODES:
         row[f"{mode}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}_s"]
         row[f"{mode}_cost"] = row[f"{mode}_s"] / row["none_s"] - 1.0
@@ -91,11 +94,11 @@ def main() -> None:
              f"Start: `{args.start}` ({rows[0]['atoms']} discs, {rows[0]['clump_discs']} of them in clumps), "
              f"{args.steps} steps, fastest of {REPEATS}, walls at rest, shearing friction. Cost = time / time "
              "without damping - 1.", "",
-             "| ranks | none atom-steps/s | local 0.7 atom-steps/s | its cost | viscous 0.3 atom-steps/s | its cost |",
-             "|---:|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['none_atom_steps_per_s']:.3g} | {r['local_atom_steps_per_s']:.3g} | "
-              f"{100 * r['local_cost']:+.1f} % | {r['viscous_atom_steps_per_s']:.3g} | {100 * r['viscous_cost']:+.1f} % |"
-              for r in rows]
+             "| ranks | none atom-steps/s | local 0.7, plugin | its cost | local 0.7, Python fallback | its cost "
+             "| viscous 0.3 | its cost |", "|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['none_atom_steps_per_s']:.3g} | "
+              + " | ".join(f"{r[f'{m}_atom_steps_per_s']:.3g} | {100 * r[f'{m}_cost']:+.1f} %"
+                           for m in ("local", "python", "viscous")) + " |" for r in rows]
     lines.append("")
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "damping_cost.json").write_text(json.dumps({"start": str(args.start), "rows": rows}, indent=2))

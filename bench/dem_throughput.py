@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -85,12 +84,9 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
 
 def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
     """One worker run on ``ranks`` ranks through the environment's mpirun: its row, rates added."""
-    from gsmtools.dem.lammps_env import mpirun, subprocess_env
+    from packed_start import worker_row
 
-    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, __file__, "--worker", "--start", str(start),
-           "--steps", str(steps), "--tiles", str(tiles)]
-    out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, check=True)
-    row = json.loads(out.stdout.strip().splitlines()[-1])
+    row = worker_row(__file__, ranks, ["--start", str(start), "--steps", str(steps), "--tiles", str(tiles)])
     for mode in ("plain", "lammps", "servo"):
         row[f"{mode}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}_s"]
     row["servo_overhead"] = row["servo_s"] / row["plain_s"] - 1.0

@@ -7,6 +7,8 @@ Imported by ``bench/dem_throughput.py``, ``bench/pair_style.py`` and ``bench/clu
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import h5py
@@ -15,7 +17,7 @@ import numpy as np
 from gsmtools.dem.runfile import read_final_state
 from gsmtools.dem.simulation import Physics
 from gsmtools.dem.stages import SERVO_INTERVAL_STEPS
-from gsmtools.dem.state import ATOM_FIELDS, BODY_FIELDS, AssemblyState
+from gsmtools.dem.state import ATOM_FIELDS, BODY_FIELDS, AssemblyState, with_body_mass_scale
 
 FRICTION = 0.5  # the paper's shearing friction
 LOCAL_DAMPING = 0.7  # the paper's local damping, the same in every benchmarked setting unless a bench varies it
@@ -50,20 +52,38 @@ def shearing_start(pack_path: Path, tiles: int = 1, local_damping: float = LOCAL
     """Final state of a packing run file (tiled ``tiles`` x ``tiles``), its stage parameters,
     and the physics of shearing (with the damping given).
 
-    The timestep is shearing's, from ``shear.json`` beside the run file (packing may run
-    with heavier fines and a larger timestep).
+    The timestep is shearing's, from ``shear.json`` beside the run file, and the sand bodies
+    are as heavy as shearing makes them (its ``fines_mass_scale``): that timestep is stable
+    only with them (packing may scale them differently).
     """
     state, _ = read_final_state(pack_path)
-    state = tiled(state, tiles) if tiles > 1 else state
     with h5py.File(pack_path) as f:
         params = json.loads(f.attrs["params"])
+        body_class = f["body_class"][...].astype(str)  # per body, by body id
     shear_json = pack_path.with_name("shear.json")
     if not shear_json.exists():
         raise SystemExit(f"{shear_json} is missing: run the demo's shear_params rule for this sample first")
-    timestep = json.loads(shear_json.read_text())["timestep_s"]
+    shearing = json.loads(shear_json.read_text())
+    timestep = shearing["timestep_s"]
+    # the shearing timestep is for the sand as heavy as shearing makes it (dem.shearing_fines_mass_scaling)
+    scale = np.where(body_class == "sand", shearing.get("fines_mass_scale", 1.0), 1.0)
+    state = with_body_mass_scale(state, scale)
+    state = tiled(state, tiles) if tiles > 1 else state
     physics = Physics(kn_particle=params["kn_particle_N_m"], kn_wall=params["kn_wall_N_m"],
                       kn_ks_ratio=params["kn_ks_ratio"], friction=FRICTION, wall_friction=0.0,
                       local_damping=local_damping, contact_damping_ratio=contact_damping_ratio, timestep=timestep,
                       skin=float(state.atoms["radius"].min()), servo_steps=SERVO_INTERVAL_STEPS,
                       local_damping_affine=affine)
     return state, params, physics
+
+
+def worker_row(script: str, ranks: int, args: list[str]) -> dict:
+    """Run ``script --worker ARGS`` on ``ranks`` ranks through the environment's mpirun; the JSON
+    row its rank 0 printed last."""
+    from gsmtools.dem.lammps_env import mpirun, subprocess_env
+
+    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, script, "--worker", *args]
+    out = subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True)
+    if out.returncode != 0:
+        raise SystemExit(f"{script} --worker on {ranks} rank(s) failed:\n{out.stderr[-3000:]}")
+    return json.loads(out.stdout.strip().splitlines()[-1])
