@@ -181,7 +181,7 @@ def _step(opt: torch.optim.Optimizer, sched: torch.optim.lr_scheduler.StepLR, lo
     return float(loss.detach())
 
 
-class _WeightAverage:
+class WeightAverage:
     """Exponential moving average of a model's floating-point weights (batch-norm statistics
     included); integer buffers are copied. ``decay`` 0 makes it follow the model exactly."""
 
@@ -222,7 +222,7 @@ def train_detector(train: Sequence[Scene], val: Sequence[Scene], arch: DetectorA
     truth_val = [visible_boxes(s)[0] for s in val]
     cls_id = CLASSES.index(train[0].classes[0]) if len(train[0].classes) else 0
     opt, sched = _optimiser(model, recipe)
-    average = _WeightAverage(model, recipe.ema_decay)
+    average = WeightAverage(model, recipe.ema_decay)
     history: dict[str, list[float]] = {k: [] for k in ("train_loss", "val_loss", "precision", "recall", "map50",
                                                        "seconds")}
     best, best_state = -1.0, None

@@ -120,11 +120,11 @@ def test_visible_boxes_are_the_fully_visible_particles(tiny_scenes):
 def test_weight_average_follows_the_model_at_zero_decay_and_lags_it_otherwise():
     """Decay 0 copies the model exactly; decay 0.9 after one step (ramped decay
     0.9 (1 - exp(-1/50)) = 0.0178) keeps that fraction of the starting weights."""
-    from gsmtools.recognition.training import _WeightAverage
+    from gsmtools.recognition.training import WeightAverage
 
     model = YoloDetector(TINY)
     start = {k: v.clone() for k, v in model.state_dict().items()}
-    follow, lag = _WeightAverage(model, 0.0), _WeightAverage(model, 0.9)
+    follow, lag = WeightAverage(model, 0.0), WeightAverage(model, 0.9)
     with torch.no_grad():
         for p in model.parameters():
             p.add_(1.0)

@@ -1,0 +1,230 @@
+"""Grains of a whole photograph from the grain segmenter: scale, tiles, instances.
+
+:class:`GrainRecogniser` (``gsm recognise --method grains``, ``contours.source: grains``)
+sits behind the same ``recognise(image)`` interface as the detector + U-Net and the
+classical baseline (:class:`gsmtools.recognition.particles.Recogniser`):
+
+1. **Scale.** With the photo's scale and the size range of the grains to find
+   (``--size-mm MIN MAX``), the photo is resampled to the view zoom that makes a grain of
+   MIN ``min_grain_px`` pixels across (:func:`gsmtools.recognition.segmenter.view_zoom`;
+   the segmenter's weights record the number it was trained with). Without a size range
+   the zoom is found from the image: a first pass at zoom 1, then the zoom that brings
+   the median equivalent diameter of the grains found to the median of the labelled
+   training grains in their views (``median_view_px`` in the weights), repeated until it
+   moves by less than 15 % (at most :data:`AUTO_PASSES` passes), as Cellpose estimates
+   a diameter before segmenting.
+2. **Probabilities** of background, interior and boundary at every view pixel, tile by
+   tile (:func:`gsmtools.recognition.segmenter.predict_probs`).
+3. **Instances** (:func:`split_grains`): the connected regions (4-connected) of
+   interior probability >= ``interior_threshold`` are the grains' cores; each grows back
+   over the pixels of foreground probability (1 - background) >= ``foreground_threshold``
+   that lie within ``grow_px`` of it, every such pixel going to its nearest core (the
+   predicted boundary band is ``boundary_px`` wide, so ``grow_px`` = 2 ``boundary_px``
+   + 1 leaves room). Touching grains stay apart because their cores are.
+4. **Back to the photo.** Each grain's view mask is resampled onto the photo's pixels
+   (bilinear, after an anti-aliasing blur when the view is finer than the photo) as the
+   particle's probability map, so contours are traced at sub-pixel precision by
+   :func:`gsmtools.recognition.contours.mask_to_contour`. Grains touching the photo's
+   border are dropped (cut grains have neither their true size nor their shape), as are
+   grains below ``min_area_px`` photo pixels. A grain's score is its mean foreground
+   probability.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+from collections.abc import Sequence
+
+import cv2
+import numpy as np
+from scipy import ndimage
+
+from gsmtools.recognition.particles import Particle
+from gsmtools.recognition.segmenter import load_segmenter, predict_probs, resize_to_view, view_zoom
+
+log = logging.getLogger("gsmtools")
+
+AUTO_PASSES = 4
+_AUTO_TOLERANCE = 0.15
+ZOOM_RANGE = (0.05, 8.0)
+"""Least and largest view zoom; a size range or an estimate outside it stops with a message."""
+MAX_VIEW_PX = 60_000_000
+"""Largest view (pixels) a photo is resampled to (16 bytes of probabilities per view pixel)."""
+
+
+def split_grains(prob: np.ndarray, interior_threshold: float, foreground_threshold: float, grow_px: float,
+                 min_core_px: int = 4) -> np.ndarray:
+    """Instance labels of a view from its class probabilities (module docstring, step 3).
+
+    Parameters
+    ----------
+    prob : (3, H, W) ndarray of float
+        Probabilities of background, interior, boundary.
+    interior_threshold, foreground_threshold : float
+        In (0, 1).
+    grow_px : float
+        Farthest a core grows, view pixels.
+    min_core_px : int
+        Cores of fewer pixels are dropped (noise).
+
+    Returns
+    -------
+    (H, W) ndarray of int32
+        0 background, 1..N a grain.
+    """
+    if not (0 < interior_threshold < 1 and 0 < foreground_threshold < 1):
+        raise ValueError(f"thresholds must lie in (0, 1), got {interior_threshold}, {foreground_threshold}")
+    foreground = prob[0] <= 1 - foreground_threshold
+    cores, n = ndimage.label(prob[1] >= interior_threshold)
+    if n == 0:
+        return np.zeros(prob.shape[1:], np.int32)
+    sizes = np.bincount(cores.ravel(), minlength=n + 1)
+    keep = sizes >= min_core_px
+    keep[0] = False
+    remap = np.zeros(n + 1, np.int32)
+    remap[keep] = np.arange(1, int(keep.sum()) + 1)
+    cores = remap[cores]
+    if not keep.any():
+        return cores
+    dist, (ri, ci) = ndimage.distance_transform_edt(cores == 0, return_indices=True)
+    grown = cores[ri, ci]
+    return np.where((cores > 0) | (foreground & (dist <= grow_px)), grown, 0).astype(np.int32)
+
+
+class GrainRecogniser:
+    """The grain segmenter on whole photos (module docstring).
+
+    Parameters
+    ----------
+    weights_path : path-like
+        Weights of the segmenter (:func:`gsmtools.recognition.segmenter.load_segmenter`).
+    mm_per_px : float, optional
+        Scale of the photos; needed with ``size_range_mm``.
+    size_range_mm : (2,) sequence of float, optional
+        Smallest and largest equivalent diameter of the grains to find, mm; default:
+        the zoom is found from each image. Grains outside it are not dropped here
+        (:func:`gsmtools.recognition.recognise.within_sizes` does).
+    interior_threshold, foreground_threshold : float
+        Of :func:`split_grains`.
+    tile_px, overlap_px : int
+        Tiles of the view (:func:`gsmtools.recognition.segmenter.predict_probs`).
+    min_area_px : int
+        Least grain area kept, photo pixels.
+    cls : str
+        Class of every grain (``"coarse"`` or ``"sand"``).
+    """
+
+    def __init__(self, weights_path: str | os.PathLike, mm_per_px: float | None = None,
+                 size_range_mm: Sequence[float] | None = None, interior_threshold: float = 0.5,
+                 foreground_threshold: float = 0.5, tile_px: int = 384, overlap_px: int = 64, min_area_px: int = 20,
+                 cls: str = "coarse") -> None:
+        self.model, payload = load_segmenter(weights_path)
+        self.min_grain_px = float(payload["min_grain_px"])
+        self.median_view_px = float(payload["median_view_px"])
+        self.grow_px = 2 * float(payload["boundary_px"]) + 1
+        self.zoom = None
+        if size_range_mm is not None:
+            lo, hi = (float(v) for v in size_range_mm)
+            if not 0 < lo < hi:
+                raise ValueError(f"a size range needs 0 < smallest < largest (mm), got {lo} and {hi}")
+            if mm_per_px is None:
+                raise ValueError("size_range_mm needs the scale mm_per_px of the images")
+            self.zoom = view_zoom(mm_per_px, lo, self.min_grain_px)
+            _check_zoom(self.zoom, f"--size-mm {lo:g} {hi:g} at {mm_per_px:g} mm/px")
+        self.interior_threshold = interior_threshold
+        self.foreground_threshold = foreground_threshold
+        self.tile_px = tile_px
+        self.overlap_px = overlap_px
+        self.min_area_px = min_area_px
+        self.cls = cls
+        self.last_zoom: float | None = None
+
+    def view_labels(self, image: np.ndarray, zoom: float) -> tuple[np.ndarray, np.ndarray]:
+        """Instance labels (Hv, Wv) int32 and class probabilities (3, Hv, Wv) of an image seen at ``zoom``."""
+        h, w = image.shape[:2]
+        if h * w * zoom**2 > MAX_VIEW_PX:
+            raise ValueError(f"the view of a {h} x {w} image at zoom {zoom:.2f} exceeds {MAX_VIEW_PX:,} pixels; "
+                             "give a larger smallest size (--size-mm) or cut the photo")
+        view = resize_to_view(image, zoom)
+        prob = predict_probs(self.model, view, self.tile_px, self.overlap_px)
+        return split_grains(prob, self.interior_threshold, self.foreground_threshold, self.grow_px), prob
+
+    def find_zoom(self, image: np.ndarray) -> float:
+        """View zoom of an image without a size range (module docstring, step 1)."""
+        zoom = 1.0
+        for _ in range(AUTO_PASSES):
+            labels, _ = self.view_labels(image, zoom)
+            areas = np.bincount(labels.ravel())[1:]
+            areas = areas[areas >= np.pi / 4 * (self.min_grain_px / 2) ** 2]
+            if not len(areas):
+                raise ValueError("no grain found to estimate the scale from; give the grains' size range (--size-mm)")
+            new = float(np.clip(zoom * self.median_view_px / np.median(np.sqrt(4 * areas / np.pi)), *ZOOM_RANGE))
+            done = abs(np.log(new / zoom)) < np.log1p(_AUTO_TOLERANCE)
+            zoom = new
+            if done:
+                break
+        return zoom
+
+    def recognise(self, image: np.ndarray) -> list[Particle]:
+        """Grains of an (H, W, 3) uint8 RGB image (module docstring)."""
+        zoom = self.zoom if self.zoom is not None else self.find_zoom(image)
+        self.last_zoom = zoom
+        labels, prob = self.view_labels(image, zoom)
+        return particles_of(labels, 1.0 - prob[0], image.shape[:2], self.min_area_px, self.cls)
+
+
+def _check_zoom(zoom: float, what: str) -> None:
+    if not ZOOM_RANGE[0] <= zoom <= ZOOM_RANGE[1]:
+        raise ValueError(f"{what} asks for a view zoom of {zoom:.3g}, outside {ZOOM_RANGE}: check the scale and the "
+                         "size range")
+
+
+def particles_of(labels: np.ndarray, foreground: np.ndarray, shape: tuple[int, int], min_area_px: int,
+                 cls: str) -> list[Particle]:
+    """Particles, in the photo's pixels, of the instance labels of its view (module docstring, step 4).
+
+    Parameters
+    ----------
+    labels : (Hv, Wv) ndarray of int
+        Instances in the view.
+    foreground : (Hv, Wv) ndarray of float
+        Foreground probability in the view (the scores).
+    shape : (2,) tuple of int
+        Rows and columns of the photo.
+    min_area_px : int
+        Least area kept, photo pixels.
+    cls : str
+    """
+    h, w = shape
+    hv, wv = labels.shape
+    zr, zc = hv / h, wv / w
+    blur = 0.5 * max(zr, zc) if max(zr, zc) > 1 else 0.0
+    out = []
+    for k, sl in enumerate(ndimage.find_objects(labels), start=1):
+        if sl is None:
+            continue
+        mask = labels[sl] == k
+        # photo window holding the grain, one pixel of margin
+        r0, r1 = int(np.floor(sl[0].start / zr)) - 1, int(np.ceil(sl[0].stop / zr)) + 1
+        c0, c1 = int(np.floor(sl[1].start / zc)) - 1, int(np.ceil(sl[1].stop / zc)) + 1
+        pad = int(np.ceil(3 * blur)) + 2
+        ind = np.pad(mask.astype(np.float32), pad)
+        if blur:
+            ind = cv2.GaussianBlur(ind, (0, 0), blur)
+        # photo pixel centre (r + 0.5) sits at view coordinate (r + 0.5) z - 0.5
+        rr = (np.arange(r0, r1) + 0.5) * zr - 0.5 - (sl[0].start - pad)
+        cc = (np.arange(c0, c1) + 0.5) * zc - 0.5 - (sl[1].start - pad)
+        mr, mc = np.meshgrid(rr.astype(np.float32), cc.astype(np.float32), indexing="ij")
+        prob = cv2.remap(ind, mc, mr, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+        inside = prob >= 0.5
+        area = int(inside.sum())
+        if area < min_area_px:
+            continue
+        rows, cols = np.nonzero(inside)
+        box = (r0 + int(rows.min()), c0 + int(cols.min()), r0 + int(rows.max()) + 1, c0 + int(cols.max()) + 1)
+        if box[0] <= 0 or box[1] <= 0 or box[2] >= h or box[3] >= w:
+            continue  # cut by the photo's border
+        score = float(foreground[sl][mask].mean())
+        out.append(Particle(bbox=box, score=score, cls=cls, origin=(r0, c0), prob=prob))
+    return out
