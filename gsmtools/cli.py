@@ -6,9 +6,9 @@
     gsm config validate [CONFIG]
     gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
     gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
-    gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical] [--material M]
-                  [--size-mm MIN MAX] [--polarity lighter|darker|auto]
-                  [--score-threshold S] [--config CONFIG]
+    gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical|grains] [--material M]
+                  [--size-mm MIN MAX] [--polarity lighter|darker|auto] [--gsd-png GSD.png]
+                  [--score-threshold S] [--weights GRAINS.pt] [--config CONFIG]
     gsm library build CONTOURS.h5 --out LIB.h5 [--config CONFIG]
     gsm library query LIB.h5 [--size LO:HI] [--ei LO:HI] [--ai LO:HI] [--rg LO:HI] [--out sel.dxf] [--png sel.png]
     gsm library stats LIB.h5 [LIB.h5 ...] --png FIG.png --json STATS.json [--bins N]
@@ -85,9 +85,13 @@ def cmd_recognise(args: argparse.Namespace) -> int:
 
     if (args.mm_per_px is None) == (not args.board):
         raise ValueError("give the scale with --mm-per-px X, or --board when a calibration board is in every picture")
+    if args.weights is not None and args.method != "grains":
+        raise ValueError("--weights names grain segmenter weights; it goes with --method grains")
+    gsd_png = args.gsd_png or args.out.with_name(args.out.stem + "_gsd.png")
     n_images, n = recognise_photos(args.folder, args.out, args.method, args.material, args.mm_per_px, _config(args),
-                                   args.score_threshold, args.size_mm, args.polarity)
-    print(f"recognised {n} particles in {n_images} images of {args.folder}; wrote {args.out}")
+                                   args.score_threshold, args.size_mm, args.polarity, gsd_png, args.weights)
+    print(f"recognised {n} particles in {n_images} images of {args.folder}; wrote {args.out} (grain sizes in its "
+          f"group gsd) and {gsd_png}")
     return 0
 
 
@@ -191,15 +195,23 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mm-per-px", type=float, help="scale of the photographs, mm per pixel")
     p.add_argument("--board", action="store_true", help="find the scale from the calibration board in each photo")
     p.add_argument("--out", type=Path, required=True, help="contours file U_m (HDF5) for `gsm library build`")
-    p.add_argument("--method", choices=["unet", "classical"], default="unet",
-                   help="detector + U-Net (shipped weights), or the classical watershed baseline")
+    p.add_argument("--method", choices=["unet", "classical", "grains"], default="unet",
+                   help="detector + U-Net (shipped weights; whole particles for shape libraries), the classical "
+                   "watershed baseline, or the grain segmenter (every visible grain of a real photo, touching ones "
+                   "split; README: the grain segmenter)")
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
     p.add_argument("--score-threshold", type=float, help="least detection score kept (default: the config's "
-                   "recognition.detector.score_threshold; on real photos the count follows it, README)")
+                   "recognition.detector.score_threshold; on real photos the count follows it, README); for "
+                   "--method grains the least interior probability of a grain's core (recognition.grains."
+                   "interior_threshold)")
+    p.add_argument("--weights", type=Path, help="--method grains: segmenter weights other than the shipped ones")
+    p.add_argument("--gsd-png", type=Path, help="figure of each photo's grain-size distribution (default: next to "
+                   "--out, named <out stem>_gsd.png)")
     p.add_argument("--size-mm", type=float, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
-                   "to this range, and only particles in it are kept (README: real photographs)")
+                   "to this range, and only particles in it are kept (README: real photographs); --method grains "
+                   "without it finds the scale of the grains from each photo")
     p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
                    help="classical: particles lighter or darker than the ground (default: the config's "
                    "recognition.classical.polarity)")

@@ -90,7 +90,7 @@ properties:
     additionalProperties: false
     required: [source, resample_points, min_area_px, smooth_px]
     properties:
-      source: {enum: [ground_truth, unet, classical], description: "where contours come from: unet (YOLO-style detector + U-Net), classical (threshold + distance transform + watershed), or ground_truth masks of the fully visible particles of the synthetic scenes"}
+      source: {enum: [ground_truth, unet, classical, grains], description: "where contours come from: unet (YOLO-style detector + U-Net), classical (threshold + distance transform + watershed), grains (the whole-image grain segmenter, recognition.grains), or ground_truth masks of the fully visible particles of the synthetic scenes"}
       resample_points: {type: integer, minimum: 16, maximum: 8192, description: "points per contour after arc-length resampling, count"}
       min_area_px: {type: integer, minimum: 1, maximum: 1000000, description: "particles with fewer mask pixels are skipped, pixels"}
       smooth_px: {type: number, minimum: 0, maximum: 10, description: "standard deviation of the Gaussian smoothing of a mask before its 0.5 iso-line is traced, pixels"}
@@ -99,7 +99,7 @@ properties:
     type: object
     description: Detector, U-Net and classical baseline (paper 2.2, DESIGN.md section 2).
     additionalProperties: false
-    required: [retrain, recipe, recipes, detector, unet, classical]
+    required: [retrain, recipe, recipes, detector, unet, classical, grains]
     properties:
       retrain: {type: boolean, description: "true: the rules train_detector and train_unet train the weights; false: the shipped weights are used (and trained only where missing)"}
       recipe: {type: string, description: "name of the entry of `recipes` that training follows"}
@@ -137,6 +137,76 @@ properties:
           open_px: {type: integer, minimum: 0, maximum: 50, description: "radius of the opening that removes specks of fines, pixels"}
           min_area_px: {type: integer, minimum: 1, maximum: 10000000, description: "smallest region kept, pixels"}
           polarity: {enum: [lighter, darker, auto], description: "particles are lighter or darker than the ground, or auto: the side of Otsu's threshold holding two thirds of the border pixels is the ground (else lighter)"}
+      grains:
+        type: object
+        description: "The whole-image grain segmenter (gsmtools.recognition.segmenter, grains, grain_training): gsm recognise --method grains, contours.source grains; README \"The grain segmenter\"."
+        additionalProperties: false
+        required: [arch, min_grain_px, tile_px, overlap_px, interior_threshold, foreground_threshold, recipe, synthetic, sets]
+        properties:
+          arch:
+            type: object
+            additionalProperties: false
+            required: [base, depth]
+            properties:
+              base: {type: integer, minimum: 2, maximum: 128, description: "channels of the first U-Net level, count"}
+              depth: {type: integer, minimum: 1, maximum: 5, description: "2x2 max-pools of the contracting path, count"}
+          min_grain_px: {type: number, minimum: 4, maximum: 256, description: "view zoom: a photo is resampled so that the smallest grain of its size range (--size-mm MIN) is this many pixels across, in training and inference, pixels"}
+          tile_px: {type: integer, minimum: 64, maximum: 4096, multipleOf: 32, description: "side of the square tiles a view is predicted in, pixels"}
+          overlap_px: {type: integer, minimum: 0, maximum: 1024, description: "overlap of neighbouring tiles (below tile_px / 2), blended by a linear ramp, pixels"}
+          interior_threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "least interior probability of a grain's core, dimensionless"}
+          foreground_threshold: {type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, description: "least foreground probability (1 - background) of a pixel a core grows over, dimensionless"}
+          recipe:
+            type: object
+            description: How the segmenter is trained (gsmtools.recognition.grain_training.GrainRecipe).
+            additionalProperties: false
+            required: [steps, batch, crop_px, lr, weight_decay, boundary_px, boundary_weight, zoom_jitter, colour_jitter, grey_fraction, ema_decay, val_every]
+            properties:
+              steps: {type: integer, minimum: 1, maximum: 10000000, description: "optimiser steps, count"}
+              batch: {type: integer, minimum: 1, maximum: 1024, description: "training crops per step, count"}
+              crop_px: {type: integer, minimum: 32, maximum: 2048, multipleOf: 32, description: "side of a training crop, view pixels"}
+              lr: {type: number, exclusiveMinimum: 0, maximum: 1, description: "peak learning rate of AdamW (linear warm-up over 5 % of the steps, cosine decay), dimensionless"}
+              weight_decay: {type: number, minimum: 0, maximum: 1, description: "AdamW's decoupled weight decay, dimensionless"}
+              boundary_px: {type: integer, minimum: 1, maximum: 32, description: "width of the boundary band inside each grain's outline, view pixels"}
+              boundary_weight: {type: number, exclusiveMinimum: 0, maximum: 100, description: "loss weight of the boundary class (background and interior weigh 1), dimensionless"}
+              zoom_jitter: {type: number, minimum: 1, maximum: 4, description: "largest random zoom factor about a photo's view, dimensionless"}
+              colour_jitter: {type: number, minimum: 0, maximum: 2, description: "spread of the random colour mixing, gamma, illumination gradient and saturation, dimensionless"}
+              grey_fraction: {type: number, minimum: 0, maximum: 1, description: "fraction of the crops shown in grey levels, dimensionless"}
+              ema_decay: {type: number, minimum: 0, exclusiveMaximum: 1, description: "decay per step of the moving average of the weights that is kept, dimensionless"}
+              val_every: {type: integer, minimum: 1, maximum: 10000000, description: "steps between validations, count"}
+          synthetic:
+            type: object
+            description: Synthetic scenes added to the training data (seeded from the study seed, 'grains').
+            additionalProperties: false
+            required: [material, train_scenes, val_scenes, size_mm, weight]
+            properties:
+              material: {enum: [ballast, cobble, sand], description: "whose scene settings (materials.<material>.scenes, shape) draw them"}
+              train_scenes: {type: integer, minimum: 0, maximum: 100000, description: "training scenes, count; 0: none"}
+              val_scenes: {type: integer, minimum: 0, maximum: 100000, description: "validation scenes, count"}
+              size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0}, description: "smallest and largest grain of the scenes (sets their view zoom), mm"}
+              weight: {type: number, minimum: 0, maximum: 1000, description: "sampling weight of the scenes among the training sets, dimensionless"}
+          sets:
+            type: array
+            description: Labelled real photos (gsmtools.recognition.realdata); at least one set with split train.
+            minItems: 1
+            items:
+              type: object
+              additionalProperties: false
+              required: [name, split, folder, format, size_mm, partial]
+              properties:
+                name: {type: string, pattern: "^[A-Za-z0-9_.-]{1,64}$", description: "short name of the set (logs, weights)"}
+                split: {enum: [train, val], description: "train: trained on; val: the validation split, never trained on"}
+                weight: {type: number, exclusiveMinimum: 0, maximum: 1000, description: "sampling weight of a training set, dimensionless (default 1)"}
+                folder: {type: string, description: "folder of the photos (relative to the working directory)"}
+                format: {enum: [label_image, coco], description: "label_image: <photo stem><suffix> integer label images next to the photos; coco: a COCO polygon file"}
+                suffix: {type: string, description: "label_image: the label image of x.jpg is x<suffix> (default _mask.tif)"}
+                coco: {type: string, description: "coco: the COCO instance file (JSON)"}
+                grain_categories: {type: array, minItems: 1, items: {type: string}, description: "coco: category names that are grains"}
+                background_categories: {type: array, items: {type: string}, description: "coco: category names that are known background (others are unknown)"}
+                mm_per_px: {type: number, exclusiveMinimum: 0, maximum: 100, description: "scale of every photo, mm per pixel (or mm_per_px_csv)"}
+                mm_per_px_csv: {type: string, description: "CSV of per-photo scales: columns name (photo stem) and mm_per_px or resolution, mm per pixel"}
+                size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0}, description: "smallest and largest grain the photos show (sets their view zoom, as --size-mm), mm"}
+                partial: {type: boolean, description: "only some grains are labelled: unlabelled pixels are unknown (left out of the loss), not background"}
+                photos: {type: array, items: {type: string}, description: "photo stems to use (default all)"}
 
   shapes:
     type: object

@@ -93,7 +93,8 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
     particles), ``unet`` (the U-Net on the boxes of ``inputs["detections"]``, or of a
     detection run here when that is absent) or ``classical`` (the OpenCV baseline,
     ``recognition.classical``). ``inputs`` may name ``detections``, ``detector`` and
-    ``unet`` files; missing weights are the shipped ones.
+    ``unet`` files (``grains`` for source ``grains``, the grain segmenter,
+    ``recognition.grains``); missing weights are the shipped ones.
     """
     _progress()
     cfg = dict(contours_cfg)
@@ -106,7 +107,7 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
         raise ValueError(f"contours.source {source!r} needs the config's recognition section")
     else:
         from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
-        from gsmtools.recognition.recognise import classical_contours, detect_scenes, unet_contours
+        from gsmtools.recognition.recognise import classical_contours, scene_contours, unet_contours
 
         with h5py.File(scenes_path, "r") as f:
             material = str(f.attrs["material"])
@@ -114,6 +115,10 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
         if source == "classical":
             rec = ClassicalRecogniser(ClassicalSettings(**recognition_cfg["classical"], cls=cls))
             n = classical_contours(scenes_path, rec, settings, out_path, provenance)
+        elif source == "grains":  # no size range: the zoom is found from each scene
+            weights = dict(inputs or {}).get("grains", shipped_weights("grains"))
+            rec = grain_recogniser(weights, recognition_cfg["grains"], None, None, cls, min_area_px=settings.min_area_px)
+            n = scene_contours(scenes_path, rec, "grains", settings, out_path, provenance)
         else:
             files = dict(inputs or {})
             detector = files.get("detector", shipped_weights("detector", material))
@@ -140,16 +145,22 @@ def make_detections(scenes_path: PathLike, detector_path: PathLike, detector_cfg
 
 def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material: str, mm_per_px: float | None,
                      cfg: Mapping[str, Any], score_threshold: float | None = None,
-                     size_range_mm: tuple[float, float] | None = None, polarity: str | None = None) -> tuple[int, int]:
-    """``gsm recognise``: contours of the particles in a folder of photographs; returns (images, contours).
+                     size_range_mm: tuple[float, float] | None = None, polarity: str | None = None,
+                     gsd_png: PathLike | None = None, grains_weights: PathLike | None = None) -> tuple[int, int]:
+    """``gsm recognise``: contours of the particles in a folder of photographs, with each
+    photo's grain-size distribution; returns (images, contours).
 
     ``mm_per_px`` None: each photo's scale comes from its calibration board. ``method``
     ``unet`` uses the shipped weights of ``material``; ``classical`` the baseline with
-    ``recognition.classical``. ``score_threshold`` overrides ``recognition.detector.score_threshold``;
-    ``polarity`` overrides ``recognition.classical.polarity``. ``size_range_mm`` (smallest,
-    largest equivalent diameter, mm): the networks see each photo resampled so that the
-    range's geometric mean is their median training particle, and only particles in the
-    range are kept (gsmtools.recognition.recognise.within_sizes).
+    ``recognition.classical``; ``grains`` the grain segmenter (``recognition.grains``,
+    shipped weights or ``grains_weights``). ``score_threshold`` overrides
+    ``recognition.detector.score_threshold`` (unet) or ``recognition.grains.interior_threshold``
+    (grains); ``polarity`` overrides ``recognition.classical.polarity``. ``size_range_mm``
+    (smallest, largest equivalent diameter, mm): the networks see each photo resampled to
+    it (unet: the range's geometric mean becomes their median training particle; grains:
+    the smallest becomes ``min_grain_px``), and only particles in the range are kept
+    (gsmtools.recognition.recognise.within_sizes); without it the grain segmenter finds
+    the zoom from each photo. ``gsd_png``: where to draw the grain-size distributions.
     """
     _progress()
     from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
@@ -158,13 +169,14 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
     rec_cfg = cfg["recognition"]
     cls = "sand" if material == "sand" else "coarse"
     det = rec_cfg["detector"]
-    weights = (shipped_weights("detector", material), shipped_weights("unet", material))
-    if method not in ("unet", "classical"):
-        raise ValueError(f"method must be 'unet' or 'classical', got {method!r}")
-    if method == "unet":
-        for w in weights:
-            if not w.exists():
-                raise FileNotFoundError(f"{w} is missing; rebuild the weights with `make weights`")
+    if method not in ("unet", "classical", "grains"):
+        raise ValueError(f"method must be 'unet', 'classical' or 'grains', got {method!r}")
+    weights = {"unet": (shipped_weights("detector", material), shipped_weights("unet", material)),
+               "grains": (Path(grains_weights) if grains_weights is not None else shipped_weights("grains"),),
+               "classical": ()}[method]
+    for w in weights:
+        if not w.exists():
+            raise FileNotFoundError(f"{w} is missing; rebuild the weights with `make weights`")
 
     @functools.lru_cache(maxsize=4)
     def recogniser_for(scale: float):
@@ -172,12 +184,25 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
         if method == "classical":
             classical = {**rec_cfg["classical"], **({} if polarity is None else {"polarity": polarity})}
             return ClassicalRecogniser(ClassicalSettings(**classical, cls=cls))
+        if method == "grains":
+            return grain_recogniser(weights[0], rec_cfg["grains"], scale, size_range_mm, cls, score_threshold)
         threshold = det["score_threshold"] if score_threshold is None else score_threshold
         return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm, det["flip_tta"])
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
     return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg),
-                            size_range_mm)
+                            size_range_mm, gsd_png)
+
+
+def grain_recogniser(weights: PathLike, grains_cfg: Mapping[str, Any], mm_per_px: float | None,
+                     size_range_mm: Sequence[float] | None, cls: str, interior_threshold: float | None = None,
+                     min_area_px: int = 20):
+    """The grain segmenter's recogniser with the knobs of ``recognition.grains``."""
+    from gsmtools.recognition.grains import GrainRecogniser
+
+    threshold = grains_cfg["interior_threshold"] if interior_threshold is None else interior_threshold
+    return GrainRecogniser(weights, mm_per_px, size_range_mm, threshold, grains_cfg["foreground_threshold"],
+                           grains_cfg["tile_px"], grains_cfg["overlap_px"], min_area_px, cls)
 
 
 def _recipe_scenes(material: str, material_cfg: Mapping[str, Any], recognition_cfg: Mapping[str, Any], seed: int):
@@ -233,6 +258,47 @@ def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognitio
     plot_history(history, [("loss", ("train_loss", "val_loss")), ("median mask IoU", ("val_iou",))],
                  f"U-Net {material}", out_png)
     log.info("best median validation IoU %.4f; wrote %s", max(history["val_iou"]), out_weights)
+
+
+def train_grain_segmenter(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int):
+    """The grain segmenter trained as ``recognition.grains`` says; returns the model, its
+    history and the extra entries of its weights file (gsmtools.recognition.grain_training)."""
+    from gsmtools.recognition.grain_training import GrainRecipe, median_view_px, train_segmenter, training_views
+    from gsmtools.recognition.segmenter import SegmenterArch
+
+    synthetic = grains_cfg["synthetic"]
+    material = synthetic["material"]
+    settings = None
+    if synthetic["train_scenes"] + synthetic["val_scenes"]:
+        if material not in materials_cfg:
+            raise ValueError(f"recognition.grains.synthetic.material {material!r} is not among the config's materials")
+        settings = scene_settings(materials_cfg[material])
+    recipe = GrainRecipe(**grains_cfg["recipe"])
+    arch = SegmenterArch(**grains_cfg["arch"])
+    train, val = training_views(grains_cfg["sets"], synthetic, settings, grains_cfg["min_grain_px"], seed)
+    model, history = train_segmenter([(views, wt) for _, views, wt in train], val, arch, recipe,
+                                     grains_cfg["min_grain_px"], seed)
+    full = [v for _, views, _ in train for v in views if not v.partial] or [v for _, views, _ in train for v in views]
+    extra = {"min_grain_px": float(grains_cfg["min_grain_px"]), "boundary_px": recipe.boundary_px,
+             "median_view_px": median_view_px(full, grains_cfg["min_grain_px"]), "seed": seed,
+             "recipe": dict(grains_cfg["recipe"]),
+             "train_photos": [v.name for _, views, _ in train for v in views if not v.name.startswith("synthetic")],
+             "val_sets": list(val)}
+    return model, history, extra
+
+
+def make_grain_weights(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int,
+                       out_weights: PathLike, out_png: PathLike) -> None:
+    """Rule ``train_grains``: train the grain segmenter; weights and training curves."""
+    _progress()
+    from gsmtools.recognition.checkpoint import save_weights
+    from gsmtools.recognition.grain_training import plot_training
+    from gsmtools.recognition.segmenter import SegmenterArch
+
+    model, history, extra = train_grain_segmenter(grains_cfg, materials_cfg, seed)
+    save_weights(out_weights, "grains", SegmenterArch(**grains_cfg["arch"]), model.state_dict(), history, extra)
+    plot_training(history, out_png)
+    log.info("wrote %s (%d training photos)", out_weights, len(extra["train_photos"]))
 
 
 def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library_name: str, out_path: PathLike) -> None:

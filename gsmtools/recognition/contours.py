@@ -27,9 +27,12 @@ Contours file format (written by :func:`write_contours`, read by
     image scale, mm per pixel.
 ``records/source`` (N,) str
     ``"<scenes file>#scene=<index>"``.
-root attributes ``material`` (str), ``source`` (``"ground_truth"``, ``"unet"`` or
-``"classical"``: see :mod:`gsmtools.recognition.recognise`), plus the provenance
-attributes of :func:`gsmtools.io.h5.atomic_h5`.
+``gsd/...``, only in files of photographs (``gsm recognise``)
+    the grain-size distribution of each photo: :mod:`gsmtools.recognition.gsd`.
+root attributes ``material`` (str), ``source`` (``"ground_truth"``, ``"unet"``,
+``"classical"`` or ``"grains"``: see :mod:`gsmtools.recognition.recognise` and
+:mod:`gsmtools.recognition.grains`), plus the provenance attributes of
+:func:`gsmtools.io.h5.atomic_h5`.
 """
 
 from __future__ import annotations
@@ -37,7 +40,7 @@ from __future__ import annotations
 import os
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import h5py
@@ -47,6 +50,9 @@ from scipy import ndimage
 from gsmtools.io.h5 import atomic_h5, read_ragged, write_ragged
 from gsmtools.shapes.frame import pixels_to_mm
 from gsmtools.shapes.polygon import ensure_ccw, resample_by_arclength, signed_area
+
+if TYPE_CHECKING:
+    from gsmtools.recognition.gsd import GrainSizes
 
 _CROP_MARGIN_PX = 3
 
@@ -344,6 +350,7 @@ def write_contours(
     contours: list[np.ndarray],
     records: ContourRecords,
     provenance: Mapping[str, Any] | None = None,
+    gsd: GrainSizes | None = None,
 ) -> None:
     """Write a contours file U_m atomically (format in the module docstring).
 
@@ -353,12 +360,14 @@ def write_contours(
     material : str
         Root attribute ``material``.
     source : str
-        Root attribute ``source``: ``"ground_truth"``, ``"unet"`` or ``"classical"``.
+        Root attribute ``source``: ``"ground_truth"``, ``"unet"``, ``"classical"`` or ``"grains"``.
     contours : list of N (n, 2) ndarray of float, mm
     records : ContourRecords
         One row per contour.
     provenance : mapping, optional
         Config values stored with the file.
+    gsd : GrainSizes, optional
+        Grain-size distribution of the photos, written as group ``gsd``.
     """
     if len(records.scene) != len(contours):
         raise ValueError(f"{len(contours)} contours but {len(records.scene)} records")
@@ -376,6 +385,8 @@ def write_contours(
         scale = rec.create_dataset("mm_per_px", data=records.mm_per_px)
         scale.attrs["unit"] = "mm/px"
         rec.create_dataset("source", data=records.source.astype(object), dtype=h5py.string_dtype())
+        if gsd is not None:
+            gsd.write(f.create_group("gsd"))
 
 
 def read_contours(path: str | os.PathLike) -> tuple[list[np.ndarray], dict[str, np.ndarray], dict[str, Any]]:

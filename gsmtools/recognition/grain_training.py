@@ -45,9 +45,11 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import torch
+from matplotlib.figure import Figure
 from scipy import ndimage
 from torch import nn
 
+from gsmtools.io.atomic import atomic_path
 from gsmtools.recognition.grains import split_grains
 from gsmtools.recognition.realdata import LabelledPhoto
 from gsmtools.recognition.scoring import labels_to_masks, score_grains
@@ -219,12 +221,12 @@ def photometric(rng: np.random.Generator, image: np.ndarray, colour_jitter: floa
         x = x * np.exp(gx * ramp[None, :, None] + gy * ramp[:, None, None])
         grey = x.mean(axis=2, keepdims=True)
         x = grey + (x - grey) * np.float32(np.exp(rng.normal(0.0, colour_jitter)))
-    if rng.random() < grey_fraction:
-        x = np.repeat(x.mean(axis=2, keepdims=True), 3, axis=2)
     if rng.random() < 0.3:
         x = cv2.GaussianBlur(x, (0, 0), float(rng.uniform(0.3, 1.2)))
     if rng.random() < 0.5:
         x = x + rng.normal(0.0, rng.uniform(0.0, 0.03), x.shape).astype(np.float32)
+    if rng.random() < grey_fraction:
+        x = np.repeat(x.mean(axis=2, keepdims=True), 3, axis=2)
     return (np.clip(x, 0, 1) * 255 + 0.5).astype(np.uint8)
 
 
@@ -344,3 +346,73 @@ def median_view_px(views: Sequence[View], min_grain_px: float) -> float:
     if not sizes.size:
         raise ValueError(f"no labelled grain of at least {min_grain_px} px in the training views")
     return float(np.median(sizes))
+
+
+def training_views(sets: Sequence[Mapping], synthetic: Mapping, scene_settings: SceneSettings | None,
+                   min_grain_px: float, seed: int) -> tuple[list[tuple[str, list[View], float]], dict[str, list[View]]]:
+    """The training and validation views of ``recognition.grains`` (its ``sets`` and ``synthetic``).
+
+    Parameters
+    ----------
+    sets : sequence of mapping
+        Labelled sets (:meth:`gsmtools.recognition.realdata.LabelledSet.from_config`, plus
+        ``split`` and ``weight``).
+    synthetic : mapping
+        ``material``, ``train_scenes``, ``val_scenes``, ``size_mm``, ``weight``.
+    scene_settings : SceneSettings or None
+        Scene settings of ``synthetic["material"]`` (None when no scene is asked for).
+    min_grain_px : float
+    seed : int
+        Seed of the synthetic scenes.
+
+    Returns
+    -------
+    train : list of (name, views, weight)
+    val : dict of name to views
+    """
+    from gsmtools.recognition.realdata import LabelledSet
+
+    train, val = [], {}
+    for cfg in sets:
+        spec = LabelledSet.from_config({k: v for k, v in cfg.items() if k != "weight"})
+        photos = spec.load()
+        views = [View.of(p, min_grain_px, spec.partial) for p in photos]
+        log.info("%s (%s): %d photos, %d labelled grains, views %s px", spec.name, cfg["split"], len(photos),
+                 sum(p.grain_count for p in photos), sorted({v.image.shape[0] for v in views}))
+        if cfg["split"] == "val":
+            val[spec.name] = views
+        else:
+            train.append((spec.name, views, float(cfg.get("weight", 1.0))))
+    n_train, n_val = synthetic["train_scenes"], synthetic["val_scenes"]
+    if n_train + n_val:
+        if scene_settings is None:
+            raise ValueError("synthetic scenes asked for, but no scene settings given")
+        photos = synthetic_photos(synthetic["material"], scene_settings, seed, n_train + n_val, 0, synthetic["size_mm"])
+        views = [View.of(p, min_grain_px, False) for p in photos]
+        log.info("synthetic %s: %d training and %d validation scenes", synthetic["material"], n_train, n_val)
+        if n_val:
+            val[f"synthetic_{synthetic['material']}"] = views[:n_val]
+        if n_train and synthetic["weight"] > 0:
+            train.append((f"synthetic_{synthetic['material']}", views[n_val:], float(synthetic["weight"])))
+    if not train:
+        raise ValueError("recognition.grains has no training set (split: train, or synthetic train_scenes)")
+    return train, val
+
+
+def plot_training(history: Mapping[str, Sequence[float]], out_png: str) -> None:
+    """Training loss and the validation scores (F1, recall, mean matched IoU) against step, saved atomically as PNG."""
+    fig = Figure(figsize=(10, 3.6), dpi=110, layout="constrained")
+    loss_ax, score_ax = fig.subplots(1, 2)
+    loss_ax.plot(history["step"], history["train_loss"])
+    loss_ax.set_ylabel("training loss (weighted cross-entropy)")
+    for key in history:
+        if key.endswith(("_f1", "_recall", "_mean_iou")):
+            score_ax.plot(history["step"], history[key], label=key.replace("_", " "))
+    score_ax.set_ylabel("validation, grains >= min_grain_px")
+    score_ax.legend(fontsize=7)
+    for ax in (loss_ax, score_ax):
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3)
+    fig.suptitle("grain segmenter: training", fontsize=10)
+    with atomic_path(out_png) as tmp:
+        fig.savefig(tmp)

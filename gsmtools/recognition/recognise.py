@@ -36,6 +36,7 @@ from gsmtools.recognition.calibration import find_board
 from gsmtools.recognition.classical import ClassicalRecogniser
 from gsmtools.recognition.contours import ContourRecords, ContourSettings, write_contours
 from gsmtools.recognition.detector import CLASSES, load_detector, nms, predict
+from gsmtools.recognition.gsd import GrainSizes, gsd_figure
 from gsmtools.recognition.particles import Particle, Recogniser, particle_contour, read_detections, write_detections
 from gsmtools.recognition.unet import load_unet, segment_boxes
 from gsmtools.scenes.board import BOARD_MM
@@ -242,9 +243,18 @@ def unet_contours(scenes_path: str | os.PathLike, detections_path: str | os.Path
 def classical_contours(scenes_path: str | os.PathLike, recogniser: ClassicalRecogniser, settings: ContourSettings,
                        out_path: str | os.PathLike, provenance: Mapping[str, Any] | None = None) -> int:
     """Contours file U_m from the classical baseline; returns the contour count."""
+    return scene_contours(scenes_path, recogniser, "classical", settings, out_path, provenance)
+
+
+def scene_contours(scenes_path: str | os.PathLike, recogniser: Recogniser, source: str, settings: ContourSettings,
+                   out_path: str | os.PathLike, provenance: Mapping[str, Any] | None = None) -> int:
+    """Contours file U_m (root attribute ``source``) from any recogniser of whole images; returns the contour count."""
     material, mm_per_px, images = _read_scene_images(scenes_path)
-    per_image = [recogniser.recognise(img) for img in images]
-    return _write(material, "classical", per_image, mm_per_px, images.shape[1], settings, scenes_path, out_path,
+    per_image = []
+    for i, img in enumerate(images):
+        per_image.append(recogniser.recognise(img))
+        log.info("%s %s: image %d/%d, %d particles", source, material, i + 1, len(images), len(per_image[-1]))
+    return _write(material, source, per_image, mm_per_px, images.shape[1], settings, scenes_path, out_path,
                   provenance)
 
 
@@ -272,8 +282,10 @@ def read_image(path: str | os.PathLike) -> np.ndarray:
 
 def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, recogniser_for: Any, source: str,
                      material: str, mm_per_px: float | None, settings: ContourSettings,
-                     size_range_mm: Sequence[float] | None = None) -> tuple[int, int]:
-    """Recognise every image of a folder into one contours file U_m.
+                     size_range_mm: Sequence[float] | None = None,
+                     gsd_png: str | os.PathLike | None = None) -> tuple[int, int]:
+    """Recognise every image of a folder into one contours file U_m, with each photo's
+    grain-size distribution (group ``gsd``, :mod:`gsmtools.recognition.gsd`).
 
     Parameters
     ----------
@@ -293,6 +305,8 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
     settings : ContourSettings
     size_range_mm : (2,) sequence of float, optional
         Keep only the particles of equivalent diameter in this range, mm (:func:`within_sizes`).
+    gsd_png : path-like, optional
+        Where to draw the grain-size distributions (:func:`gsmtools.recognition.gsd.gsd_figure`).
 
     Returns
     -------
@@ -330,5 +344,11 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
     if not contours:
         raise ValueError(f"no particle was recognised in the images of {os.fspath(folder)}; check --mm-per-px "
                          "and --method")
-    write_contours(out_path, material, source, contours, records, {"folder": os.fspath(folder)})
+    image_of = [src.rsplit("#scene=", 1)[0] for src in records.source]
+    sizes = GrainSizes.of(contours, image_of, [os.fspath(p) for p in paths])
+    write_contours(out_path, material, source, contours, records, {"folder": os.fspath(folder)}, sizes)
+    for im, n, d in zip(sizes.image, sizes.count, sizes.b_axis_mm):
+        log.info("%s: %d grains, b-axis D16 %.2f, D50 %.2f, D84 %.2f mm", Path(im).name, n, *d)
+    if gsd_png is not None:
+        gsd_figure(sizes, image_of, gsd_png, f"{source}: {os.fspath(folder)}")
     return len(paths), len(contours)

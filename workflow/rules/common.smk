@@ -70,13 +70,28 @@ def get_detector_weights(wildcards):
     return _weights("detector", wildcards.material)
 
 
+def get_grains_seed(wildcards):
+    """Seed of the grain segmenter's training (and of its synthetic scenes)."""
+    return derived_seed(config, "recognition", "grains")
+
+
+def get_grain_scene_materials(wildcards):
+    """The material whose synthetic scenes the grain segmenter trains on, and only that one."""
+    material = config["recognition"]["grains"]["synthetic"]["material"]
+    return {material: config["materials"][material]} if material in config["materials"] else {}
+
+
 def get_contour_inputs(wildcards):
-    """Scenes, and for contours.source unet the detections and both weights files."""
+    """Scenes, and the weights (and for contours.source unet the detections) of the recogniser."""
     files = {"scenes": f"results/scenes/{wildcards.material}.h5"}
     if config["contours"]["source"] == "unet":
         files["detections"] = f"results/detections/{wildcards.material}.h5"
         files["detector"] = _weights("detector", wildcards.material)
         files["unet"] = _weights("unet", wildcards.material)
+    if config["contours"]["source"] == "grains":
+        shipped = shipped_weights("grains")
+        retrain = config["recognition"]["retrain"] or not shipped.exists()
+        files["grains"] = "results/weights/grains.pt" if retrain else str(shipped)
     return files
 
 
@@ -87,6 +102,9 @@ def get_contour_recognition(wildcards):
         return {"classical": config["recognition"]["classical"]}
     if source == "unet":
         return {"detector": config["recognition"]["detector"]}
+    if source == "grains":
+        grains = config["recognition"]["grains"]
+        return {"grains": {k: grains[k] for k in ("tile_px", "overlap_px", "interior_threshold", "foreground_threshold")}}
     return None
 
 

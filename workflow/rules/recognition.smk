@@ -1,5 +1,6 @@
 # Recognition (paper 2.2, DESIGN.md section 2): training the detector and the U-Net of each
-# material on seeded synthetic scenes, and detecting particles in the study's scenes.
+# material on seeded synthetic scenes, and the grain segmenter on labelled real photos and
+# synthetic scenes (recognition.grains), and detecting particles in the study's scenes.
 # The demo uses the shipped weights (gsmtools/recognition/weights/) unless
 # recognition.retrain is true or they are missing; then these rules train them.
 
@@ -47,6 +48,26 @@ rule train_unet:
         "../scripts/train_unet.py"
 
 
+rule train_grains:
+    output:
+        weights="results/weights/grains.pt",
+        curves="results/figures/grains_training.png",
+    log:
+        "logs/train_grains.log",
+    benchmark:
+        "benchmarks/train_grains.tsv"
+    params:
+        grains=config["recognition"]["grains"],
+        materials=get_grain_scene_materials,
+        seed=get_grains_seed,
+    threads: 1
+    resources:
+        mem_mb=6000,
+        runtime=240,
+    script:
+        "../scripts/train_grains.py"
+
+
 rule detections:
     input:
         scenes="results/scenes/{material}.h5",
@@ -71,3 +92,4 @@ rule detections:
 rule weights:
     input:
         expand("results/weights/{kind}_{material}.pt", kind=["detector", "unet"], material=MATERIALS),
+        "results/weights/grains.pt",

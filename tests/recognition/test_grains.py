@@ -1,0 +1,208 @@
+"""The grain segmenter: targets, instance splitting, views back to photos, scores, grain sizes, tiles, weights."""
+
+import cv2
+import h5py
+import numpy as np
+import pytest
+import torch
+
+from gsmtools.recognition.checkpoint import save_weights
+from gsmtools.recognition.grain_training import IGNORE, View, photometric, random_crop, targets
+from gsmtools.recognition.grains import GrainRecogniser, particles_of, split_grains
+from gsmtools.recognition.gsd import GrainSizes, grain_measures, percentiles
+from gsmtools.recognition.realdata import LabelledPhoto
+from gsmtools.recognition.scoring import labels_to_masks, score_grains
+from gsmtools.recognition.segmenter import GrainNet, SegmenterArch, predict_probs, view_zoom
+
+
+def _disc(shape, centre, radius):
+    rr, cc = np.indices(shape)
+    return (rr - centre[0]) ** 2 + (cc - centre[1]) ** 2 <= radius**2
+
+
+def _touching_discs(shape=(60, 100)):
+    """Two discs of radius 15 whose masks touch along a column (labels 1 | 2)."""
+    a, b = _disc(shape, (30, 30), 15), _disc(shape, (30, 58), 15)
+    lab = np.zeros(shape, np.int32)
+    lab[a] = 1
+    lab[b & ~a & (np.indices(shape)[1] >= 44)] = 2
+    return lab
+
+
+def test_targets_band_inside_each_grain():
+    lab = _touching_discs()
+    ones = np.ones(lab.shape, bool)
+    t = targets(lab, ones, ones, boundary_px=2)
+    assert set(np.unique(t)) == {0, 1, 2}
+    # interior = the grain shrunk by the band: erosion by a 5 x 5 square, labels kept apart
+    for k in (1, 2):
+        eroded = cv2.erode((lab == k).astype(np.uint8), np.ones((5, 5), np.uint8), borderType=cv2.BORDER_CONSTANT,
+                           borderValue=0).astype(bool)
+        assert np.array_equal((t == 1) & (lab == k), eroded)
+    assert np.all(t[lab == 0] == 0)
+    # the interiors of the two touching grains lie at least 2 x 2 + 1 pixels apart
+    from scipy import ndimage
+
+    far = ndimage.distance_transform_edt(~((t == 1) & (lab == 1)))
+    assert far[(t == 1) & (lab == 2)].min() >= 5
+
+
+def test_targets_unknown_and_photo_edge():
+    lab = np.zeros((40, 40), np.int32)
+    lab[10:30, 0:20] = 1  # cut by the photo's left edge
+    known = np.zeros((40, 40), bool)
+    known[10:30, 0:20] = True  # a partial photo: only the grain is labelled
+    inside = np.ones((40, 40), bool)
+    t = targets(lab, known, inside, boundary_px=1)
+    assert np.all(t[~known] == IGNORE)
+    assert t[20, 19] == 2  # next to the unlabelled area: the polygon's edge is the grain's edge
+    assert t[20, 0] == 1  # at the photo's edge: the grain goes on beyond it, no boundary
+    inside[:, :5] = False  # now the first columns lie beyond the photo (a crop reaching past its edge)
+    t = targets(lab, known, inside, boundary_px=1)
+    assert np.all(t[:, :5] == IGNORE) and t[20, 5] == 1  # no boundary against the unknown beyond the photo
+
+
+def test_random_crop_keeps_labels_on_the_pixels():
+    rng = np.random.default_rng(3)
+    lab = _touching_discs((120, 120))
+    image = np.zeros((120, 120, 3), np.uint8)
+    image[lab == 1] = (200, 50, 50)
+    image[lab == 2] = (50, 200, 50)
+    view = View(name="v", image=image, labels=lab, known=np.ones(lab.shape, bool), partial=False, zoom=1.0)
+    for _ in range(20):
+        img, crop_lab, known, inside = random_crop(rng, view, 64, 1.5)
+        red = (img[..., 0] > 150) & inside
+        green = (img[..., 1] > 150) & inside
+        # colours and labels were warped by the same map: they agree but for the rims (interpolation)
+        assert np.mean(crop_lab[red] == 1) > 0.9 if red.sum() > 20 else True
+        assert np.mean(crop_lab[green] == 2) > 0.9 if green.sum() > 20 else True
+        assert np.all(crop_lab[~inside] == 0) and not known[~inside].any()
+    assert photometric(rng, img, 0.3, 1.0).std(axis=2).max() == 0  # grey levels
+
+
+def _probs_of(lab, boundary_px=2):
+    ones = np.ones(lab.shape, bool)
+    t = targets(lab, ones, ones, boundary_px)
+    return np.stack([(t == k).astype(np.float32) for k in range(3)])
+
+
+def test_split_grains_separates_touching_grains():
+    lab = _touching_discs()
+    out = split_grains(_probs_of(lab), 0.5, 0.5, grow_px=5)
+    assert out.max() == 2
+    score = score_grains(labels_to_masks(out), lab, 100)
+    assert score.f1 == 1.0 and score.mean_iou == 1.0
+    merged = split_grains(_probs_of((lab > 0).astype(np.int32)), 0.5, 0.5, grow_px=5)
+    assert merged.max() == 1  # without a boundary between them they are one grain
+
+
+def test_particles_of_a_finer_view_keep_area_and_place():
+    shape = (80, 90)
+    truth = _disc(shape, (40, 45), 12)
+    for zoom in (0.5, 1.0, 2.0, 3.0):
+        hv, wv = int(round(80 * zoom)), int(round(90 * zoom))
+        view_lab = _disc((hv, wv), ((40 + 0.5) * zoom - 0.5, (45 + 0.5) * zoom - 0.5), 12 * zoom).astype(np.int32)
+        (p,) = particles_of(view_lab, np.ones((hv, wv)), shape, 10, "coarse")
+        mask = p.full_mask(shape)
+        rows, cols = np.nonzero(mask)
+        assert abs(rows.mean() - 40) < 0.1 and abs(cols.mean() - 45) < 0.1, zoom  # no half-pixel shift
+        assert abs(mask.sum() / truth.sum() - 1) < 0.02, zoom
+        # the view's own rasterisation limits the agreement: a disc of radius 6 view pixels at zoom 0.5
+        assert np.sum(mask & truth) / np.sum(mask | truth) > (0.92 if zoom < 1 else 0.98), zoom
+    edge = np.zeros(shape, np.int32)
+    edge[0:20, 10:30] = 1
+    assert particles_of(edge, np.ones(shape), shape, 10, "coarse") == []  # cut by the border
+
+
+def test_scores_by_hand():
+    truth = np.zeros((60, 100), np.int64)
+    truth[10:30, 10:30] = 1  # 400 px
+    truth[10:30, 50:70] = 2
+    truth[40:45, 40:45] = 3  # 25 px: not scored
+    truth[0:20, 80:100] = 4  # cut by the border: not scored
+    w = truth.shape[1]
+
+    def box(r0, r1, c0, c1):
+        rr, cc = np.mgrid[r0:r1, c0:c1]
+        return (rr * w + cc).ravel()
+
+    masks = [box(10, 30, 10, 30),  # exact: IoU 1
+             box(10, 30, 55, 75),  # shifted by a quarter: IoU 300 / 500 = 0.6
+             box(40, 45, 40, 45),  # matches the small grain: neither right nor wrong
+             box(40, 58, 80, 98)]  # nothing there: a false grain
+    s = score_grains(masks, truth, 100)
+    assert (s.hand, s.matched, s.recognised, s.hits) == (2, 2, 3, 2)
+    assert s.recall == 1.0 and s.precision == pytest.approx(2 / 3)
+    assert s.mean_iou == pytest.approx((1.0 + 0.6) / 2)
+    assert s.f1 == pytest.approx(2 * (2 / 3) / (2 / 3 + 1))
+    partial = score_grains(masks, truth, 100, known=truth > 0)
+    assert np.isnan(partial.precision) and partial.recall == 1.0
+
+
+def _circle(d, n=256):
+    t = np.linspace(0, 2 * np.pi, n, endpoint=False)
+    return np.column_stack([0.5 * d * np.cos(t), 0.5 * d * np.sin(t)])
+
+
+def test_grain_sizes_of_circles_and_rectangles():
+    rect = np.array([[0, 0], [30, 0], [30, 10], [0, 10]], float)
+    b, d = grain_measures([_circle(10.0), rect])
+    assert b == pytest.approx([10.0, 10.0], rel=2e-3)
+    assert d == pytest.approx([10.0, np.sqrt(4 * 300 / np.pi)], rel=2e-3)
+    sizes = [_circle(v) for v in (1, 2, 3, 4, 5)]
+    gsd = GrainSizes.of(sizes + [_circle(7)], ["a"] * 5 + ["b"], ["a", "b", "empty"])
+    assert list(gsd.count) == [5, 1, 0]
+    assert gsd.d_equiv_mm[0] == pytest.approx(np.percentile([1, 2, 3, 4, 5], [16, 50, 84]), rel=1e-3)
+    assert gsd.d_equiv_mm[1] == pytest.approx([7, 7, 7], rel=1e-3) and np.isnan(gsd.d_equiv_mm[2]).all()
+    assert np.isnan(percentiles(np.zeros(0))).all()
+
+
+def test_grain_sizes_round_trip(tmp_path):
+    gsd = GrainSizes.of([_circle(3.0), _circle(4.0)], ["p.jpg", "p.jpg"], ["p.jpg"])
+    with h5py.File(tmp_path / "c.h5", "w") as f:
+        gsd.write(f.create_group("gsd"))
+    back = GrainSizes.read(tmp_path / "c.h5")
+    assert list(back.image) == ["p.jpg"] and np.allclose(back.b_axis_mm, gsd.b_axis_mm)
+
+
+def test_view_zoom():
+    assert view_zoom(0.39, 6.3, 24) == pytest.approx(24 * 0.39 / 6.3)
+    with pytest.raises(ValueError):
+        view_zoom(0.0, 6.3, 24)
+
+
+def test_tiles_cover_the_view_and_sum_to_one():
+    torch.manual_seed(0)
+    model = GrainNet(SegmenterArch(base=4, depth=2)).eval()
+    rng = np.random.default_rng(0)
+    for shape in ((20, 30), (100, 150)):
+        view = rng.integers(0, 255, (*shape, 3), dtype=np.uint8)
+        prob = predict_probs(model, view, 64, 16)
+        assert prob.shape == (3, *shape) and np.allclose(prob.sum(0), 1, atol=1e-5)
+    with pytest.raises(ValueError, match="multiple of 4"):
+        predict_probs(model, view, 66, 16)
+
+
+def test_untrained_recogniser_runs_and_checks_its_range(tmp_path):
+    torch.manual_seed(0)
+    arch = SegmenterArch(base=4, depth=2)
+    save_weights(tmp_path / "g.pt", "grains", arch, GrainNet(arch).state_dict(), {},
+                 {"min_grain_px": 20.0, "median_view_px": 30.0, "boundary_px": 2})
+    image = np.random.default_rng(1).integers(0, 255, (70, 90, 3), dtype=np.uint8)
+    rec = GrainRecogniser(tmp_path / "g.pt", 0.5, (5.0, 50.0), tile_px=64, overlap_px=16)
+    assert rec.zoom == pytest.approx(2.0)
+    for p in rec.recognise(image):
+        assert 0 <= p.score <= 1 and p.bbox[0] > 0 and p.bbox[2] < 70
+    with pytest.raises(ValueError, match="outside"):
+        GrainRecogniser(tmp_path / "g.pt", 0.001, (5.0, 50.0))
+    with pytest.raises(ValueError, match="needs the scale"):
+        GrainRecogniser(tmp_path / "g.pt", None, (5.0, 50.0))
+    with pytest.raises(ValueError, match="does not hold grains weights"):
+        save_weights(tmp_path / "d.pt", "detector", arch, GrainNet(arch).state_dict(), {})
+        GrainRecogniser(tmp_path / "d.pt")
+
+
+def test_labelled_photo_refuses_a_bad_scale():
+    with pytest.raises(ValueError, match=r"p\.jpg: scale must be > 0 mm/px"):
+        LabelledPhoto("p.jpg", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4), np.int32), np.ones((4, 4), bool),
+                      0.0, (1.0, 2.0))
