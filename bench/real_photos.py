@@ -1,26 +1,35 @@
-"""Recognition of real photographs against hand counts: detector + U-Net vs classical baseline.
+"""Recognition of real photographs, grain by grain: detector + U-Net, classical baseline, grain segmenter.
 
     python bench/real_photos.py [--real /work/shared/data/real] [--out bench/results] [--weights DIR]
+                                [--config config/config.yaml] [--work results/bench_real_photos] [--folds 1 2 3]
+                                [--train-only]
 
 The photos are not in the repository (``/work/shared/data/real``, its README): three FH
 photos of cobble-sand (ImageGrains, 0.39 mm/px, hand instance masks), 24 coins
-(scikit-image) and 12 whole candies (OpenCV's smarties; 14 with the two cut by the
-border). Nothing is trained on them; the masks only score.
+(scikit-image) and 12 whole candies (OpenCV's smarties; 14 with the two cut by the border).
 
-Hand count of an FH photo: the labels that touch no image border (whole grains) with at
-least ``MIN_MM`` equivalent diameter (200 px, what the recognisers are also limited
-to). Each recogniser is scored by its count, the median and quartiles of its grains'
-equivalent diameters sqrt(4 A / pi), and, matched to the hand masks (each recognised
-grain to the hand grain it overlaps most), the median mask IoU and the share of hand
-grains found with IoU >= 0.5.
+Scores (:mod:`gsmtools.recognition.scoring`): a recognised grain matches a hand grain at
+mask IoU >= 0.5; precision, recall, F1 and the mean IoU of the matched grains, over the
+grains of at least ``MIN_AREA_PX`` (200 px) that touch no border, on both sides. Grain
+sizes (:mod:`gsmtools.recognition.gsd`): D16, D50, D84 of the b-axis (minimum Feret
+diameter) and of the equivalent diameter of those grains, recognised against hand, as
+relative errors. Throughput: megapixels of photo per second of ``recognise`` (one core,
+the machine shared with other jobs: a lower bound).
 
-Settings: the cobble weights with the shipped config's score threshold and flips
-(``SCORE_THRESHOLD``, ``FLIP_TTA``; nothing is tuned on these photos) and the size range
-``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-63 mm); coins and candies have
-no scale, so they are read at a nominal 1 mm/px with the size range ``OBJECT_SIZE_PX``
-(objects 30-90 px across, by eye). The classical baseline runs with ``polarity auto``
-and the same size ranges. The networks' count on the FH photos is also given at the
-score thresholds ``SWEEP`` (the count is the knob a user can turn).
+The grain segmenter is scored by **cross-validation** over the three FH photos: fold k
+trains it (``gsmtools.pipeline.train_grain_segmenter``, the config's recipe, with the FH
+set cut to the two other photos; rocks_coco and the synthetic scenes as in the config)
+and scores it on photo k, which it never saw. Fold weights are kept in ``--work`` and
+reused while they record the same training photos and recipe. Nothing was tuned on a
+fold's test photo (README, "The grain segmenter": how the recipe was chosen).
+
+Settings: detector + U-Net with the cobble weights, the shipped config's score threshold
+and flips, size range ``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-63 mm);
+classical baseline with polarity auto; the grain segmenter with the config's thresholds
+and the same size range (the view zoom: its smallest size drawn at ``min_grain_px``),
+and also without it (the zoom found from the photo). Threshold sweeps: detector score
+(``SWEEP``) and the segmenter's interior threshold (``GRAIN_SWEEP``). Coins and candies
+have no scale: read at a nominal 1 mm/px, objects 30-90 px (``OBJECT_SIZE_PX``), counted.
 """
 
 from __future__ import annotations
@@ -32,6 +41,7 @@ if __name__ == "__main__":  # run as the benchmark; tests import its settings an
         os.environ.setdefault(_var, "1")  # one core, set before numpy and torch load
 
 import argparse
+import copy
 import platform
 import time
 from pathlib import Path
@@ -42,151 +52,279 @@ import torch
 from bench_io import save
 from scipy import ndimage
 
-from gsmtools.recognition import WEIGHTS_DIR
+from gsmtools.recognition import WEIGHTS_DIR, shipped_weights
 from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
+from gsmtools.recognition.contours import mask_to_contour
+from gsmtools.recognition.gsd import grain_measures, percentiles
+from gsmtools.recognition.particles import particle_contour
 from gsmtools.recognition.recognise import NeuralRecogniser, read_image, within_sizes
+from gsmtools.recognition.scoring import score_grains, scored_labels
 
 FH_MM_PER_PX = 0.39
-MIN_MM = float(np.sqrt(4 * 200 / np.pi) * FH_MM_PER_PX)
+MIN_AREA_PX = 200
+MIN_MM = float(np.sqrt(4 * MIN_AREA_PX / np.pi) * FH_MM_PER_PX)
 FH_SIZE_MM = (6.3, 63.0)
 OBJECT_SIZE_PX = (30.0, 90.0)
 SCORE_THRESHOLD = 0.3  # as config/config.yaml ships (recognition.detector.score_threshold)
 NMS_IOU = 0.45
 FLIP_TTA = True  # as config/config.yaml ships (recognition.detector.flip_tta)
 SWEEP = (0.1, 0.2, 0.3, 0.4)
+GRAIN_SWEEP = (0.3, 0.4, 0.5, 0.6, 0.7)
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
+SHARED_PREFIX = "../shared/data/real"
+FH_SET = "imagegrains_FH"
 
 
 def whole_hand_labels(mask: np.ndarray, mm_per_px: float, min_mm: float) -> np.ndarray:
     """Labels of a (H, W) int instance mask that touch no border and are at least ``min_mm`` across."""
-    h, w = mask.shape
-    areas = np.bincount(mask.ravel())
-    keep = [k for k, sl in enumerate(ndimage.find_objects(mask), start=1)
-            if sl is not None and sl[0].start > 0 and sl[1].start > 0 and sl[0].stop < h and sl[1].stop < w]
-    return np.array([k for k in keep if np.sqrt(4 * areas[k] / np.pi) * mm_per_px >= min_mm], dtype=np.int64)
+    return scored_labels(mask, np.pi / 4 * (min_mm / mm_per_px) ** 2)
 
 
 def recognisers(weights: Path, mm_per_px: float, size_range_mm: tuple[float, float]) -> dict:
+    """Detector + U-Net (cobble weights in ``weights``) and the classical baseline."""
     det, unet = weights / "detector_cobble.pt", weights / "unet_cobble.pt"
     return {"unet": NeuralRecogniser(det, unet, SCORE_THRESHOLD, NMS_IOU, mm_per_px, size_range_mm, FLIP_TTA),
             "classical": ClassicalRecogniser(ClassicalSettings(min_area_px=1, polarity="auto"))}
 
 
-def sizes_mm(parts, mm_per_px: float) -> np.ndarray:
-    return np.array([np.sqrt(4 * p.area_px / np.pi) * mm_per_px for p in parts])
+def grain_recogniser(weights: Path, cfg: dict, mm_per_px: float | None, size_range_mm):
+    """The grain segmenter with the config's knobs (``recognition.grains``)."""
+    from gsmtools.pipeline import grain_recogniser as make
+
+    return make(weights, cfg["recognition"]["grains"], mm_per_px, size_range_mm, "coarse", min_area_px=1)
 
 
-def match(parts, mask: np.ndarray, hand: np.ndarray) -> tuple[float, float]:
-    """Median IoU of the recognised grains with the hand grain each overlaps most, and the
-    share of the hand grains ``hand`` found at IoU >= 0.5."""
-    ious, found = [], set()
-    for p in parts:
-        m = p.full_mask(mask.shape)
-        labels, counts = np.unique(mask[m], return_counts=True)
-        counts, labels = counts[labels > 0], labels[labels > 0]
-        if not len(labels):
-            ious.append(0.0)
-            continue
-        k = int(labels[np.argmax(counts)])
-        truth = mask == k
-        iou = float(np.sum(m & truth) / np.sum(m | truth))
-        ious.append(iou)
-        if iou >= 0.5 and k in hand:
-            found.add(k)
-    return (float(np.median(ious)) if ious else 0.0), len(found) / max(len(hand), 1)
+def fh_photos(real: Path) -> list[Path]:
+    return sorted((real / "imagegrains_FH").glob("*_[0-9].jpg"))
 
 
-def run(real: Path, weights: Path) -> dict:
+def hand_mask(photo: Path) -> np.ndarray:
+    return cv2.imread(str(photo.with_name(photo.stem + "_mask.tif")), cv2.IMREAD_UNCHANGED).astype(np.int64)
+
+
+def _grains_cfg(cfg: dict, real: Path, train_photos: list[str]) -> dict:
+    """``recognition.grains`` with the real photos read from ``real`` and the FH set cut to ``train_photos``."""
+    grains = copy.deepcopy(cfg["recognition"]["grains"])
+    for s in grains["sets"]:
+        for key in ("folder", "coco", "mm_per_px_csv"):
+            if isinstance(s.get(key), str) and s[key].startswith(SHARED_PREFIX):
+                s[key] = os.fspath(real) + s[key][len(SHARED_PREFIX):]
+        if s["name"] == FH_SET:
+            s["photos"] = list(train_photos)
+    return grains
+
+
+def _recipe_of(grains: dict) -> dict:
+    """What makes a training: ``recognition.grains`` less the photos' paths and the FH set's photo list."""
+    out = {k: v for k, v in grains.items() if k != "sets"}
+    out["sets"] = [{k: v for k, v in s.items() if k not in ("folder", "coco", "mm_per_px_csv", "photos")}
+                   for s in grains.get("sets", [])]
+    return out
+
+
+def fold_weights(cfg: dict, real: Path, work: Path, test: Path, others: list[Path]) -> Path:
+    """Weights of the fold that holds ``test`` out (trained here unless ``work`` has them)."""
+    from gsmtools.config import derived_seed
+    from gsmtools.pipeline import train_grain_segmenter
+    from gsmtools.recognition.checkpoint import save_weights
+    from gsmtools.recognition.segmenter import SegmenterArch, load_segmenter
+
+    path = work / f"grains_without_{test.stem}.pt"
+    grains = _grains_cfg(cfg, real, [p.stem for p in others])
+    for candidate in (shipped_weights("grains"), path):  # the shipped weights are the fold of the config's FH photos
+        if candidate.exists():
+            _, payload = load_segmenter(candidate)
+            trained = {Path(n).stem for n in payload["train_photos"]}
+            fh = {p.stem for p in fh_photos(real)}
+            if _recipe_of(payload.get("config", {})) == _recipe_of(grains) and trained & fh == {p.stem for p in others}:
+                return candidate
+    print(f"training the fold without {test.name} ...", flush=True)
+    model, history, extra = train_grain_segmenter(grains, cfg["materials"], derived_seed(cfg, "recognition", "grains"))
+    assert test.stem not in {Path(n).stem for n in extra["train_photos"]}
+    save_weights(path, "grains", SegmenterArch(**grains["arch"]), model.state_dict(), history, extra)
+    return path
+
+
+def contours_of_parts(parts, mm_per_px: float, height: int) -> list[np.ndarray]:
+    return [particle_contour(p, mm_per_px, height, 0.7) for p in parts]
+
+
+def contours_of_labels(mask: np.ndarray, labels: np.ndarray, mm_per_px: float) -> list[np.ndarray]:
+    out = []
+    for k in labels:
+        sl = ndimage.find_objects((mask == k).astype(np.int32))[0]
+        r0, c0 = max(sl[0].start - 2, 0), max(sl[1].start - 2, 0)
+        crop = mask[r0 : sl[0].stop + 2, c0 : sl[1].stop + 2] == k
+        out.append(mask_to_contour(crop, mm_per_px, (r0, c0), image_height=mask.shape[0], smooth_px=0.7))
+    return out
+
+
+def scores(parts, mask: np.ndarray, hand_sizes: tuple[np.ndarray, np.ndarray]) -> dict:
+    """Grain-by-grain scores and D16/D50/D84 errors (b-axis, equivalent diameter) of recognised grains on one photo."""
+    shape = mask.shape
+    s = score_grains([np.flatnonzero(p.full_mask(shape)) for p in parts], mask, MIN_AREA_PX)
+    h, w = shape
+    scored = [p for p in parts if p.area_px >= MIN_AREA_PX and p.bbox[0] > 0 and p.bbox[1] > 0 and p.bbox[2] < h
+              and p.bbox[3] < w]
+    b, d = grain_measures(contours_of_parts(scored, FH_MM_PER_PX, h))
+    out = s.as_dict()
+    for name, mine, hand in (("b_axis", b, hand_sizes[0]), ("d_equiv", d, hand_sizes[1])):
+        out[f"{name}_mm"] = percentiles(mine).tolist()
+        out[f"{name}_error"] = (percentiles(mine) / percentiles(hand) - 1).tolist()
+    return out
+
+
+def _timed(rec, image):
+    t0 = time.perf_counter()
+    parts = rec.recognise(image)
+    return parts, time.perf_counter() - t0
+
+
+def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], train_only: bool) -> dict:
     torch.set_num_threads(1)
-    rows = []
-    for photo in sorted((real / "imagegrains_FH").glob("*_[0-9].jpg")):
-        mask = cv2.imread(str(photo.with_name(photo.stem + "_mask.tif")), cv2.IMREAD_UNCHANGED)
-        hand = whole_hand_labels(mask, FH_MM_PER_PX, MIN_MM)
-        areas = np.bincount(mask.ravel())
-        hand_mm = np.sqrt(4 * areas[hand] / np.pi) * FH_MM_PER_PX
-        image = read_image(photo)
-        for method, rec in recognisers(weights, FH_MM_PER_PX, FH_SIZE_MM).items():
-            t0 = time.perf_counter()
-            parts = within_sizes(rec.recognise(image), FH_MM_PER_PX, (MIN_MM, FH_SIZE_MM[1]))
-            seconds = time.perf_counter() - t0
-            d = sizes_mm(parts, FH_MM_PER_PX)
-            iou, recall = match(parts, mask, set(hand.tolist()))
-            rows.append({"photo": photo.name, "method": method, "count": len(parts), "hand_count": len(hand),
-                         "median_mm": float(np.median(d)) if len(d) else None,
-                         "quartiles_mm": [float(v) for v in np.percentile(d, [25, 75])] if len(d) else None,
-                         "hand_median_mm": float(np.median(hand_mm)),
-                         "hand_quartiles_mm": [float(v) for v in np.percentile(hand_mm, [25, 75])],
-                         "median_iou": iou, "hand_found": recall, "seconds": seconds})
+    photos = fh_photos(real)
+    rows, sweeps, autos, hand = [], [], [], {}
+    for k in folds:
+        test = photos[k - 1]
+        others = [p for p in photos if p != test]
+        wpath = fold_weights(cfg, real, work, test, others)
+        if train_only:
+            continue
+        mask = hand_mask(test)
+        labels = whole_hand_labels(mask, FH_MM_PER_PX, MIN_MM)
+        b, d = grain_measures(contours_of_labels(mask, labels, FH_MM_PER_PX))
+        hand[test.name] = {"count": len(labels), "b_axis_mm": percentiles(b).tolist(), "d_equiv_mm": percentiles(d).tolist()}
+        image = read_image(test)
+        mp = image.shape[0] * image.shape[1] / 1e6
+        methods = {**recognisers(weights, FH_MM_PER_PX, FH_SIZE_MM),
+                   "grains": grain_recogniser(wpath, cfg, FH_MM_PER_PX, FH_SIZE_MM)}
+        for method, rec in methods.items():
+            parts, seconds = _timed(rec, image)
+            rows.append({"fold": k, "photo": test.name, "method": method, **scores(parts, mask, (b, d)),
+                         "seconds": seconds, "mp_per_s": mp / seconds})
             print(rows[-1], flush=True)
-            if method == "unet":
-                rows[-1]["sweep"] = {}
-                for th in SWEEP:
-                    rec.score_threshold = th
-                    d = sizes_mm(within_sizes(rec.recognise(image), FH_MM_PER_PX, (MIN_MM, FH_SIZE_MM[1])), FH_MM_PER_PX)
-                    rows[-1]["sweep"][str(th)] = [len(d), float(np.median(d)) if len(d) else None]
-                rec.score_threshold = SCORE_THRESHOLD
+        for th in SWEEP:
+            methods["unet"].score_threshold = th
+            sweeps.append({"photo": test.name, "method": "unet", "threshold": th,
+                           **scores(methods["unet"].recognise(image), mask, (b, d))})
+        for th in GRAIN_SWEEP:
+            methods["grains"].interior_threshold = th
+            sweeps.append({"photo": test.name, "method": "grains", "threshold": th,
+                           **scores(methods["grains"].recognise(image), mask, (b, d))})
+        auto = grain_recogniser(wpath, cfg, FH_MM_PER_PX, None)
+        parts, seconds = _timed(auto, image)
+        autos.append({"photo": test.name, "zoom": auto.last_zoom, "size_range_zoom": methods["grains"].zoom,
+                      **scores(parts, mask, (b, d)), "seconds": seconds})
+        print(autos[-1], flush=True)
+    others_rows = []
+    shipped = shipped_weights("grains")
     for name, count in OTHERS.items():
-        if not (real / name).exists():
+        if train_only or not (real / name).exists():
             continue
         image = read_image(real / name)
-        for method, rec in recognisers(weights, 1.0, OBJECT_SIZE_PX).items():
+        methods = recognisers(weights, 1.0, OBJECT_SIZE_PX)
+        if shipped.exists():
+            methods["grains"] = grain_recogniser(shipped, cfg, 1.0, OBJECT_SIZE_PX)
+        for method, rec in methods.items():
             parts = within_sizes(rec.recognise(image), 1.0, OBJECT_SIZE_PX)
-            d = sizes_mm(parts, 1.0)
-            rows.append({"photo": name, "method": method, "count": len(parts), "hand_count": count,
-                         "median_px": float(np.median(d)) if len(d) else None})
-            print(rows[-1], flush=True)
+            d = np.array([np.sqrt(4 * p.area_px / np.pi) for p in parts])
+            others_rows.append({"photo": name, "method": method, "count": len(parts), "true_count": count,
+                                "median_px": float(np.median(d)) if len(d) else None})
+            print(others_rows[-1], flush=True)
     return {"machine": platform.processor() or platform.machine(), "python": platform.python_version(),
             "weights": os.fspath(weights), "fh_size_mm": FH_SIZE_MM, "object_size_px": OBJECT_SIZE_PX,
-            "score_threshold": SCORE_THRESHOLD, "min_mm": MIN_MM, "rows": rows}
+            "score_threshold": SCORE_THRESHOLD, "min_area_px": MIN_AREA_PX,
+            "grains": {k: cfg["recognition"]["grains"][k] for k in ("arch", "min_grain_px", "interior_threshold",
+                                                                   "foreground_threshold", "recipe")},
+            "hand": hand, "rows": rows, "sweeps": sweeps, "auto_zoom": autos, "others": others_rows}
 
 
-def _f(v, spec: str = ".1f") -> str:
-    return "-" if v is None else format(v, spec)
+def _f(v, spec: str = ".2f") -> str:
+    return "-" if v is None or (isinstance(v, float) and not np.isfinite(v)) else format(v, spec)
+
+
+def _pct(v) -> str:
+    return "-" if v is None or not np.isfinite(v) else f"{100 * v:+.0f} %"
+
+
+def _mean(rows, key):
+    values = [r[key] for r in rows if r[key] is not None and np.isfinite(r[key])]
+    return float(np.mean(values)) if values else None
 
 
 def markdown(result: dict) -> str:
-    lines = ["# Recognition of real photographs", "",
-             f"Cobble weights (`{result['weights']}`), score threshold {result['score_threshold']}, size range "
-             f"{result['fh_size_mm'][0]}-{result['fh_size_mm'][1]} mm on the FH photos (0.39 mm/px); classical "
-             "baseline with polarity auto. Hand: whole grains (not touching the border) of at least "
-             f"{result['min_mm']:.1f} mm (200 px); sizes are equivalent diameters, median [quartiles]. "
-             "Matched: each recognised grain to the hand grain it overlaps most; found: hand grains matched at "
-             f"IoU >= 0.5. One core ({result['machine']}).", "",
-             "| photo | method | count | hand count | median mm [quartiles] | hand median mm [quartiles] | "
-             "median IoU | hand grains found | s |", "|---|---|---:|---:|---|---|---:|---:|---:|"]
+    g = result["grains"]
+    lines = ["# Recognition of real photographs, grain by grain", "",
+             "FH photos (cobble-sand, 0.39 mm/px) against the hand masks; scored grains: at least "
+             f"{result['min_area_px']} px, not touching the border, on both sides; a match is mask IoU >= 0.5. "
+             f"Detector + U-Net: cobble weights, score threshold {result['score_threshold']}, flips, size range "
+             f"{result['fh_size_mm'][0]}-{result['fh_size_mm'][1]} mm; classical: polarity auto; grain segmenter: "
+             f"cross-validated (fold k trained on the two other FH photos, rocks_coco and synthetic scenes, tested "
+             f"on photo k), base {g['arch']['base']}, depth {g['arch']['depth']}, min_grain_px {g['min_grain_px']}, "
+             f"thresholds interior {g['interior_threshold']} / foreground {g['foreground_threshold']}, "
+             f"{g['recipe']['steps']} steps, same size range. D errors: recognised / hand - 1 of the percentiles "
+             f"by number. One core ({result['machine']}), shared with other jobs.", "",
+             "| fold: test photo | method | F1 | precision | recall | mean matched IoU | matched / hand | "
+             "b-axis D16 / D50 / D84 error | equiv. D50 error | MP/s |",
+             "|---|---|---:|---:|---:|---:|---:|---|---:|---:|"]
     for r in result["rows"]:
-        if "hand_median_mm" not in r:
-            continue
-        q = "-" if r["quartiles_mm"] is None else f"[{r['quartiles_mm'][0]:.1f}, {r['quartiles_mm'][1]:.1f}]"
-        hq = f"[{r['hand_quartiles_mm'][0]:.1f}, {r['hand_quartiles_mm'][1]:.1f}]"
-        lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['hand_count']} | {_f(r['median_mm'])} {q} | "
-                     f"{r['hand_median_mm']:.1f} {hq} | {r['median_iou']:.2f} | {r['hand_found']:.2f} | "
-                     f"{r['seconds']:.1f} |")
-    lines += ["", "Detector + U-Net on the FH photos at other score thresholds: count / hand count, median mm.", "",
-              "| photo | " + " | ".join(f"score >= {th}" for th in SWEEP) + " |", "|---|" + "---:|" * len(SWEEP)]
-    for r in result["rows"]:
-        if "sweep" in r:
-            cells = [f"{r['sweep'][str(th)][0]} / {r['hand_count']}, {_f(r['sweep'][str(th)][1])}" for th in SWEEP]
-            lines.append(f"| {r['photo']} | " + " | ".join(cells) + " |")
+        err = " / ".join(_pct(v) for v in r["b_axis_error"])
+        lines.append(f"| {r['fold']}: {r['photo']} | {r['method']} | {_f(r['f1'])} | {_f(r['precision'])} | "
+                     f"{_f(r['recall'])} | {_f(r['mean_iou'])} | {r['matched']} / {r['hand']} | {err} | "
+                     f"{_pct(r['d_equiv_error'][1])} | {_f(r['mp_per_s'], '.3f')} |")
+    for method in ("unet", "classical", "grains"):
+        sel = [r for r in result["rows"] if r["method"] == method]
+        if sel:
+            lines.append(f"| mean of the folds | {method} | {_f(_mean(sel, 'f1'))} | {_f(_mean(sel, 'precision'))} | "
+                         f"{_f(_mean(sel, 'recall'))} | {_f(_mean(sel, 'mean_iou'))} | | "
+                         f"D50 {_pct(np.mean([r['b_axis_error'][1] for r in sel]))} | "
+                         f"{_pct(np.mean([r['d_equiv_error'][1] for r in sel]))} | "
+                         f"{_f(_mean(sel, 'mp_per_s'), '.3f')} |")
+    lines += ["", "Hand grain sizes (scored grains), mm:", "", "| photo | count | b-axis D16 / D50 / D84 | "
+              "equiv. D16 / D50 / D84 |", "|---|---:|---|---|"]
+    for photo, h in result["hand"].items():
+        lines.append(f"| {photo} | {h['count']} | {' / '.join(f'{v:.1f}' for v in h['b_axis_mm'])} | "
+                     f"{' / '.join(f'{v:.1f}' for v in h['d_equiv_mm'])} |")
+    lines += ["", "Threshold sweeps (detector score; segmenter interior threshold): F1, precision / recall, mean matched "
+              "IoU, b-axis D50 error.", "", "| photo | method | threshold | F1 | precision / recall | mean IoU | "
+              "b-axis D50 error |", "|---|---|---:|---:|---|---:|---:|"]
+    for r in result["sweeps"]:
+        lines.append(f"| {r['photo']} | {r['method']} | {r['threshold']} | {_f(r['f1'])} | {_f(r['precision'])} / "
+                     f"{_f(r['recall'])} | {_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
+    lines += ["", "Grain segmenter without a size range (the zoom found from the photo):", "",
+              "| photo | zoom found | zoom of the size range | F1 | precision / recall | mean IoU | b-axis D50 error |",
+              "|---|---:|---:|---:|---|---:|---:|"]
+    for r in result["auto_zoom"]:
+        lines.append(f"| {r['photo']} | {r['zoom']:.2f} | {r['size_range_zoom']:.2f} | {_f(r['f1'])} | "
+                     f"{_f(r['precision'])} / {_f(r['recall'])} | {_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
     lines += ["", f"Objects without a scale, read at a nominal 1 mm/px, size range {result['object_size_px'][0]:.0f}-"
-              f"{result['object_size_px'][1]:.0f} px:", "", "| photo | method | count | true count | median px |",
-              "|---|---|---:|---:|---:|"]
-    for r in result["rows"]:
-        if "median_px" in r:
-            lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['hand_count']} | {_f(r['median_px'])} |")
+              f"{result['object_size_px'][1]:.0f} px (grain segmenter: the shipped weights, never trained on them):", "",
+              "| photo | method | count | true count | median px |", "|---|---|---:|---:|---:|"]
+    for r in result["others"]:
+        lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['true_count']} | {_f(r['median_px'], '.1f')} |")
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
+    from gsmtools.config import load_config
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--real", type=Path, default=Path("/work/shared/data/real"))
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--weights", type=Path, default=WEIGHTS_DIR, help="folder of {detector,unet}_cobble.pt")
+    parser.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    parser.add_argument("--work", type=Path, default=Path("results/bench_real_photos"), help="fold weights")
+    parser.add_argument("--folds", type=int, nargs="+", default=[1, 2, 3], choices=[1, 2, 3])
+    parser.add_argument("--train-only", action="store_true", help="train the missing fold weights and stop")
     args = parser.parse_args()
-    if not (args.real / "imagegrains_FH").is_dir():
+    if len(fh_photos(args.real)) != 3:
         raise SystemExit(f"no FH photos in {args.real}/imagegrains_FH (see the README there)")
-    result = run(args.real, args.weights)
-    save(args.out, "real_photos", result, markdown(result))
+    import logging
+
+    logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
+    result = run(args.real, args.weights, load_config(args.config), args.work, args.folds, args.train_only)
+    if not args.train_only:
+        save(args.out, "real_photos", result, markdown(result))
 
 
 if __name__ == "__main__":

@@ -281,10 +281,19 @@ def train_grain_segmenter(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[
     full = [v for _, views, _ in train for v in views if not v.partial] or [v for _, views, _ in train for v in views]
     extra = {"min_grain_px": float(grains_cfg["min_grain_px"]), "boundary_px": recipe.boundary_px,
              "median_view_px": median_view_px(full, grains_cfg["min_grain_px"]), "seed": seed,
-             "recipe": dict(grains_cfg["recipe"]),
+             "recipe": dict(grains_cfg["recipe"]), "config": _plain(grains_cfg),
              "train_photos": [v.name for _, views, _ in train for v in views if not v.name.startswith("synthetic")],
              "val_sets": list(val)}
     return model, history, extra
+
+
+def _plain(value: Any) -> Any:
+    """A config value as plain dicts, lists, str and numbers (what ``torch.load(weights_only=True)`` reads back)."""
+    if isinstance(value, Mapping):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
 
 
 def make_grain_weights(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int,

@@ -113,12 +113,14 @@ class GrainRecogniser:
         Least grain area kept, photo pixels.
     cls : str
         Class of every grain (``"coarse"`` or ``"sand"``).
+    flip_tta : bool
+        Average the probabilities of the view and its three mirror images (4x the cost).
     """
 
     def __init__(self, weights_path: str | os.PathLike, mm_per_px: float | None = None,
                  size_range_mm: Sequence[float] | None = None, interior_threshold: float = 0.5,
                  foreground_threshold: float = 0.5, tile_px: int = 384, overlap_px: int = 64, min_area_px: int = 20,
-                 cls: str = "coarse") -> None:
+                 cls: str = "coarse", flip_tta: bool = False) -> None:
         self.model, payload = load_segmenter(weights_path)
         self.min_grain_px = float(payload["min_grain_px"])
         self.median_view_px = float(payload["median_view_px"])
@@ -138,6 +140,7 @@ class GrainRecogniser:
         self.overlap_px = overlap_px
         self.min_area_px = min_area_px
         self.cls = cls
+        self.flip_tta = flip_tta
         self.last_zoom: float | None = None
 
     def view_labels(self, image: np.ndarray, zoom: float) -> tuple[np.ndarray, np.ndarray]:
@@ -147,7 +150,7 @@ class GrainRecogniser:
             raise ValueError(f"the view of a {h} x {w} image at zoom {zoom:.2f} exceeds {MAX_VIEW_PX:,} pixels; "
                              "give a larger smallest size (--size-mm) or cut the photo")
         view = resize_to_view(image, zoom)
-        prob = predict_probs(self.model, view, self.tile_px, self.overlap_px)
+        prob = predict_probs(self.model, view, self.tile_px, self.overlap_px, self.flip_tta)
         return split_grains(prob, self.interior_threshold, self.foreground_threshold, self.grow_px), prob
 
     def find_zoom(self, image: np.ndarray) -> float:

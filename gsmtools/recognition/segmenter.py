@@ -60,7 +60,7 @@ class SegmenterArch:
         Number of 2x2 max-pools; inputs must be multiples of ``2**depth`` pixels.
     """
 
-    base: int = 12
+    base: int = 8
     depth: int = 4
 
     def __post_init__(self) -> None:
@@ -140,8 +140,25 @@ def _starts(n: int, tile: int, step: int) -> list[int]:
     return list(range(0, n - tile, step)) + [n - tile]
 
 
+def predict_probs(model: GrainNet, view: np.ndarray, tile_px: int, overlap_px: int, flips: bool = False,
+                  batch: int = 4) -> np.ndarray:
+    """Class probabilities of every pixel of a view, tile by tile, optionally averaged over
+    the view and its three mirror images (``flips``: test-time augmentation, 4x the cost).
+
+    Parameters and result as :func:`predict_tiles`.
+    """
+    if not flips:
+        return predict_tiles(model, view, tile_px, overlap_px, batch)
+    out = np.zeros((len(CLASSES), *view.shape[:2]), np.float32)
+    for axes in ((), (0,), (1,), (0, 1)):
+        flipped = np.flip(view, axes) if axes else view
+        prob = predict_tiles(model, np.ascontiguousarray(flipped), tile_px, overlap_px, batch)
+        out += np.flip(prob, tuple(a + 1 for a in axes)) if axes else prob
+    return out / 4
+
+
 @torch.no_grad()
-def predict_probs(model: GrainNet, view: np.ndarray, tile_px: int, overlap_px: int, batch: int = 4) -> np.ndarray:
+def predict_tiles(model: GrainNet, view: np.ndarray, tile_px: int, overlap_px: int, batch: int = 4) -> np.ndarray:
     """Class probabilities of every pixel of a view, tile by tile (module docstring).
 
     Parameters

@@ -206,3 +206,40 @@ def test_labelled_photo_refuses_a_bad_scale():
     with pytest.raises(ValueError, match=r"p\.jpg: scale must be > 0 mm/px"):
         LabelledPhoto("p.jpg", np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4), np.int32), np.ones((4, 4), bool),
                       0.0, (1.0, 2.0))
+
+
+def _disc_photo(seed, n=96, count=9):
+    """Touching discs of random grey levels on a noisy ground, fully labelled."""
+    rng = np.random.default_rng(seed)
+    labels = np.zeros((n, n), np.int32)
+    image = rng.normal(90, 12, (n, n)).astype(np.float32)
+    k = 0
+    for r in range(14, n - 10, 24):
+        for c in range(14, n - 10, 24):
+            k += 1
+            disc = _disc((n, n), (r + rng.uniform(-2, 2), c + rng.uniform(-2, 2)), rng.uniform(11, 13.5))
+            labels[disc & (labels == 0)] = k
+            image[disc] = rng.uniform(140, 220) + rng.normal(0, 6, disc.sum())
+    rgb = np.clip(np.repeat(image[..., None], 3, axis=2), 0, 255).astype(np.uint8)
+    return LabelledPhoto(f"discs {seed}", rgb, labels, np.ones((n, n), bool), 1.0, (20.0, 30.0))
+
+
+@pytest.mark.slow
+def test_training_learns_to_split_touching_grains(tmp_path):
+    """A small segmenter trained briefly on touching discs finds the discs of an unseen photo one by one."""
+    from gsmtools.recognition.grain_training import GrainRecipe, train_segmenter
+
+    recipe = GrainRecipe(steps=150, batch=4, crop_px=64, lr=5e-3, weight_decay=1e-4, boundary_px=2,
+                         boundary_weight=3.0, zoom_jitter=1.1, colour_jitter=0.05, grey_fraction=0.0, ema_decay=0.9,
+                         val_every=150)
+    views = [View.of(_disc_photo(s), 20.0, False) for s in range(4)]
+    test = View.of(_disc_photo(99), 20.0, False)
+    arch = SegmenterArch(base=4, depth=2)
+    model, history = train_segmenter([(views, 1.0)], {"test": [test]}, arch, recipe, 20.0, seed=0)
+    assert history["test_f1"][-1] >= 0.8 and history["test_mean_iou"][-1] >= 0.8, history
+    save_weights(tmp_path / "g.pt", "grains", arch, model.state_dict(), history,
+                 {"min_grain_px": 20.0, "median_view_px": 25.0, "boundary_px": 2})
+    rec = GrainRecogniser(tmp_path / "g.pt", 1.0, (20.0, 30.0), tile_px=64, overlap_px=16)
+    parts = rec.recognise(test.image)
+    score = score_grains([np.flatnonzero(p.full_mask(test.labels.shape)) for p in parts], test.labels, 300)
+    assert score.f1 >= 0.8 and score.mean_iou >= 0.8

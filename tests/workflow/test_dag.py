@@ -123,3 +123,26 @@ def test_bad_config_stops_before_any_work(tmp_path, repo_root):
     assert out.returncode != 0
     assert "dem.kn_particle_N_m" in out.stdout + out.stderr
     assert not (tmp_path / "results").exists()
+
+
+def test_grain_segmenter_knob_reruns_nothing_while_contours_come_from_the_unet(study, repo_root):
+    jobs = plan_after_change(study, repo_root, "grains_knob",
+                             lambda c: c["recognition"]["grains"].__setitem__("interior_threshold", 0.6))
+    assert jobs == {}
+
+
+def test_contours_from_the_grain_segmenter_rerun_contours_and_downstream(study, repo_root):
+    """contours.source grains: the shipped segmenter (no training) makes the contours, and what they feed reruns."""
+    jobs = plan_after_change(study, repo_root, "grains_source", lambda c: c["contours"].__setitem__("source", "grains"))
+    assert jobs.get("contours") == 3 and jobs.get("library") == 3
+    assert "train_grains" not in jobs and "detections" not in jobs and "scenes" not in jobs
+
+
+def test_weights_target_trains_the_grain_segmenter_too(tmp_path, repo_root):
+    cfg = tiny_config(repo_root)
+    cfg["recognition"]["retrain"] = True
+    (tmp_path / "config.yaml").write_text(yaml.safe_dump(cfg))
+    out = snakemake(tmp_path, repo_root, "-n", "weights")
+    assert out.returncode == 0, out.stderr[-3000:]
+    jobs = planned_jobs(out)
+    assert jobs.get("train_grains") == 1 and jobs.get("train_detector") == 3 and jobs.get("train_unet") == 3
