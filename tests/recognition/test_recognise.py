@@ -103,7 +103,8 @@ def test_shipped_weights_load_with_weights_only_and_fit_the_budget():
     assert total <= 5 * 2**20
     for path in WEIGHTS_DIR.glob("*.pt"):
         payload = torch.load(path, weights_only=True)
-        assert payload["kind"] in ("detector", "unet") and payload["mm_per_px"] > 0
+        assert payload["kind"] in ("detector", "unet", "grains")
+        assert payload["mm_per_px" if payload["kind"] != "grains" else "min_grain_px"] > 0
 
 
 def test_tiles_cover_the_image_with_half_overlap():
@@ -170,3 +171,79 @@ def test_size_range_sets_the_zoom_and_filters(tmp_path, untrained_weights):
     parts = [Particle(bbox=(0, 0, n, n), score=0.9, cls="coarse", origin=(0, 0), prob=np.ones((n, n), np.float32))
              for n in (10, 30)]
     assert [p.bbox[2] for p in within_sizes(parts, 0.5, (10.0, 40.0))] == [30]
+
+
+@pytest.fixture(scope="module")
+def untrained_grains(tmp_path_factory):
+    from gsmtools.recognition.segmenter import GrainNet, SegmenterArch
+
+    torch.manual_seed(0)
+    arch = SegmenterArch(base=4, depth=2)
+    path = tmp_path_factory.mktemp("grains") / "grains.pt"
+    save_weights(path, "grains", arch, GrainNet(arch).state_dict(), {},
+                 {"min_grain_px": 16.0, "median_view_px": 24.0, "boundary_px": 2})
+    return path
+
+
+def test_grain_contours_of_scenes(tmp_path, scenes_file, untrained_grains):
+    """contours.source grains: the segmenter on each scene, the zoom found from the scene (untrained: plumbing)."""
+    cfg = {"source": "grains", "resample_points": 64, "min_area_px": 20, "smooth_px": 0.7}
+    knobs = {"grains": {"tile_px": 64, "overlap_px": 16, "interior_threshold": 0.5, "foreground_threshold": 0.5}}
+    try:
+        make_contours(scenes_file, cfg, tmp_path / "g.h5", knobs, {"grains": untrained_grains})
+    except ValueError as exc:  # no grain found (untrained), or none to estimate the zoom from: nothing written
+        assert "no grain" in str(exc) or "no particle" in str(exc)
+        assert not (tmp_path / "g.h5").exists()
+        return
+    contours, records, attrs = read_contours(tmp_path / "g.h5")
+    assert attrs["source"] == "grains" and all(c.shape == (64, 2) for c in contours)
+
+
+def _disc_photos(folder, diameters_px):
+    """Photos of light discs on a dark ground, touching none of each other nor the border."""
+    import cv2
+
+    folder.mkdir()
+    for i, d in enumerate(diameters_px):
+        image = np.full((160, 160, 3), 40, np.uint8)
+        for r in (40, 110):
+            for c in (40, 110):
+                cv2.circle(image, (c, r), d // 2, (200, 190, 180), -1, lineType=cv2.LINE_8)
+        cv2.imwrite(str(folder / f"p{i}.png"), image)
+
+
+def _threshold_oracle(model, view, tile_px, overlap_px, flips=False):
+    """Class probabilities a perfect segmenter would give for light grains on a dark ground."""
+    from scipy import ndimage
+
+    from gsmtools.recognition.grain_training import targets
+
+    labels, _ = ndimage.label(view.mean(axis=2) > 120)
+    ones = np.ones(labels.shape, bool)
+    t = targets(labels, ones, ones, 2)
+    return np.stack([(t == k).astype(np.float32) for k in range(3)])
+
+
+def test_cli_recognise_grains_writes_the_grain_size_distribution(tmp_path, monkeypatch, untrained_grains, capsys):
+    """gsm recognise --method grains: contours of every grain and, per photo, D16/D50/D84 of the b-axis and
+    equivalent diameter in mm (discs of 30 and 44 px at 0.5 mm/px: 15 and 22 mm), and the figure."""
+    from gsmtools.recognition import grains
+    from gsmtools.recognition.gsd import GrainSizes
+
+    monkeypatch.setattr(grains, "predict_probs", _threshold_oracle)
+    _disc_photos(tmp_path / "photos", (30, 44))
+    out = tmp_path / "g.h5"
+    assert main(["recognise", str(tmp_path / "photos"), "--mm-per-px", "0.5", "--size-mm", "8", "40", "--method",
+                 "grains", "--weights", str(untrained_grains), "--out", str(out)]) == 0
+    assert "g_gsd.png" in capsys.readouterr().out
+    assert (tmp_path / "g_gsd.png").stat().st_size > 0
+    contours, records, attrs = read_contours(out)
+    assert attrs["source"] == "grains" and len(contours) == 8
+    gsd = GrainSizes.read(out)
+    assert [p.rsplit("/", 1)[-1] for p in gsd.image] == ["p0.png", "p1.png"] and list(gsd.count) == [4, 4]
+    for k, d_mm in enumerate((15.0, 22.0)):  # a disc of radius r drawn by OpenCV holds about pi r^2 pixels
+        assert gsd.d_equiv_mm[k] == pytest.approx(np.full(3, d_mm), rel=0.03)
+        assert gsd.b_axis_mm[k] == pytest.approx(np.full(3, d_mm), rel=0.03)
+    assert main(["recognise", str(tmp_path / "photos"), "--mm-per-px", "0.5", "--weights", str(untrained_grains),
+                 "--out", str(out)]) == 2
+    assert "--method grains" in capsys.readouterr().err
