@@ -40,9 +40,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import torch
-from torch import nn
 
 from gsmtools.recognition.checkpoint import load_weights
+from gsmtools.recognition.unet import UNetCore
 
 CLASSES = ("background", "interior", "boundary")
 _STD_FLOOR = 0.02
@@ -68,35 +68,12 @@ class SegmenterArch:
             raise ValueError(f"need base >= 2 and depth in 1..6, got {self.base}, {self.depth}")
 
 
-def _block(cin: int, cout: int) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True),
-                         nn.Conv2d(cout, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
-
-
-class GrainNet(nn.Module):
+class GrainNet(UNetCore):
     """The U-Net of the module docstring: (B, 3, S, S) standardised -> (B, 3, S, S) logits."""
 
     def __init__(self, arch: SegmenterArch) -> None:
-        super().__init__()
+        super().__init__(arch.base, arch.depth, len(CLASSES), batch_norm=True)
         self.arch = arch
-        chans = [arch.base * 2**k for k in range(arch.depth + 1)]
-        self.down = nn.ModuleList([_block(3, chans[0])] + [_block(chans[k - 1], chans[k])
-                                                           for k in range(1, arch.depth + 1)])
-        self.pool = nn.MaxPool2d(2)
-        self.upconv = nn.ModuleList([nn.ConvTranspose2d(chans[k], chans[k - 1], 2, stride=2)
-                                     for k in range(arch.depth, 0, -1)])
-        self.up = nn.ModuleList([_block(2 * chans[k - 1], chans[k - 1]) for k in range(arch.depth, 0, -1)])
-        self.out = nn.Conv2d(chans[0], len(CLASSES), 1)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        skips = []
-        for k, block in enumerate(self.down):
-            x = block(x if k == 0 else self.pool(x))
-            skips.append(x)
-        x = skips.pop()
-        for upconv, block in zip(self.upconv, self.up):
-            x = block(torch.cat([upconv(x), skips.pop()], 1))
-        return self.out(x)
 
 
 def standardise(windows: np.ndarray) -> torch.Tensor:

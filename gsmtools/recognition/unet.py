@@ -59,25 +59,32 @@ class UNetArch:
             raise ValueError(f"margin must be in [0, 1], got {self.margin}")
 
 
-def _double(cin: int, cout: int) -> nn.Sequential:
-    return nn.Sequential(nn.Conv2d(cin, cout, 3, padding=1), nn.ReLU(inplace=True),
-                         nn.Conv2d(cout, cout, 3, padding=1), nn.ReLU(inplace=True))
+def _double(cin: int, cout: int, batch_norm: bool) -> nn.Sequential:
+    """[3x3 conv + ReLU] x 2, with batch norm after each conv (which then has no bias) if asked."""
+    if not batch_norm:
+        return nn.Sequential(nn.Conv2d(cin, cout, 3, padding=1), nn.ReLU(inplace=True),
+                             nn.Conv2d(cout, cout, 3, padding=1), nn.ReLU(inplace=True))
+    return nn.Sequential(nn.Conv2d(cin, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True),
+                         nn.Conv2d(cout, cout, 3, padding=1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
 
 
-class UNet(nn.Module):
-    """The U-Net of the module docstring: (B, 3, S, S) in [0, 1] -> (B, 1, S, S) logits."""
+class UNetCore(nn.Module):
+    """The network of the module docstring with ``outputs`` logit maps: (B, 3, S, S) -> (B, outputs, S, S).
 
-    def __init__(self, arch: UNetArch) -> None:
+    Also the body of the whole-image grain segmenter (:mod:`gsmtools.recognition.segmenter`,
+    with batch norm and three outputs).
+    """
+
+    def __init__(self, base: int, depth: int, outputs: int, batch_norm: bool = False) -> None:
         super().__init__()
-        self.arch = arch
-        chans = [arch.base * 2**k for k in range(arch.depth + 1)]
-        self.down = nn.ModuleList([_double(3, chans[0])] + [_double(chans[k - 1], chans[k])
-                                                            for k in range(1, arch.depth + 1)])
+        chans = [base * 2**k for k in range(depth + 1)]
+        self.down = nn.ModuleList([_double(3, chans[0], batch_norm)] + [_double(chans[k - 1], chans[k], batch_norm)
+                                                                        for k in range(1, depth + 1)])
         self.pool = nn.MaxPool2d(2)
         self.upconv = nn.ModuleList([nn.ConvTranspose2d(chans[k], chans[k - 1], 2, stride=2)
-                                     for k in range(arch.depth, 0, -1)])
-        self.up = nn.ModuleList([_double(2 * chans[k - 1], chans[k - 1]) for k in range(arch.depth, 0, -1)])
-        self.out = nn.Conv2d(chans[0], 1, 1)
+                                     for k in range(depth, 0, -1)])
+        self.up = nn.ModuleList([_double(2 * chans[k - 1], chans[k - 1], batch_norm) for k in range(depth, 0, -1)])
+        self.out = nn.Conv2d(chans[0], outputs, 1)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         skips = []
@@ -88,6 +95,14 @@ class UNet(nn.Module):
         for upconv, block in zip(self.upconv, self.up):
             x = block(torch.cat([upconv(x), skips.pop()], 1))
         return self.out(x)
+
+
+class UNet(UNetCore):
+    """The U-Net of the module docstring: (B, 3, S, S) in [0, 1] -> (B, 1, S, S) logits."""
+
+    def __init__(self, arch: UNetArch) -> None:
+        super().__init__(arch.base, arch.depth, 1)
+        self.arch = arch
 
 
 def window(box: np.ndarray, margin: float) -> tuple[int, int, int]:
