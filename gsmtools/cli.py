@@ -85,6 +85,8 @@ def cmd_recognise(args: argparse.Namespace) -> int:
 
     if (args.mm_per_px is None) == (not args.board):
         raise ValueError("give the scale with --mm-per-px X, or --board when a calibration board is in every picture")
+    if args.mm_per_px is not None and not args.mm_per_px > 0:
+        raise ValueError(f"--mm-per-px must be > 0 (mm per pixel of the photographs), got {args.mm_per_px}")
     if args.weights is not None and args.method != "grains":
         raise ValueError("--weights names grain segmenter weights; it goes with --method grains")
     gsd_png = args.gsd_png or args.out.with_name(args.out.stem + "_gsd.png")

@@ -112,6 +112,7 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
     if recognition["recipe"] not in recognition["recipes"]:
         problems.append(f"config key 'recognition.recipe': {recognition['recipe']!r} is not among recognition.recipes "
                         f"{sorted(recognition['recipes'])}")
+    problems += _grain_checks(recognition["grains"], materials)
     dem = cfg["dem"]
     if dem["fine_size_m"] >= dem["coarse_size_m"]:
         problems.append(
@@ -125,6 +126,35 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
     for name, box in dem["boxes"].items():
         if box["width_m"] < 4 * dem["coarse_size_m"] or box["height_m"] < 4 * dem["coarse_size_m"]:
             problems.append(f"config key 'dem.boxes.{name}': a box must be at least 4 coarse diameters wide and high")
+    return problems
+
+
+def _grain_checks(grains: Mapping[str, Any], materials: Mapping[str, Any]) -> list[str]:
+    """Rules of ``recognition.grains`` that involve more than one key."""
+    key = "config key 'recognition.grains"
+    problems = []
+    unit = 2 ** grains["arch"]["depth"]
+    for knob in ("tile_px",):
+        if grains[knob] % unit:
+            problems.append(f"{key}.{knob}': {grains[knob]} must be a multiple of 2**arch.depth = {unit}")
+    if grains["recipe"]["crop_px"] % unit:
+        problems.append(f"{key}.recipe.crop_px': {grains['recipe']['crop_px']} must be a multiple of 2**arch.depth = {unit}")
+    if 2 * grains["overlap_px"] >= grains["tile_px"]:
+        problems.append(f"{key}.overlap_px': {grains['overlap_px']} must be below tile_px / 2 ({grains['tile_px'] / 2:g})")
+    synthetic = grains["synthetic"]
+    if synthetic["train_scenes"] + synthetic["val_scenes"] and synthetic["material"] not in materials:
+        problems.append(f"{key}.synthetic.material': {synthetic['material']!r} is not among materials {sorted(materials)}")
+    ranges = [("synthetic", synthetic["size_mm"])] + [(f"sets.{i}", s["size_mm"]) for i, s in enumerate(grains["sets"])]
+    for where, (lo, hi) in ranges:
+        if not lo < hi:
+            problems.append(f"{key}.{where}.size_mm': the smallest size {lo} must be below the largest {hi}")
+    for i, s in enumerate(grains["sets"]):
+        if ("mm_per_px" in s) == ("mm_per_px_csv" in s):
+            problems.append(f"{key}.sets.{i}': give the scale as mm_per_px or mm_per_px_csv (one of them)")
+        if s["format"] == "coco" and "coco" not in s:
+            problems.append(f"{key}.sets.{i}.coco': format coco needs the COCO file")
+    if not any(s["split"] == "train" for s in grains["sets"]) and not synthetic["train_scenes"]:
+        problems.append(f"{key}.sets': no training set (split: train) and no synthetic training scenes")
     return problems
 
 

@@ -182,7 +182,7 @@ properties:
               material: {enum: [ballast, cobble, sand], description: "whose scene settings (materials.<material>.scenes, shape) draw them"}
               train_scenes: {type: integer, minimum: 0, maximum: 100000, description: "training scenes, count; 0: none"}
               val_scenes: {type: integer, minimum: 0, maximum: 100000, description: "validation scenes, count"}
-              size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0}, description: "smallest and largest grain of the scenes (sets their view zoom), mm"}
+              size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0, maximum: 100000, description: "equivalent diameter, mm"}, description: "smallest and largest grain of the scenes (sets their view zoom), mm"}
               weight: {type: number, minimum: 0, maximum: 1000, description: "sampling weight of the scenes among the training sets, dimensionless"}
           sets:
             type: array
@@ -204,7 +204,7 @@ properties:
                 background_categories: {type: array, items: {type: string}, description: "coco: category names that are known background (others are unknown)"}
                 mm_per_px: {type: number, exclusiveMinimum: 0, maximum: 100, description: "scale of every photo, mm per pixel (or mm_per_px_csv)"}
                 mm_per_px_csv: {type: string, description: "CSV of per-photo scales: columns name (photo stem) and mm_per_px or resolution, mm per pixel"}
-                size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0}, description: "smallest and largest grain the photos show (sets their view zoom, as --size-mm), mm"}
+                size_mm: {type: array, minItems: 2, maxItems: 2, items: {type: number, exclusiveMinimum: 0, maximum: 100000, description: "equivalent diameter, mm"}, description: "smallest and largest grain the photos show (sets their view zoom, as --size-mm), mm"}
                 partial: {type: boolean, description: "only some grains are labelled: unlabelled pixels are unknown (left out of the loss), not background"}
                 photos: {type: array, items: {type: string}, description: "photo stems to use (default all)"}
 

@@ -70,6 +70,9 @@ def test_every_numeric_knob_is_ranged_and_has_a_unit():
         ("shapes.ai_harmonics", 200, "shapes.ai_harmonics"),
         ("samples.SC0B.coarse", "cobble", None),  # allowed: cobble is a material
         ("dem.output_strain_interval", 0.5, "dem.output_strain_interval"),
+        ("recognition.grains.overlap_px", 200, "recognition.grains.overlap_px"),
+        ("recognition.grains.tile_px", 400, "recognition.grains.tile_px"),
+        ("recognition.grains.synthetic.size_mm", [60.0, 18.0], "recognition.grains.synthetic.size_mm"),
     ],
 )
 def test_cross_key_rules(demo_config, key, value, needle):
@@ -110,3 +113,18 @@ def test_derived_seeds_are_stable_and_distinct(demo_config):
 
 def test_schema_file_in_config_folder_is_the_package_schema(repo_root):
     assert yaml.safe_load((repo_root / "config" / "schema.yaml").read_text()) == load_schema()
+
+
+def test_grain_training_sets_are_checked(demo_config):
+    """A scale <= 0, a set with two scales or none, a COCO set without its file: each named by its key."""
+    sets = demo_config["recognition"]["grains"]["sets"]
+    sets[1]["mm_per_px"] = 0.0
+    with pytest.raises(ConfigError, match=r"recognition\.grains\.sets\.1\.mm_per_px"):
+        validate_config(demo_config)
+    sets[1]["mm_per_px"] = 1.0
+    sets[1]["mm_per_px_csv"] = "scales.csv"
+    with pytest.raises(ConfigError, match=r"recognition\.grains\.sets\.1': give the scale"):
+        validate_config(demo_config)
+    del sets[1]["mm_per_px_csv"], sets[1]["coco"]
+    with pytest.raises(ConfigError, match=r"recognition\.grains\.sets\.1\.coco'"):
+        validate_config(demo_config)

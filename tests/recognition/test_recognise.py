@@ -91,6 +91,8 @@ def test_folder_with_corrupt_image_names_it_and_writes_nothing(tmp_path, scenes_
 def test_cli_needs_a_scale(tmp_path, capsys):
     assert main(["recognise", str(tmp_path), "--out", str(tmp_path / "o.h5")]) == 2
     assert "--mm-per-px" in capsys.readouterr().err
+    assert main(["recognise", str(tmp_path), "--mm-per-px", "0", "--out", str(tmp_path / "o.h5")]) == 2
+    assert "--mm-per-px must be > 0" in capsys.readouterr().err
 
 
 needs_shipped = pytest.mark.skipif(not all(shipped_weights(k, m).exists() for k in ("detector", "unet")
