@@ -7,7 +7,11 @@ classical baseline (:class:`gsmtools.recognition.particles.Recogniser`):
 1. **Scale.** With the photo's scale and the size range of the grains to find
    (``--size-mm MIN MAX``), the photo is resampled to the view zoom that makes a grain of
    MIN ``min_grain_px`` pixels across (:func:`gsmtools.recognition.segmenter.view_zoom`;
-   the segmenter's weights record the number it was trained with). Without a size range
+   the segmenter's weights record the number it was trained with). A range wider than
+   :data:`MAX_RATIO` is cut into passes of equal size ratio, each at the zoom of its own
+   smallest size; from the coarsest pass down, a pass keeps its grains of at least its
+   smallest size (the finest pass keeps all) that do not lie more than 30 % on a grain
+   already kept. Without a size range
    the zoom is found from the image: a first pass at zoom 1, then the zoom that brings
    the median equivalent diameter of the grains found to the median of the labelled
    training grains in their views (``median_view_px`` in the weights), repeated until it
@@ -49,6 +53,10 @@ AUTO_PASSES = 4
 _AUTO_TOLERANCE = 0.15
 ZOOM_RANGE = (0.05, 8.0)
 """Least and largest view zoom; a size range or an estimate outside it stops with a message."""
+MAX_RATIO = 10.0
+"""Widest size range (largest / smallest grain) seen in one pass: the training views hold grains
+from ``min_grain_px`` to about ten times that across (the FH photos at 6.3-63 mm, zoom jitter
+aside). A wider range is cut into passes of equal ratio, each at its own zoom."""
 MAX_VIEW_PX = 60_000_000
 """Largest view (pixels) a photo is resampled to (16 bytes of probabilities per view pixel)."""
 
@@ -126,14 +134,20 @@ class GrainRecogniser:
         self.median_view_px = float(payload["median_view_px"])
         self.grow_px = 2 * float(payload["boundary_px"]) + 1
         self.zoom = None
+        self.passes: list[tuple[float, float]] = []
         if size_range_mm is not None:
             lo, hi = (float(v) for v in size_range_mm)
             if not 0 < lo < hi:
                 raise ValueError(f"a size range needs 0 < smallest < largest (mm), got {lo} and {hi}")
             if mm_per_px is None:
                 raise ValueError("size_range_mm needs the scale mm_per_px of the images")
-            self.zoom = view_zoom(mm_per_px, lo, self.min_grain_px)
-            _check_zoom(self.zoom, f"--size-mm {lo:g} {hi:g} at {mm_per_px:g} mm/px")
+            n = max(1, int(np.ceil(np.log(hi / lo) / np.log(MAX_RATIO) - 1e-9)))
+            for k in range(n - 1, -1, -1):  # coarsest first
+                smallest = lo * (hi / lo) ** (k / n)
+                zoom = view_zoom(mm_per_px, smallest, self.min_grain_px)
+                _check_zoom(zoom, f"--size-mm {lo:g} {hi:g} at {mm_per_px:g} mm/px")
+                self.passes.append((zoom, smallest / mm_per_px if k else 0.0))
+            self.zoom = self.passes[-1][0]
         self.interior_threshold = interior_threshold
         self.foreground_threshold = foreground_threshold
         self.tile_px = tile_px
@@ -171,10 +185,33 @@ class GrainRecogniser:
 
     def recognise(self, image: np.ndarray) -> list[Particle]:
         """Grains of an (H, W, 3) uint8 RGB image (module docstring)."""
-        zoom = self.zoom if self.zoom is not None else self.find_zoom(image)
-        self.last_zoom = zoom
-        labels, prob = self.view_labels(image, zoom)
-        return particles_of(labels, 1.0 - prob[0], image.shape[:2], self.min_area_px, self.cls)
+        passes = self.passes or [(self.find_zoom(image), 0.0)]
+        self.last_zoom = passes[-1][0]
+        kept: list[Particle] = []
+        cover = np.zeros(image.shape[:2], bool)
+        for zoom, smallest_px in passes:
+            labels, prob = self.view_labels(image, zoom)
+            parts = particles_of(labels, 1.0 - prob[0], image.shape[:2], self.min_area_px, self.cls)
+            for p in sorted(parts, key=lambda q: -q.area_px):
+                if np.sqrt(4 * p.area_px / np.pi) < smallest_px:
+                    continue  # left to a finer pass
+                if len(passes) > 1 and not _claim(cover, p):
+                    continue  # mostly a grain of a coarser pass
+                kept.append(p)
+        return kept
+
+
+def _claim(cover: np.ndarray, part: Particle, most: float = 0.3) -> bool:
+    """Mark a particle's pixels in ``cover`` unless more than ``most`` of them are covered already."""
+    r0, c0 = part.origin
+    h, w = part.prob.shape
+    ra, ca, rb, cb = max(r0, 0), max(c0, 0), min(r0 + h, cover.shape[0]), min(c0 + w, cover.shape[1])
+    mask = part.prob[ra - r0 : rb - r0, ca - c0 : cb - c0] >= 0.5
+    window = cover[ra:rb, ca:cb]
+    if np.count_nonzero(window & mask) > most * max(np.count_nonzero(mask), 1):
+        return False
+    window |= mask
+    return True
 
 
 def _check_zoom(zoom: float, what: str) -> None:

@@ -243,3 +243,45 @@ def test_training_learns_to_split_touching_grains(tmp_path):
     parts = rec.recognise(test.image)
     score = score_grains([np.flatnonzero(p.full_mask(test.labels.shape)) for p in parts], test.labels, 300)
     assert score.f1 >= 0.8 and score.mean_iou >= 0.8
+
+
+def test_wide_size_range_is_cut_into_passes(tmp_path):
+    """6.3-63 mm (ratio 10) is one pass; 2-200 mm (ratio 100) two passes of ratio 10, coarsest first."""
+    torch.manual_seed(0)
+    arch = SegmenterArch(base=4, depth=2)
+    save_weights(tmp_path / "g.pt", "grains", arch, GrainNet(arch).state_dict(), {},
+                 {"min_grain_px": 16.0, "median_view_px": 30.0, "boundary_px": 2})
+    one = GrainRecogniser(tmp_path / "g.pt", 0.4, (6.3, 63.0))
+    assert one.passes == [(pytest.approx(16 * 0.4 / 6.3), 0.0)]
+    two = GrainRecogniser(tmp_path / "g.pt", 0.5, (2.0, 200.0))
+    assert [z for z, _ in two.passes] == pytest.approx([16 * 0.5 / 20.0, 16 * 0.5 / 2.0])
+    assert two.passes[0][1] == pytest.approx(20.0 / 0.5) and two.passes[1][1] == 0.0
+    assert two.zoom == pytest.approx(4.0)
+
+
+def test_passes_keep_each_grain_once(tmp_path, monkeypatch):
+    """Discs of 20 and 150 px, range 15-300 mm at 1 mm/px: each found once, the large one from the coarse pass."""
+    from scipy import ndimage
+
+    from gsmtools.recognition import grains
+
+    def oracle(model, view, tile_px, overlap_px, flips=False):
+        labels, _ = ndimage.label(view.mean(axis=2) > 120)
+        ones = np.ones(labels.shape, bool)
+        t = targets(labels, ones, ones, 2)
+        return np.stack([(t == k).astype(np.float32) for k in range(3)])
+
+    monkeypatch.setattr(grains, "predict_probs", oracle)
+    image = np.full((300, 400, 3), 30, np.uint8)
+    cv2.circle(image, (120, 150), 75, (210, 210, 210), -1)
+    for r, c in ((40, 300), (150, 320), (250, 300)):
+        cv2.circle(image, (c, r), 10, (210, 210, 210), -1)
+    torch.manual_seed(0)
+    arch = SegmenterArch(base=4, depth=2)
+    save_weights(tmp_path / "g.pt", "grains", arch, GrainNet(arch).state_dict(), {},
+                 {"min_grain_px": 16.0, "median_view_px": 30.0, "boundary_px": 2})
+    rec = GrainRecogniser(tmp_path / "g.pt", 1.0, (15.0, 300.0), tile_px=64, overlap_px=16)
+    assert len(rec.passes) == 2
+    parts = rec.recognise(image)
+    sizes = sorted(np.sqrt(4 * p.area_px / np.pi) for p in parts)
+    assert len(parts) == 4 and sizes[:3] == pytest.approx([21, 21, 21], rel=0.1) and sizes[3] == pytest.approx(151, rel=0.03)
