@@ -27,7 +27,8 @@ Settings: detector + U-Net with the cobble weights, the shipped config's score t
 and flips, size range ``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-63 mm);
 classical baseline with polarity auto; the grain segmenter with the config's thresholds
 and the same size range (the view zoom: its smallest size drawn at ``min_grain_px``),
-and also without it (the zoom found from the photo). Threshold sweeps: detector score
+and also on the photo resampled by ``SCALES`` with the size range, a wide one
+(``WIDE_SIZE_MM``, two passes) and none (the zoom found from the photo). Threshold sweeps: detector score
 (``SWEEP``) and the segmenter's interior threshold (``GRAIN_SWEEP``). Coins and candies
 have no scale: read at a nominal 1 mm/px, objects 30-90 px (``OBJECT_SIZE_PX``), counted.
 """
@@ -70,6 +71,8 @@ NMS_IOU = 0.45
 FLIP_TTA = True  # as config/config.yaml ships (recognition.detector.flip_tta)
 SWEEP = (0.1, 0.2, 0.3, 0.4)
 GRAIN_SWEEP = (0.3, 0.4, 0.5, 0.6, 0.7)
+SCALES = (0.5, 1.0, 2.0, 3.0)
+WIDE_SIZE_MM = (2.0, 63.0)  # ratio 31.5: two passes of the grain segmenter
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
 SHARED_PREFIX = "../shared/data/real"
 FH_SET = "imagegrains_FH"
@@ -159,14 +162,15 @@ def contours_of_labels(mask: np.ndarray, labels: np.ndarray, mm_per_px: float) -
     return out
 
 
-def scores(parts, mask: np.ndarray, hand_sizes: tuple[np.ndarray, np.ndarray]) -> dict:
+def scores(parts, mask: np.ndarray, hand_sizes: tuple[np.ndarray, np.ndarray], mm_per_px: float = FH_MM_PER_PX,
+           min_area_px: float = MIN_AREA_PX) -> dict:
     """Grain-by-grain scores and D16/D50/D84 errors (b-axis, equivalent diameter) of recognised grains on one photo."""
     shape = mask.shape
-    s = score_grains([np.flatnonzero(p.full_mask(shape)) for p in parts], mask, MIN_AREA_PX)
+    s = score_grains([np.flatnonzero(p.full_mask(shape)) for p in parts], mask, min_area_px)
     h, w = shape
-    scored = [p for p in parts if p.area_px >= MIN_AREA_PX and p.bbox[0] > 0 and p.bbox[1] > 0 and p.bbox[2] < h
+    scored = [p for p in parts if p.area_px >= min_area_px and p.bbox[0] > 0 and p.bbox[1] > 0 and p.bbox[2] < h
               and p.bbox[3] < w]
-    b, d = grain_measures(contours_of_parts(scored, FH_MM_PER_PX, h))
+    b, d = grain_measures(contours_of_parts(scored, mm_per_px, h))
     out = s.as_dict()
     for name, mine, hand in (("b_axis", b, hand_sizes[0]), ("d_equiv", d, hand_sizes[1])):
         out[f"{name}_mm"] = percentiles(mine).tolist()
@@ -211,11 +215,20 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
             methods["grains"].interior_threshold = th
             sweeps.append({"photo": test.name, "method": "grains", "threshold": th,
                            **scores(methods["grains"].recognise(image), mask, (b, d))})
-        auto = grain_recogniser(wpath, cfg, FH_MM_PER_PX, None)
-        parts, seconds = _timed(auto, image)
-        autos.append({"photo": test.name, "zoom": auto.last_zoom, "size_range_zoom": methods["grains"].zoom,
-                      **scores(parts, mask, (b, d)), "seconds": seconds})
-        print(autos[-1], flush=True)
+        for factor in SCALES:  # the photo resampled: another camera distance, same grains
+            img_f = image if factor == 1 else cv2.resize(image, None, fx=factor, fy=factor, interpolation=(
+                cv2.INTER_AREA if factor < 1 else cv2.INTER_LINEAR))
+            mask_f = mask if factor == 1 else cv2.resize(mask.astype(np.int32), (img_f.shape[1], img_f.shape[0]),
+                                                         interpolation=cv2.INTER_NEAREST).astype(np.int64)
+            scale = FH_MM_PER_PX / factor
+            for size_range in (FH_SIZE_MM, WIDE_SIZE_MM, None):
+                rec = grain_recogniser(wpath, cfg, scale, size_range)
+                parts, seconds = _timed(rec, img_f)
+                autos.append({"photo": test.name, "factor": factor, "mm_per_px": scale,
+                              "size_range": None if size_range is None else list(size_range),
+                              "passes": len(rec.passes) or 1, "zoom": rec.last_zoom,
+                              **scores(parts, mask_f, (b, d), scale, factor**2 * MIN_AREA_PX), "seconds": seconds})
+                print(autos[-1], flush=True)
     others_rows = []
     shipped = shipped_weights("grains")
     for name, count in OTHERS.items():
@@ -291,12 +304,17 @@ def markdown(result: dict) -> str:
     for r in result["sweeps"]:
         lines.append(f"| {r['photo']} | {r['method']} | {r['threshold']} | {_f(r['f1'])} | {_f(r['precision'])} / "
                      f"{_f(r['recall'])} | {_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
-    lines += ["", "Grain segmenter without a size range (the zoom found from the photo):", "",
-              "| photo | zoom found | zoom of the size range | F1 | precision / recall | mean IoU | b-axis D50 error |",
-              "|---|---:|---:|---:|---|---:|---:|"]
+    lines += ["", "Grain segmenter across scales: each test photo resampled by a factor (its scale divided by it; "
+              f"scored grains of at least {result['min_area_px']} px times the factor squared), with the size range "
+              f"{result['fh_size_mm'][0]}-{result['fh_size_mm'][1]} mm (one pass), {WIDE_SIZE_MM[0]}-{WIDE_SIZE_MM[1]} "
+              "mm (two passes), or none (the zoom found from the photo; last zoom).", "",
+              "| photo | factor | mm/px | size range | passes | zoom | F1 | precision / recall | mean IoU | "
+              "b-axis D50 error |", "|---|---:|---:|---|---:|---:|---:|---|---:|---:|"]
     for r in result["auto_zoom"]:
-        lines.append(f"| {r['photo']} | {r['zoom']:.2f} | {r['size_range_zoom']:.2f} | {_f(r['f1'])} | "
-                     f"{_f(r['precision'])} / {_f(r['recall'])} | {_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
+        rng = "found" if r["size_range"] is None else f"{r['size_range'][0]:g}-{r['size_range'][1]:g} mm"
+        lines.append(f"| {r['photo']} | {r['factor']:g} | {r['mm_per_px']:.3f} | {rng} | {r['passes']} | "
+                     f"{r['zoom']:.2f} | {_f(r['f1'])} | {_f(r['precision'])} / {_f(r['recall'])} | "
+                     f"{_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
     lines += ["", f"Objects without a scale, read at a nominal 1 mm/px, size range {result['object_size_px'][0]:.0f}-"
               f"{result['object_size_px'][1]:.0f} px (grain segmenter: the shipped weights, never trained on them):", "",
               "| photo | method | count | true count | median px |", "|---|---|---:|---:|---:|"]

@@ -1,5 +1,7 @@
 """The grain segmenter: targets, instance splitting, views back to photos, scores, grain sizes, tiles, weights."""
 
+import dataclasses
+
 import cv2
 import h5py
 import numpy as np
@@ -285,3 +287,45 @@ def test_passes_keep_each_grain_once(tmp_path, monkeypatch):
     parts = rec.recognise(image)
     sizes = sorted(np.sqrt(4 * p.area_px / np.pi) for p in parts)
     assert len(parts) == 4 and sizes[:3] == pytest.approx([21, 21, 21], rel=0.1) and sizes[3] == pytest.approx(151, rel=0.03)
+
+
+@pytest.mark.slow
+def test_rule_train_grains_end_to_end(tmp_path):
+    """make_grain_weights on a tiny config: a label-image set (train), a partial COCO set (val), synthetic
+    scenes; weights load with weights_only and record what they were trained on; the curves are drawn."""
+    import json
+
+    from gsmtools.pipeline import make_grain_weights
+
+    folder = tmp_path / "photos"
+    folder.mkdir()
+    for s in range(2):
+        photo = _disc_photo(s)
+        cv2.imwrite(str(folder / f"d{s}.png"), photo.image)
+        cv2.imwrite(str(folder / f"d{s}_mask.png"), photo.labels.astype(np.uint16))
+    coco = tmp_path / "val.json"
+    coco.write_text(json.dumps({"images": [{"id": 1, "file_name": "x/d0.png", "height": 96, "width": 96}],
+                                "annotations": [{"id": 1, "image_id": 1, "category_id": 1,
+                                                 "segmentation": [[2, 2, 25, 2, 25, 25, 2, 25]]}],
+                                "categories": [{"id": 1, "name": "grain"}]}))
+    grains_cfg = {
+        "arch": {"base": 4, "depth": 2}, "min_grain_px": 20.0,
+        "recipe": {"steps": 4, "batch": 2, "crop_px": 32, "lr": 1e-3, "weight_decay": 0.0, "boundary_px": 1,
+                   "boundary_weight": 2.0, "zoom_jitter": 1.2, "colour_jitter": 0.1, "grey_fraction": 0.5,
+                   "ema_decay": 0.5, "val_every": 2},
+        "synthetic": {"material": "cobble", "train_scenes": 1, "val_scenes": 0, "size_mm": [20.0, 40.0], "weight": 0.5},
+        "sets": [{"name": "discs", "split": "train", "weight": 1.0, "folder": str(folder), "format": "label_image",
+                  "suffix": "_mask.png", "mm_per_px": 1.0, "size_mm": [20.0, 30.0], "partial": False},
+                 {"name": "val", "split": "val", "folder": str(folder), "format": "coco", "coco": str(coco),
+                  "mm_per_px": 1.0, "size_mm": [20.0, 30.0], "partial": True}]}
+    from gsmtools.scenes.shape_model import ShapeModel
+
+    materials = {"cobble": {"scenes": {"count": 1, "image_size_px": 128, "mm_per_px": 0.5, "particles_per_scene": 6},
+                            "shape": dataclasses.asdict(ShapeModel(22.0, 3.0, 0.8, 0.1, 0.5, 0.005))}}
+    make_grain_weights(grains_cfg, materials, 7, tmp_path / "g.pt", tmp_path / "g.png")
+    payload = torch.load(tmp_path / "g.pt", weights_only=True)
+    assert payload["kind"] == "grains" and payload["min_grain_px"] == 20.0 and payload["boundary_px"] == 1
+    assert sorted(n.rsplit("/", 1)[-1] for n in payload["train_photos"]) == ["d0.png", "d1.png"]
+    assert payload["val_sets"] == ["val"] and payload["history"]["step"] == [2, 4]
+    assert "val_recall" in payload["history"] and (tmp_path / "g.png").stat().st_size > 0
+    GrainRecogniser(tmp_path / "g.pt", 1.0, (20.0, 30.0), tile_px=64, overlap_px=16).recognise(photo.image)

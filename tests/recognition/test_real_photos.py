@@ -69,3 +69,30 @@ def test_coins_and_candies_counts(name, count):
         parts = within_sizes(rec.recognise(image), 1.0, OBJECT_SIZE_PX)
         assert all(p.bbox[2] > p.bbox[0] and 0 <= p.score <= 1 for p in parts)
         assert 0.75 * count <= len(parts) <= 1.25 * count, (method, len(parts))
+
+
+GRAINS = shipped_weights("grains")
+HELD_OUT = "3_P1060343_3"
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not GRAINS.exists(), reason="shipped grain segmenter missing (make weights)")
+def test_grain_segmenter_on_the_fh_photo_it_never_saw():
+    """The shipped segmenter was trained on FH photos 1 and 2 only; on photo 3, grain by grain (scored grains
+    >= 200 px not touching the border, IoU >= 0.5), it must beat the bounds below, set under the values
+    bench/results/real_photos.md measured (fold 3) and far above the detector + U-Net's (F1 0.36)."""
+    import torch
+
+    from real_photos import MIN_AREA_PX, grain_recogniser, hand_mask
+
+    from gsmtools.config import load_config
+    from gsmtools.recognition.scoring import score_grains
+
+    payload = torch.load(GRAINS, weights_only=True)
+    assert HELD_OUT not in {Path(n).stem for n in payload["train_photos"]}
+    (photo,) = [p for p in FH if p.stem == HELD_OUT]
+    cfg = load_config(Path(__file__).resolve().parents[2] / "config" / "config.yaml")
+    parts = grain_recogniser(GRAINS, cfg, FH_MM_PER_PX, FH_SIZE_MM).recognise(read_image(photo))
+    mask = hand_mask(photo)
+    s = score_grains([np.flatnonzero(p.full_mask(mask.shape)) for p in parts], mask, MIN_AREA_PX)
+    assert s.f1 >= F1_BOUND and s.mean_iou >= IOU_BOUND, s.as_dict()
