@@ -31,6 +31,12 @@ and also on the photo resampled by ``SCALES`` with the size range, a wide one
 (``WIDE_SIZE_MM``, two passes) and none (the zoom found from the photo). Threshold sweeps: detector score
 (``SWEEP``) and the segmenter's interior threshold (``GRAIN_SWEEP``). Coins and candies
 have no scale: read at a nominal 1 mm/px, objects 30-90 px (``OBJECT_SIZE_PX``), counted.
+
+The scores are also pooled over the three photos (each photo scored by the recogniser that
+never saw it: for the segmenter, its fold) and set beside the issue's baseline table
+(``ISSUE_BASELINE``, issue 14: the same protocol before the segmenter existed). Writes
+``real_photos.{json,md,png}``; the figure shows the scores per fold, the hand and recognised
+b-axis distributions of each test photo, and fold 3's photo with the outlines.
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ if __name__ == "__main__":  # run as the benchmark; tests import its settings an
 import argparse
 import copy
 import platform
+import sys
 import time
 from pathlib import Path
 
@@ -74,6 +81,11 @@ GRAIN_SWEEP = (0.3, 0.4, 0.5, 0.6, 0.7)
 SCALES = (0.5, 1.0, 2.0, 3.0)
 WIDE_SIZE_MM = (2.0, 63.0)  # ratio 31.5: two passes of the grain segmenter
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
+ISSUE_BASELINE = {"unet": {"f1": 0.36, "precision": 0.48, "recall": 0.30, "mean_iou": 0.69},
+                  "classical": {"f1": 0.13, "precision": None, "recall": None, "mean_iou": 0.50}}
+"""Issue 14's table (FH-like gravel in a sand matrix, grains >= 200 px, IoU >= 0.5, border grains left out)."""
+TARGET = {"f1": 0.8, "mean_iou": 0.8, "d50_error": 0.10}
+"""Issue 14's "done when" on a photo never trained on."""
 SHARED_PREFIX = "../shared/data/real"
 FH_SET = "imagegrains_FH"
 
@@ -171,11 +183,109 @@ def scores(parts, mask: np.ndarray, hand_sizes: tuple[np.ndarray, np.ndarray], m
     scored = [p for p in parts if p.area_px >= min_area_px and p.bbox[0] > 0 and p.bbox[1] > 0 and p.bbox[2] < h
               and p.bbox[3] < w]
     b, d = grain_measures(contours_of_parts(scored, mm_per_px, h))
-    out = s.as_dict()
+    out = {**s.as_dict(), "grain_b_axis_mm": b.tolist()}
     for name, mine, hand in (("b_axis", b, hand_sizes[0]), ("d_equiv", d, hand_sizes[1])):
         out[f"{name}_mm"] = percentiles(mine).tolist()
         out[f"{name}_error"] = (percentiles(mine) / percentiles(hand) - 1).tolist()
     return out
+
+
+def _brief(row: dict) -> dict:
+    """A score row without its per-grain sizes (the sweeps keep only the percentiles)."""
+    return {k: v for k, v in row.items() if k != "grain_b_axis_mm"}
+
+
+def pooled(rows: list[dict]) -> list[dict]:
+    """Scores of each method pooled over its rows (photos): counts summed, mean IoU weighted by matches."""
+    out = []
+    for method in dict.fromkeys(r["method"] for r in rows):
+        sel = [r for r in rows if r["method"] == method]
+        hits, rec, matched, hand = (sum(r[k] for r in sel) for k in ("hits", "recognised", "matched", "hand"))
+        precision = hits / rec if rec else float("nan")
+        recall = matched / hand if hand else float("nan")
+        iou = sum(r["mean_iou"] * r["matched"] for r in sel if r["matched"]) / matched if matched else float("nan")
+        f1 = 2 * precision * recall / (precision + recall) if precision + recall > 0 else float("nan")
+        out.append({"method": method, "photos": len(sel), "f1": f1, "precision": precision, "recall": recall,
+                    "mean_iou": iou, "matched": matched, "hand": hand, "hits": hits, "recognised": rec})
+    return out
+
+
+def outline_overlay(image: np.ndarray, mask: np.ndarray, parts, scored: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 RGB: the photo with the scored hand grains outlined, green where a recognised grain
+    matches (IoU >= 0.5) and red where none does, and the recognised grains in blue."""
+    area = np.bincount(mask.ravel())
+    recognised = np.zeros(mask.shape, np.int32)
+    matched = set()
+    for i, p in enumerate(parts, start=1):
+        m = p.full_mask(mask.shape)
+        recognised[m] = i
+        inter = np.bincount(mask[m], minlength=len(area))
+        inter[0] = 0
+        j = int(np.argmax(inter))
+        if inter[j] and inter[j] / (m.sum() + area[j] - inter[j]) >= 0.5:
+            matched.add(j)
+    out = image.copy()
+    found = np.isin(mask, [k for k in scored if k in matched])
+    missed = np.isin(mask, [k for k in scored if k not in matched])
+    for labels, colour in ((recognised, (40, 90, 255)), (np.where(found, mask, 0), (0, 230, 0)),
+                           (np.where(missed, mask, 0), (255, 0, 0))):
+        edge = np.zeros(mask.shape, bool)
+        edge[:-1] |= labels[:-1] != labels[1:]
+        edge[:, :-1] |= labels[:, :-1] != labels[:, 1:]
+        out[edge & (labels > 0)] = colour
+    return out
+
+
+def figure(result: dict, overlays: dict, out_png: Path) -> None:
+    """Scores per fold and method, hand and recognised b-axis distributions, and fold 3's outlines (PNG)."""
+    from matplotlib.figure import Figure
+
+    from gsmtools.io.atomic import atomic_path
+
+    fig = Figure(figsize=(15, 4.8), dpi=110, layout="constrained")
+    ax_s, ax_g, ax_o = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.3, 1.0, 1.0]})
+    keys = ("f1", "precision", "recall", "mean_iou")
+    methods = ("unet", "classical", "grains")
+    names = {"unet": "detector + U-Net", "classical": "classical", "grains": "grain segmenter"}
+    groups = [(r["fold"], r["photo"]) for r in result["rows"] if r["method"] == "grains"]
+    width = 0.8 / len(methods)
+    for j, method in enumerate(methods):
+        for i, key in enumerate(keys):
+            vals = []
+            for fold, _ in groups:
+                row = next(r for r in result["rows"] if r["fold"] == fold and r["method"] == method)
+                vals.append(np.nan_to_num(row[key]))
+            x = i * (len(groups) + 1) + np.arange(len(groups))
+            ax_s.bar(x + (j - 1) * width, vals, width, color=f"C{j}", label=names[method] if i == 0 else None)
+    ticks = [i * (len(groups) + 1) + g for i in range(len(keys)) for g in range(len(groups))]
+    ax_s.set_xticks(ticks, [f"{k.replace('mean_iou', 'IoU')}\nfold {f}" for k in keys for f, _ in groups], fontsize=7)
+    ax_s.axhline(TARGET["f1"], color="k", lw=0.8, ls="--", label="target F1, IoU 0.8")
+    ax_s.set_ylim(0, 1)
+    ax_s.set_ylabel("grain by grain, grains >= 200 px, IoU >= 0.5")
+    ax_s.legend(fontsize=7, loc="upper left")
+    ax_s.set_title("FH photos, each scored by a recogniser never trained on it", fontsize=9)
+    for j, (fold, photo) in enumerate(groups):
+        hand = np.sort(result["hand"][photo]["grain_b_axis_mm"])
+        row = next(r for r in result["rows"] if r["fold"] == fold and r["method"] == "grains")
+        mine = np.sort(row["grain_b_axis_mm"])
+        for values, style, who in ((hand, "-", "hand"), (mine, "--", "segmenter")):
+            if values.size:
+                ax_g.step(values, 100 * np.arange(1, values.size + 1) / values.size, style, where="post",
+                          color=f"C{j + 3}", label=f"fold {fold} {who} (n={values.size})")
+    ax_g.set_xscale("log")
+    ax_g.set_xlabel("b-axis (minimum Feret), mm")
+    ax_g.set_ylabel("percent finer by number")
+    ax_g.grid(alpha=0.3, which="both")
+    ax_g.legend(fontsize=7, loc="lower right")
+    ax_g.set_title("grain sizes of the scored grains", fontsize=9)
+    photo = groups[-1][1] if groups else None
+    if photo in overlays:
+        ax_o.imshow(overlays[photo])
+        ax_o.set_title(f"fold {groups[-1][0]}, {photo}: scored hand grains found (green) and missed (red);\n"
+                       "grain segmenter (blue)", fontsize=8)
+    ax_o.set_axis_off()
+    with atomic_path(out_png) as tmp:
+        fig.savefig(tmp)
 
 
 def _timed(rec, image):
@@ -184,10 +294,11 @@ def _timed(rec, image):
     return parts, time.perf_counter() - t0
 
 
-def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], train_only: bool) -> dict:
+def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], train_only: bool) -> tuple[dict, dict]:
+    """The result (JSON) and, per test photo, its outline overlay (for the figure)."""
     torch.set_num_threads(1)
     photos = fh_photos(real)
-    rows, sweeps, autos, hand = [], [], [], {}
+    rows, sweeps, autos, hand, overlays = [], [], [], {}, {}
     for k in folds:
         test = photos[k - 1]
         others = [p for p in photos if p != test]
@@ -197,7 +308,8 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
         mask = hand_mask(test)
         labels = whole_hand_labels(mask, FH_MM_PER_PX, MIN_MM)
         b, d = grain_measures(contours_of_labels(mask, labels, FH_MM_PER_PX))
-        hand[test.name] = {"count": len(labels), "b_axis_mm": percentiles(b).tolist(), "d_equiv_mm": percentiles(d).tolist()}
+        hand[test.name] = {"count": len(labels), "b_axis_mm": percentiles(b).tolist(),
+                           "d_equiv_mm": percentiles(d).tolist(), "grain_b_axis_mm": b.tolist()}
         image = read_image(test)
         mp = image.shape[0] * image.shape[1] / 1e6
         methods = {**recognisers(weights, FH_MM_PER_PX, FH_SIZE_MM),
@@ -205,16 +317,19 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
         for method, rec in methods.items():
             parts, seconds = _timed(rec, image)
             rows.append({"fold": k, "photo": test.name, "method": method, **scores(parts, mask, (b, d)),
-                         "seconds": seconds, "mp_per_s": mp / seconds})
-            print(rows[-1], flush=True)
+                         "seconds": seconds, "mp_per_s": mp / seconds, "weights": os.fspath(wpath)
+                         if method == "grains" else os.fspath(weights)})
+            print({key: v for key, v in rows[-1].items() if key != "grain_b_axis_mm"}, flush=True)
+            if method == "grains":
+                overlays[test.name] = outline_overlay(image, mask, parts, labels)
         for th in SWEEP:
             methods["unet"].score_threshold = th
             sweeps.append({"photo": test.name, "method": "unet", "threshold": th,
-                           **scores(methods["unet"].recognise(image), mask, (b, d))})
+                           **_brief(scores(methods["unet"].recognise(image), mask, (b, d)))})
         for th in GRAIN_SWEEP:
             methods["grains"].interior_threshold = th
             sweeps.append({"photo": test.name, "method": "grains", "threshold": th,
-                           **scores(methods["grains"].recognise(image), mask, (b, d))})
+                           **_brief(scores(methods["grains"].recognise(image), mask, (b, d)))})
         for factor in SCALES:  # the photo resampled: another camera distance, same grains
             img_f = image if factor == 1 else cv2.resize(image, None, fx=factor, fy=factor, interpolation=(
                 cv2.INTER_AREA if factor < 1 else cv2.INTER_LINEAR))
@@ -227,8 +342,9 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
                 autos.append({"photo": test.name, "factor": factor, "mm_per_px": scale,
                               "size_range": None if size_range is None else list(size_range),
                               "passes": len(rec.passes) or 1, "zoom": rec.last_zoom,
-                              **scores(parts, mask_f, (b, d), scale, factor**2 * MIN_AREA_PX), "seconds": seconds})
-                print(autos[-1], flush=True)
+                              **_brief(scores(parts, mask_f, (b, d), scale, factor**2 * MIN_AREA_PX)),
+                              "seconds": seconds})
+                print({key: v for key, v in autos[-1].items() if key != "grain_b_axis_mm"}, flush=True)
     others_rows = []
     shipped = shipped_weights("grains")
     for name, count in OTHERS.items():
@@ -249,7 +365,8 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
             "score_threshold": SCORE_THRESHOLD, "min_area_px": MIN_AREA_PX,
             "grains": {k: cfg["recognition"]["grains"][k] for k in ("arch", "min_grain_px", "interior_threshold",
                                                                    "foreground_threshold", "recipe")},
-            "hand": hand, "rows": rows, "sweeps": sweeps, "auto_zoom": autos, "others": others_rows}
+            "hand": hand, "rows": rows, "pooled": pooled(rows), "issue_baseline": ISSUE_BASELINE, "target": TARGET,
+            "sweeps": sweeps, "auto_zoom": autos, "others": others_rows}, overlays
 
 
 def _f(v, spec: str = ".2f") -> str:
@@ -268,6 +385,7 @@ def _mean(rows, key):
 def markdown(result: dict) -> str:
     g = result["grains"]
     lines = ["# Recognition of real photographs, grain by grain", "",
+             f"`{result['command']}` (figure: `real_photos.png`).", "",
              "FH photos (cobble-sand, 0.39 mm/px) against the hand masks; scored grains: at least "
              f"{result['min_area_px']} px, not touching the border, on both sides; a match is mask IoU >= 0.5. "
              f"Detector + U-Net: cobble weights, score threshold {result['score_threshold']}, flips, size range "
@@ -293,6 +411,18 @@ def markdown(result: dict) -> str:
                          f"D50 {_pct(np.mean([r['b_axis_error'][1] for r in sel]))} | "
                          f"{_pct(np.mean([r['d_equiv_error'][1] for r in sel]))} | "
                          f"{_f(_mean(sel, 'mp_per_s'), '.3f')} |")
+    lines += ["", "Pooled over the three photos (counts summed; mean IoU over every match), beside issue 14's table "
+              "(same protocol, before the grain segmenter; its second set, river gravel and beach pebbles from "
+              "another camera, is not among the photos here). Targets on a photo never trained on: F1 >= "
+              f"{TARGET['f1']}, mean matched IoU >= {TARGET['mean_iou']}, D50 within "
+              f"{100 * TARGET['d50_error']:.0f} %.",
+              "", "| method | F1 | precision | recall | mean matched IoU | matched / hand | issue 14: F1 | precision | "
+              "recall | mean IoU |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in result["pooled"]:
+        base = result["issue_baseline"].get(r["method"], {})
+        lines.append(f"| {r['method']} | {_f(r['f1'])} | {_f(r['precision'])} | {_f(r['recall'])} | "
+                     f"{_f(r['mean_iou'])} | {r['matched']} / {r['hand']} | {_f(base.get('f1'))} | "
+                     f"{_f(base.get('precision'))} | {_f(base.get('recall'))} | {_f(base.get('mean_iou'))} |")
     lines += ["", "Hand grain sizes (scored grains), mm:", "", "| photo | count | b-axis D16 / D50 / D84 | "
               "equiv. D16 / D50 / D84 |", "|---|---:|---|---|"]
     for photo, h in result["hand"].items():
@@ -340,9 +470,11 @@ def main() -> None:
     import logging
 
     logging.basicConfig(level=logging.INFO, format="%(asctime)s %(message)s", datefmt="%H:%M:%S")
-    result = run(args.real, args.weights, load_config(args.config), args.work, args.folds, args.train_only)
+    result, overlays = run(args.real, args.weights, load_config(args.config), args.work, args.folds, args.train_only)
     if not args.train_only:
+        result["command"] = " ".join(["python bench/real_photos.py", *sys.argv[1:]])
         save(args.out, "real_photos", result, markdown(result))
+        figure(result, overlays, args.out / "real_photos.png")
 
 
 if __name__ == "__main__":

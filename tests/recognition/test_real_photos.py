@@ -73,6 +73,7 @@ def test_coins_and_candies_counts(name, count):
 
 GRAINS = shipped_weights("grains")
 HELD_OUT = "3_P1060343_3"
+F1_BOUND, IOU_BOUND = 0.68, 0.75  # measured 0.73 and 0.79 (bench/results/real_photos.md, fold 3)
 
 
 @pytest.mark.slow
