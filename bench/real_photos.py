@@ -60,12 +60,13 @@ import torch
 from bench_io import save
 from scipy import ndimage
 
+from gsmtools.io.images import read_image
 from gsmtools.recognition import WEIGHTS_DIR, shipped_weights
 from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
 from gsmtools.recognition.contours import mask_to_contour
 from gsmtools.recognition.gsd import grain_measures, percentiles
 from gsmtools.recognition.particles import particle_contour
-from gsmtools.recognition.recognise import NeuralRecogniser, read_image, within_sizes
+from gsmtools.recognition.recognise import NeuralRecogniser, within_sizes
 from gsmtools.recognition.scoring import score_grains, scored_labels
 
 FH_MM_PER_PX = 0.39

@@ -5,6 +5,7 @@
 study:
   name: demo
   seed: 20261214                 # root seed: scenes, shapes and samples are all derived from it
+  replicates: 1                  # runs of every sample from independent packings; the table gives mean and 95 % CI
 
 materials:                       # one shape library per material (paper 2.3: L_B, L_C, L_F)
   ballast:                       # angular crushed rock, elongated
@@ -62,10 +63,16 @@ shapes:                          # shape indexes, paper Eqs. 3-12
 library:
   stats_bins: 20
 
-clumps:                          # multisphere bodies; bench/results/clump_fidelity.md measures the trade
-  min_area_iou_coarse: 0.90      # ballast ~7 discs, cobble ~3 (a third are single discs)
-  min_area_iou_sand: 0.85        # every demo sand grain is one disc
-  max_discs: 24
+clumps:                          # multisphere bodies (DESIGN.md 5); bench/results/clump_fidelity.md measures the trade
+  max_ei_error_coarse: 0.03      # |EI(disc union) - EI(contour)|, dimensionless
+  max_hausdorff_coarse: 0.05     # corner measure: Hausdorff distance of the outlines, in d_eq (0.375 mm at 7.5 mm)
+  min_area_iou_coarse: 0.90      # area IoU of the disc union and the polygon
+  max_ei_error_sand: 0.05        # sand: looser, it is most of the discs of a sample
+  max_hausdorff_sand: 0.08
+  min_area_iou_sand: 0.85
+  sand_as_discs: true            # demo: every sand grain one disc (a simplification the report names): sand clumps make
+                                 # 4,800 rigid bodies of SC20 and cost ~2.5x per step (config/paper.yaml keeps them)
+  max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units
   scale: demo
@@ -78,16 +85,17 @@ dem:                             # paper Tables 1-2, SI units
   kn_particle_N_m: 1.0e+8
   kn_wall_N_m: 1.0e+9
   kn_ks_ratio: 1.25
-  local_damping: 0.0             # Cundall local damping of lone discs; PFC's 0.7 keeps packings from equilibrium here (README)
-  contact_damping_ratio: 0.3     # viscous contact damping, the damping that reaches equilibrium (unbalanced ratio 3e-5)
+  local_damping: 0.7             # PFC local damping of every body's net force and moment (the paper's 0.7)
+  local_damping_frame: affine    # damp velocities relative to the walls' homogeneous deformation (README: why)
+  contact_damping_ratio: 0.0     # viscous dashpots, same ratio on every contact; 0: none, as in the paper
   friction_packing: 0.0
   friction_shearing: 0.5
   wall_friction_shearing: 0.0
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 5.0   # demo: I = 4.3e-3, faster than quasi-static (paper-like: 1/s, I = 8.6e-4)
-  max_inertial_number: 5.0e-3    # the default limit is 1e-3; the demo raises it knowingly
+  axial_strain_rate_per_s: 1.0   # demo: I = 8.6e-4 (quasi-static: below 1e-3); bench/results/quasi_static.md
+  max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.2
   output_strain_interval: 0.01
@@ -96,7 +104,8 @@ dem:                             # paper Tables 1-2, SI units
   packed_solid_fraction: 0.80
   loose_factor: 1.8
   max_stage_steps: 3000000
-  packing_fines_mass_scaling: true  # packing only: fines as heavy as the gravel, 5x larger timestep (README)
+  packing_fines_mass_scaling: true   # packing: fines as heavy as the lightest gravel body, 5x larger timestep
+  shearing_fines_mass_scaling: true  # shearing too (a simplification; bench/results/quasi_static.md measures it)
 
 samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}

@@ -74,6 +74,7 @@ properties:
     properties:
       name: {type: string, pattern: "^[A-Za-z0-9_-]{1,64}$", description: "study name: letters, digits, _ and -"}
       seed: {type: integer, minimum: 0, maximum: 4294967295, description: "root seed; every random choice is derived from it"}
+      replicates: {type: integer, minimum: 1, maximum: 100, description: "runs of every sample from independent packings (seeds derived from the study seed), count; the table and figures give their mean and 95 % confidence interval (default 1)"}
 
   materials:
     type: object
@@ -228,24 +229,30 @@ properties:
 
   clumps:
     type: object
-    description: Multisphere clump templates (DESIGN.md section 5).
+    description: Multisphere clump templates (DESIGN.md section 5; gsmtools.clumps.shape_error defines the errors).
     additionalProperties: false
-    required: [min_area_iou_coarse, min_area_iou_sand, max_discs]
+    required: [max_ei_error_coarse, max_hausdorff_coarse, min_area_iou_coarse, max_ei_error_sand,
+               max_hausdorff_sand, min_area_iou_sand, sand_as_discs, max_discs]
     properties:
-      min_area_iou_coarse: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of coarse bodies: least area IoU of the disc union against the polygon, dimensionless"}
-      min_area_iou_sand: {type: number, exclusiveMinimum: 0, maximum: 0.99, description: "shape tolerance of sand grains (a round grain meeting it is one disc), dimensionless"}
-      max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body, count"}
+      max_ei_error_coarse: {type: number, minimum: 0.005, maximum: 0.5, description: "shape tolerance of coarse bodies: largest |EI(disc union) - EI(contour)|, dimensionless"}
+      max_hausdorff_coarse: {type: number, minimum: 0.01, maximum: 0.5, description: "shape tolerance of coarse bodies: largest Hausdorff distance between the disc union's outline and the contour (the corner measure), in units of the equivalent diameter d_eq"}
+      min_area_iou_coarse: {type: number, minimum: 0.5, maximum: 0.99, description: "shape tolerance of coarse bodies: least area IoU of the disc union against the polygon, dimensionless"}
+      max_ei_error_sand: {type: number, minimum: 0.005, maximum: 0.5, description: "as max_ei_error_coarse, for sand grains (a grain round within all three sand tolerances is one disc), dimensionless"}
+      max_hausdorff_sand: {type: number, minimum: 0.01, maximum: 0.5, description: "as max_hausdorff_coarse, for sand grains, units of d_eq"}
+      min_area_iou_sand: {type: number, minimum: 0.5, maximum: 0.99, description: "as min_area_iou_coarse, for sand grains, dimensionless"}
+      sand_as_discs: {type: boolean, description: "make every sand grain one disc of equal area whatever its shape (a simplification the report names); the sand tolerances are then not applied"}
+      max_discs: {type: integer, minimum: 1, maximum: 1000, description: "most discs per body; a body that needs more keeps the best found and is reported, count"}
 
   dem:
     type: object
     description: Biaxial test (DESIGN.md section 6, paper Tables 1-2). SI units.
     additionalProperties: false
     required: [scale, boxes, coarse_size_m, fine_size_m, density_kg_m3, kn_particle_N_m, kn_wall_N_m,
-               kn_ks_ratio, local_damping, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
+               kn_ks_ratio, local_damping, local_damping_frame, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
                confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
                max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
                checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps,
-               packing_fines_mass_scaling]
+               packing_fines_mass_scaling, shearing_fines_mass_scaling]
     properties:
       scale: {enum: [demo, paper], description: "which box of `boxes` the samples use"}
       boxes:
@@ -261,8 +268,9 @@ properties:
       kn_particle_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "particle normal stiffness, N/m (paper: 1e8)"}
       kn_wall_N_m: {type: number, exclusiveMinimum: 0, maximum: 1.0e+14, description: "wall normal stiffness, N/m (paper: 1e9)"}
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
-      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "Cundall local damping of lone discs (fix damping/cundall), dimensionless (paper: 0.7 in PFC; with LAMMPS it holds packings off equilibrium, see README)"}
-      contact_damping_ratio: {type: number, minimum: 0, maximum: 1, description: "viscous normal damping of contacts as a fraction of critical for a pair of mean rigid bodies; damps the rigid bodies, which local damping cannot (dimensionless)"}
+      local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "PFC local (Cundall) damping coefficient of every body, rigid clump or lone disc: F_d = -alpha |F| sign(v) on its net force and moment, dimensionless, [0, 1) (paper: 0.7)"}
+      local_damping_frame: {enum: [lab, affine], description: "frame of the velocities local damping opposes: lab (PFC's: the damping then also drags on the sample's bulk deformation, measurable at the demo's rates) or affine (relative to the homogeneous deformation of the four walls; the two agree in the quasi-static limit)"}
+      contact_damping_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, description: "viscous dashpots on every contact (particle and wall, normal and tangential) as a fraction of critical damping, the same ratio whatever the masses, dimensionless, [0, 1); 0 = none (the paper's PFC set-up)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}
       wall_friction_shearing: {type: number, minimum: 0, maximum: 10, description: "wall friction during shearing, dimensionless"}
@@ -278,14 +286,15 @@ properties:
       mpi_tasks: {type: integer, minimum: 1, maximum: 100000, description: "MPI ranks of each LAMMPS run, count"}
       packed_solid_fraction: {type: number, exclusiveMinimum: 0.3, maximum: 0.95, description: "estimate of the solid area fraction after packing; sets the number of bodies for the box, dimensionless"}
       loose_factor: {type: number, minimum: 1.2, maximum: 10, description: "area of the generation box over W x H: bodies are placed loose, then the walls pack them, dimensionless"}
-      packing_fines_mass_scaling: {type: boolean, description: "packing only: sand bodies take the mass of the lightest coarse body, so that the timestep follows the gravel (the packed equilibrium does not depend on masses; shearing uses the true masses)"}
+      packing_fines_mass_scaling: {type: boolean, description: "packing: sand bodies take the mass of the lightest coarse body, so that the timestep follows the gravel (the packed equilibrium does not depend on masses)"}
+      shearing_fines_mass_scaling: {type: boolean, description: "shearing: the same density scaling of the sand bodies (a simplification: the timestep grows about 5x for sand of 1.5 mm among gravel of 7.5 mm; the sand's inertial number stays at or below the gravel's; bench/quasi_static.py measures what it changes)"}
       max_stage_steps: {type: integer, minimum: 1000, maximum: 1000000000, description: "most timesteps a packing or shearing stage may take before it is stopped as not converging, count"}
 
   samples:
     type: object
-    description: "Samples of the study (paper Table 1); keys are sample names such as SC10B."
+    description: "Samples of the study (paper Table 1); keys are sample names such as SC10B (not ending in _r and a number: replicates are named so)."
     minProperties: 1
-    propertyNames: {pattern: "^[A-Za-z0-9_-]{1,64}$"}
+    propertyNames: {pattern: "^(?![A-Za-z0-9_-]*_r[0-9]+$)[A-Za-z0-9_-]{1,64}$"}
     additionalProperties:
       type: object
       additionalProperties: false

@@ -26,17 +26,20 @@ from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
+from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
+from gsmtools.dem.params import stage_params
 from gsmtools.dem.stages import StageParams
-from gsmtools.dem.timestep import inertial_number, stable_timestep
 from gsmtools.io.atomic import atomic_path
+from gsmtools.io.h5 import open_h5
 from gsmtools.library.draw import draw_selection
 from gsmtools.library.measure_file import measure_outlines
 from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
 from gsmtools.recognition import shipped_weights
 from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
+from gsmtools.report.clump_errors import clump_error_figure
 from gsmtools.report.figures import sample_figures, study_figures
 from gsmtools.report.page import write_report
 from gsmtools.scenes.shape_model import ShapeModel
@@ -325,7 +328,7 @@ def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library
 
 def material_config(cfg: Mapping[str, Any], path: PathLike) -> Mapping[str, Any]:
     """Config of the material recorded (root attribute ``material``) in a contours or library file."""
-    with h5py.File(path, "r") as f:
+    with open_h5(path, "contours or library file", attrs=["material"]) as f:
         material = str(f.attrs["material"])
     if material not in cfg["materials"]:
         raise ValueError(f"{path} holds material {material!r}, which the config does not list")
@@ -347,6 +350,7 @@ def make_library_stats(library_paths: Sequence[PathLike], bins: int, out_png: Pa
 
 def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapping[str, Any] | None) -> int:
     """``gsm shapes measure``: indexes of outlines from a DXF or CSV file; returns the count."""
+    _progress()  # skipped DXF entities are reported as warnings
     settings = ShapeIndexSettings(**shapes_cfg) if shapes_cfg is not None else ShapeIndexSettings()
     return len(measure_outlines(in_path, out_path, settings))
 
@@ -354,15 +358,39 @@ def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapp
 # ---- DEM ---------------------------------------------------------------------------------
 
 
-def make_clump_templates(library_path: PathLike, clumps_cfg: Mapping[str, Any], body_class: str,
-                         out_h5: PathLike, out_png: PathLike) -> None:
-    """Rule ``clumps``: multisphere templates of every library contour, and a picture of some."""
+def clump_knobs(clumps_cfg: Mapping[str, Any], body_class: str) -> dict[str, Any]:
+    """The ``clumps`` knobs that the templates of one body class ("coarse" or "sand") depend on."""
+    return {"max_ei_error": clumps_cfg[f"max_ei_error_{body_class}"],
+            "max_hausdorff": clumps_cfg[f"max_hausdorff_{body_class}"],
+            "min_area_iou": clumps_cfg[f"min_area_iou_{body_class}"], "max_discs": clumps_cfg["max_discs"],
+            "discs_only": body_class == "sand" and bool(clumps_cfg["sand_as_discs"])}
+
+
+def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h5: PathLike,
+                         out_png: PathLike) -> None:
+    """Rule ``clumps``: multisphere templates of every library contour, and a picture of some.
+
+    ``knobs`` is :func:`clump_knobs` of the material's body class.
+    """
     _progress()
-    tolerance = clumps_cfg[f"min_area_iou_{body_class}"]
-    templates = make_clumps(library_path, out_h5, tolerance, clumps_cfg["max_discs"], {"clumps": dict(clumps_cfg)})
+    tolerance = ShapeTolerance(knobs["max_ei_error"], knobs["max_hausdorff"], knobs["min_area_iou"])
+    log.info("%s: fitting clumps to %s%s", library_path, tolerance,
+             " (every particle one disc: clumps.sand_as_discs)" if knobs["discs_only"] else "")
+    templates = make_clumps(library_path, out_h5, tolerance, knobs["max_discs"], {"clumps": dict(knobs)},
+                            discs_only=knobs["discs_only"])
     draw_templates(out_png, templates)
-    log.info("%s: %d templates, %.2f discs per body on average, mean area IoU %.3f", library_path,
-             len(templates.number), templates.n_discs.mean(), templates.area_iou.mean())
+    log.info("%s: %d templates, %.2f discs per body (%d single discs), %d miss the tolerance; median |dEI| %.3f, "
+             "Hausdorff %.3f d_eq, area IoU %.3f", library_path, len(templates.number), templates.n_discs.mean(),
+             int(np.sum(templates.n_discs == 1)), int(np.sum(templates.converged == 0)),
+             float(np.median(np.abs(templates.EI - templates.EI_ref))), float(np.median(templates.hausdorff)),
+             float(np.median(templates.area_iou)))
+
+
+def make_clump_error_figure(clump_paths: Sequence[PathLike], out_png: PathLike) -> None:
+    """Rule ``clump_errors``: per-body shape errors of every clump file, one figure (beside Fig. 11)."""
+    _progress()
+    clump_error_figure([read_templates(p) for p in clump_paths], out_png)
+    log.info("wrote %s", out_png)
 
 
 def _body_templates(path: PathLike) -> BodyTemplates:
@@ -370,15 +398,20 @@ def _body_templates(path: PathLike) -> BodyTemplates:
     return BodyTemplates(xyr=list(t.discs), polar_moment=t.polar_moment, number=t.number)
 
 
+def sample_spec(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int) -> SampleSpec:
+    """The generation spec of one sample of the study (``knobs``: :func:`dem_knobs` of "sample")."""
+    box = knobs["boxes"][knobs["scale"]]
+    return SampleSpec(width_m=box["width_m"], height_m=box["height_m"], coarse_size_m=knobs["coarse_size_m"],
+                      fine_size_m=knobs["fine_size_m"], sand_content=sample_cfg["sand_content_percent"] / 100.0,
+                      density_kg_m3=knobs["density_kg_m3"], packed_solid_fraction=knobs["packed_solid_fraction"],
+                      loose_factor=knobs["loose_factor"], seed=seed)
+
+
 def make_sample(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int, coarse_clumps: PathLike,
                 sand_clumps: PathLike | None, out_h5: PathLike, out_png: PathLike) -> None:
     """Rule ``sample``: bodies drawn from the templates, placed loose in the generation box."""
     _progress()
-    box = knobs["boxes"][knobs["scale"]]
-    spec = SampleSpec(width_m=box["width_m"], height_m=box["height_m"], coarse_size_m=knobs["coarse_size_m"],
-                      fine_size_m=knobs["fine_size_m"], sand_content=sample_cfg["sand_content_percent"] / 100.0,
-                      density_kg_m3=knobs["density_kg_m3"], packed_solid_fraction=knobs["packed_solid_fraction"],
-                      loose_factor=knobs["loose_factor"], seed=seed)
+    spec = sample_spec(sample_cfg, knobs, seed)
     coarse = _body_templates(coarse_clumps) if spec.sand_content < 1 else None
     sand = _body_templates(sand_clumps) if sand_clumps is not None and spec.sand_content > 0 else None
     sample = generate_sample(spec, coarse, sand)
@@ -386,87 +419,6 @@ def make_sample(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: i
     write_preview_png(out_png, sample)
     log.info("sample: %d coarse and %d sand bodies, %d discs, SC %.4f by area", sample.n_coarse, sample.n_sand,
              sample.n_atoms, sample.sand_content_by_area)
-
-
-SAMPLE_KNOBS = ("scale", "boxes", "coarse_size_m", "fine_size_m", "density_kg_m3", "packed_solid_fraction",
-                "loose_factor")
-_COMMON_KNOBS = ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping", "contact_damping_ratio",
-                 "confining_stress_Pa",
-                 "timestep_factor", "max_stage_steps")
-STAGE_KNOBS = {
-    "pack": (*_COMMON_KNOBS, "friction_packing", "stress_tolerance", "unbalanced_force_ratio",
-             "packing_fines_mass_scaling", "packed_solid_fraction"),
-    "shear": (*_COMMON_KNOBS, "friction_shearing", "wall_friction_shearing", "axial_strain_rate_per_s",
-              "final_axial_strain", "output_strain_interval", "checkpoint_strain_interval", "max_inertial_number",
-              "coarse_size_m", "density_kg_m3"),
-}
-"""The ``dem`` knobs each step reads: a rule gets only these as params, so that changing a
-shearing knob reruns shearing and not packing."""
-
-
-def dem_knobs(dem_cfg: Mapping[str, Any], step: str) -> dict[str, Any]:
-    """The subset of ``dem`` that ``step`` ("sample", "pack" or "shear") depends on."""
-    keys = SAMPLE_KNOBS if step == "sample" else STAGE_KNOBS[step]
-    return {k: dem_cfg[k] for k in keys}
-
-
-FAST_APPROACH_MARGIN = 0.05
-"""Packing: the walls close in fast until the solid fraction is this far below
-``dem.packed_solid_fraction`` (frictionless packings of these bodies jam above it)."""
-
-
-def fines_mass_scale(sample) -> float:
-    """Factor that makes the heaviest sand body as heavy as the lightest coarse body (>= 1).
-
-    Packing multiplies the mass and inertia of the sand bodies by it: the packed state is a
-    static equilibrium, which masses do not enter, and the timestep, set by the lightest
-    body, grows by its square root (5x for sand of 1.5 mm among gravel of 7.5 mm). Shearing,
-    whose inertia matters, always runs with the true masses. 1 for a sample of one class.
-    """
-    coarse, sand = sample.mass[sample.body_class == "coarse"], sample.mass[sample.body_class == "sand"]
-    if len(coarse) == 0 or len(sand) == 0:
-        return 1.0
-    return max(1.0, float(coarse.min() / sand.max()))
-
-
-def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike) -> tuple[dict[str, Any], float]:
-    """Parameters of a DEM stage from its knobs (:func:`dem_knobs`): timestep and quasi-static check.
-
-    Returns the parameters and the inertial number of the loading rate (0 for packing).
-
-    Raises
-    ------
-    ValueError
-        When the loading rate's inertial number exceeds ``dem.max_inertial_number``.
-    """
-    sample = read_sample(sample_path)
-    k_max = max(knobs["kn_particle_N_m"], knobs["kn_wall_N_m"])
-    scale = fines_mass_scale(sample) if stage == "pack" and knobs["packing_fines_mass_scaling"] else 1.0
-    masses = np.where(sample.body_class == "sand", scale, 1.0) * sample.mass
-    dt = stable_timestep(float(np.min(masses)), k_max, knobs["timestep_factor"])
-    params = {"stage": stage, "timestep_s": dt, "max_steps": knobs["max_stage_steps"],
-              **{k: knobs[k] for k in ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping",
-                                       "contact_damping_ratio", "confining_stress_Pa")}}
-    if stage == "pack":
-        params.update(friction=knobs["friction_packing"], wall_friction=knobs["friction_packing"],
-                      stress_tolerance=knobs["stress_tolerance"], unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
-                      axial_strain_rate_per_s=0.0, final_axial_strain=0.0, output_strain_interval=0.0,
-                      checkpoint_strain_interval=0.0, fines_mass_scale=scale,
-                      solid_area_m2=float(sample.body_area.sum()),
-                      fast_approach_solid_fraction=max(0.0, knobs["packed_solid_fraction"] - FAST_APPROACH_MARGIN))
-        return params, 0.0
-    rate = knobs["axial_strain_rate_per_s"]
-    inertial = inertial_number(rate, knobs["coarse_size_m"], knobs["density_kg_m3"], knobs["confining_stress_Pa"])
-    if inertial > knobs["max_inertial_number"]:
-        raise ValueError(
-            f"dem.axial_strain_rate_per_s = {rate} gives inertial number I = {inertial:.2e} above "
-            f"dem.max_inertial_number = {knobs['max_inertial_number']:.1e}: lower the rate, or raise the limit "
-            f"knowingly (bench/loading_rate.py measures what a faster rate changes)"
-        )
-    params.update(friction=knobs["friction_shearing"], wall_friction=knobs["wall_friction_shearing"],
-                  stress_tolerance=0.0, unbalanced_force_ratio=0.0, axial_strain_rate_per_s=rate,
-                  **{k: knobs[k] for k in ("final_axial_strain", "output_strain_interval", "checkpoint_strain_interval")})
-    return params, inertial
 
 
 def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLike, out_json: PathLike) -> None:

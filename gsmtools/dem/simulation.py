@@ -7,6 +7,8 @@ rank 0 and ``None`` elsewhere, unless a method says otherwise.
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -14,10 +16,13 @@ from pathlib import Path
 import numpy as np
 
 from gsmtools.dem import lammps_env
-from gsmtools.dem.deck import fill, write_data_file, write_rigid_file
+from gsmtools.dem.damping import BodyDamping
+from gsmtools.dem.deck import fill, read_templates, write_data_file, write_rigid_file
+from gsmtools.dem.plugins import damping_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
+log = logging.getLogger("gsmtools")
 _INTO_SAMPLE = np.array([1.0, -1.0, 1.0, -1.0])  # sign turning a wall's x or y force into "push inwards"
 
 
@@ -25,9 +30,21 @@ class StageError(RuntimeError):
     """A DEM stage that crashed, blew up or did not converge; the message says what to change."""
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class Physics:
-    """Contact law and integration settings of a stage (SI units, per metre of thickness)."""
+    """Contact law, damping and integration settings of a stage (SI units, per metre of thickness).
+
+    kn_particle, kn_wall : normal contact stiffness of disc-disc and disc-wall contacts, N/m
+    kn_ks_ratio : normal over tangential stiffness, dimensionless
+    friction, wall_friction : Coulomb friction coefficients, dimensionless
+    local_damping : Cundall local damping coefficient of every body, in [0, 1)
+    local_damping_affine : damp velocities relative to the walls' affine deformation, not the lab frame
+    contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
+        (0: no dashpots, the paper's PFC set-up)
+    timestep : s
+    skin : neighbour-list skin, m
+    servo_steps : timesteps between two servo updates
+    """
 
     kn_particle: float
     kn_wall: float
@@ -35,10 +52,28 @@ class Physics:
     friction: float
     wall_friction: float
     local_damping: float
+    contact_damping_ratio: float
     timestep: float
     skin: float
     servo_steps: int
-    gamma_n: float  # viscous normal damping of particle and wall contacts, 1/s (on the effective mass)
+    local_damping_affine: bool = False
+
+    def __post_init__(self) -> None:
+        if not 0.0 <= self.local_damping < 1.0:
+            raise ValueError(f"local damping must lie in [0, 1), got {self.local_damping!r}")
+        if not 0.0 <= self.contact_damping_ratio < 1.0:
+            raise ValueError(f"contact damping ratio must lie in [0, 1), got {self.contact_damping_ratio!r}")
+
+    @property
+    def restitution(self) -> float:
+        """Coefficient of restitution of a contact with :attr:`contact_damping_ratio` (1 without dashpots)."""
+        zeta = self.contact_damping_ratio
+        return math.exp(-math.pi * zeta / math.sqrt(1.0 - zeta * zeta))
+
+    def wall_dashpot(self, body_mass: np.ndarray) -> np.ndarray:
+        """Dashpot of a disc-wall contact, N s/m per m: 2 zeta sqrt(kn_wall m) for a disc of a body of
+        mass ``body_mass`` (kg/m); zeros without dashpots."""
+        return 2.0 * self.contact_damping_ratio * np.sqrt(self.kn_wall * np.asarray(body_mass, dtype=np.float64))
 
 
 def ghost_cutoff(state: AssemblyState, skin: float) -> float:
@@ -68,6 +103,30 @@ def processor_grid(ranks: int, width: float, height: float) -> tuple[int, int]:
     return min(grids, key=lambda g: (width / g[0] + height / g[1], g[0]))
 
 
+def law_values(physics: Physics) -> dict[str, float]:
+    """The numbers of the contact-law templates (pair and wall law) for ``physics``."""
+    return {"kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
+            "friction": physics.friction, "restitution": physics.restitution,
+            "xgammat": math.sqrt(1.0 / physics.kn_ks_ratio), "kn_wall": physics.kn_wall,
+            "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction}
+
+
+def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict[str, str] | None = None) -> str:
+    """The LAMMPS input of a stage: the templates filled with ``values``, in the order they must run.
+
+    ``forces``: further commands that add forces (numbers only), placed before the damping so
+    that it damps them too (the tests' constant forces). Without local damping the damping
+    fixes are left out; the bodies are damped by the compiled plugin when ``values`` names
+    its ``plugin_file``, else by the Python callback.
+    """
+    pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
+    damping = ("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",) if physics.local_damping > 0 else ()
+    templates = read_templates() if templates is None else templates
+    decks = [fill(name, values, templates) for name in ("system.lmp", pair, "contacts.lmp", "walls.lmp", "wall_law.lmp",
+                                                        "wall_forces.lmp")]
+    return "\n".join([*decks, forces, *(fill(name, values, templates) for name in (*damping, "bodies.lmp"))])
+
+
 def body_mass_of_atoms(state: AssemblyState) -> np.ndarray:
     """Mass (kg/m) of the body each atom belongs to, by atom index: its rigid body's, or its own."""
     a, b = state.atoms, state.bodies
@@ -93,10 +152,12 @@ class Simulation:
     mass_scale : (B,) ndarray, optional
         Factor on the mass and inertia LAMMPS integrates body ``b`` with (``mass_scale[b - 1]``);
         the snapshots and frames keep reporting the true masses of ``state``.
+    forces : str, optional
+        LAMMPS commands that add forces (numbers only), run before the damping (see :func:`stage_deck`).
     """
 
     def __init__(self, comm, state: AssemblyState, physics: Physics, workdir: Path,
-                 mass_scale: np.ndarray | None = None) -> None:
+                 mass_scale: np.ndarray | None = None, forces: str = "") -> None:
         self.comm, self.physics = comm, physics
         self.rank = comm.Get_rank()
         data, rigid = workdir / "assembly.data", workdir / "bodies.rigid"
@@ -117,6 +178,7 @@ class Simulation:
         self.time0 = state.time
         self.n_atoms = state.n_atoms
         self._started = False
+        self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
         self._wall_speeds = np.zeros(4)  # what the driver set, m/s
         self._measured_speeds = np.zeros(4)  # how fast each wall moved in the last run, m/s
         self.lmp = lammps_env.open_lammps(comm=comm)
@@ -127,12 +189,28 @@ class Simulation:
             "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
             "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
             **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
-            "kn_particle": physics.kn_particle, "kt_particle": physics.kn_particle / physics.kn_ks_ratio,
-            "friction": physics.friction, "kn_wall": physics.kn_wall, "gamma_n": physics.gamma_n,
-            "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction,
+            **law_values(physics),
         }
-        decks = [fill(name, values) for name in ("system.lmp", "contacts.lmp", "walls.lmp")]
-        self.commands("\n".join(decks) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        plugin = None
+        if physics.local_damping > 0:
+            built = damping_plugin() if self.rank == 0 else None
+            plugin, note = comm.bcast(built, root=0)
+            if self.rank == 0:
+                log.info("%s", note)
+        if plugin is not None:
+            values["plugin_file"] = plugin
+        values["affine_frame"] = int(physics.local_damping_affine)
+        self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
+        self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
+        """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
+        self._plugin = plugin
+        self.body_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
+        """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
+        if self.body_damping == "python":
+            self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
+                                        physics.local_damping_affine)
+            self._damping.attach("bodydamping")
         self.commands("thermo_style custom step atoms c_vmax\nthermo_modify lost error norm no\nthermo 0")
         self.run(0)  # set-up: forces, neighbour lists, wall contact arrays exist before anything is read
         # mean wall forces over each servo interval (the servo and the records use these, not the
@@ -156,6 +234,9 @@ class Simulation:
 
     def run(self, steps: int) -> None:
         """Advance ``steps`` timesteps; a crash, lost atoms or NaN raise :class:`StageError`."""
+        if self._before_next_run:
+            self.commands("\n".join(self._before_next_run))
+            self._before_next_run = []
         flags = "" if not self._started else " pre no post no"
         walls = self.walls()
         try:
@@ -176,11 +257,44 @@ class Simulation:
         if not math.isfinite(vmax):
             raise StageError(f"non-finite velocities at step {self.step}: the run blew up; lower dem.timestep_factor")
 
+    def set_damping(self, local_damping: float, contact_damping_ratio: float) -> None:
+        """From the next run on the bodies' local damping is ``local_damping`` and every contact,
+        disc-disc and disc-wall, carries dashpots of ``contact_damping_ratio`` of critical (0: none).
+
+        The commands wait for :meth:`run`: a replaced pair style is not set up until a run, and
+        ``compute pair/local`` read in between (:meth:`contacts`) walks freed neighbour lists
+        (a segmentation fault on one rank in one of six 2-rank packings).
+
+        The pair law is replaced (``pair_elastic.lmp`` / ``pair_viscous.lmp``) and the wall and
+        damping fixes in place (``wall_law.lmp``, ``damping*.lmp``), which drops the contacts'
+        tangential history: meant for frictionless packing, where it holds none. Local damping
+        can only be changed where the stage has it (the fixes must come before the rigid
+        integrator's). The lateral servo's dashpot term (``d_walldashpot``) is not updated:
+        not for shearing.
+        """
+        if local_damping > 0 and self.physics.local_damping == 0:
+            raise ValueError("local damping can only be switched on in a stage that has it")
+        physics = dataclasses.replace(self.physics, local_damping=float(local_damping),
+                                      contact_damping_ratio=float(contact_damping_ratio))
+        values = {**law_values(physics), "local_damping": physics.local_damping}
+        t = self._templates
+        decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values, t),
+                 fill("wall_law.lmp", values, t)]
+        if self.body_damping == "plugin":
+            decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
+                                              "affine_frame": int(physics.local_damping_affine)}, t))
+        self._before_next_run.extend(decks)
+        if self.body_damping == "python":
+            self._damping.alpha = physics.local_damping
+        self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
+
     def rebalance(self) -> None:
-        """Move the cuts between the ranks' sub-domains to where the discs are now (the walls
-        have moved them); nothing on one rank."""
+        """Before the next run, move the cuts between the ranks' sub-domains to where the discs
+        are then (the walls have moved them); nothing on one rank. Deferred to :meth:`run` like
+        :meth:`set_damping`: discs change ranks, and the neighbour lists that the local computes
+        walk are rebuilt only by a run's set-up."""
         if self.comm.Get_size() > 1:
-            self.commands("balance 1.0 shift xy 20 1.0")  # discs change ranks: the next run sets up again
+            self._before_next_run.append("balance 1.0 shift xy 20 1.0")
 
     def _select_near_walls(self, steps: int) -> None:
         """Put in group ``nearwall`` every disc that can touch a wall within ``steps`` steps.
@@ -237,11 +351,11 @@ class Simulation:
         """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
         :meth:`set_lateral_servo` gives it gains."""
-        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}))
+        self.commands(fill("lateral_servo.lmp", {"integral_rate": integral_rate}, self._templates))
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
             ids = self.lmp.numpy.extract_atom("id")[:nlocal].astype(np.int64)
-            self.lmp.numpy.extract_atom("d_bodymass")[:nlocal] = self._body_mass[ids - 1]
+            self.lmp.numpy.extract_atom("d_walldashpot")[:nlocal] = self.physics.wall_dashpot(self._body_mass[ids - 1])
 
     def set_lateral_servo(self, gains: np.ndarray, target_Pa: float) -> None:
         """From now on the xlo and xhi walls move at ``gains`` (m/s per Pa) times their stress error
@@ -252,9 +366,9 @@ class Simulation:
         self.lmp.set_internal_variable("gain_xhi", float(gains[1]) / height)
         self.lmp.set_internal_variable("force0", target_Pa * height)
 
-    def lateral_contact_masses(self) -> np.ndarray:
-        """Summed body masses (kg/m) of the discs touching the xlo and xhi walls (lateral servo only)."""
-        return np.array([float(self.lmp.extract_compute(f"contactmass_{w}", 0, 0)) for w in ("xlo", "xhi")])
+    def lateral_dashpots(self) -> np.ndarray:
+        """Summed dashpots (N s/m per m) of the contacts of the xlo and xhi walls (lateral servo only)."""
+        return np.array([float(self.lmp.extract_compute(f"dashpot_{w}", 0, 0)) for w in ("xlo", "xhi")])
 
     def wall_forces(self) -> tuple[np.ndarray, np.ndarray]:
         """Force each wall pushes into the sample (N/m) and its number of contacts (same on all ranks)."""

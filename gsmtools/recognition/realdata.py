@@ -46,7 +46,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from gsmtools.recognition.recognise import IMAGE_SUFFIXES, read_image
+from gsmtools.io.images import IMAGE_SUFFIXES, read_image
 
 log = logging.getLogger("gsmtools")
 

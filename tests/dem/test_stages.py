@@ -14,7 +14,7 @@ import pytest
 from gsmtools.dem.lammps_env import mpirun, subprocess_env
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import lateral_deviations
-from gsmtools.pipeline import dem_knobs, stage_params
+from gsmtools.dem.params import dem_knobs, stage_params
 
 pytestmark = pytest.mark.slow
 
@@ -59,6 +59,9 @@ def test_packing_reaches_the_confining_stress(tiny):
     target = dem["confining_stress_Pa"]
     assert all(abs(s / target - 1) <= dem["stress_tolerance"] for s in summary["axis_stress_Pa"])
     assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
+    # the equilibrium is reached under the config's damping alone: local damping, no dashpots
+    assert summary["equilibrium_damping"] == {"local_damping": 0.7, "contact_damping_ratio": 0.0}
+    assert summary["steps_with_own_damping"] > 0
     assert np.all(np.abs(stress / target - 1) < 0.05)
     assert not (tmp / "ck" / "pack.ckpt.h5").exists()  # removed once the stage is done
 
@@ -93,6 +96,22 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     ft, fn = np.linalg.norm(run["contacts"]["ft"], axis=1), run["contacts"]["fn"]
     # Coulomb: |ft| <= mu |fn| with fn the damped normal force, which can be tensile in a fast separation
     assert np.all(ft <= dem["friction_shearing"] * np.abs(fn) * (1 + 1e-6) + 1e-9)
+
+
+def test_a_shearing_run_reports_its_quasi_static_evidence(sheared, tiny):
+    """The run file's summary carries the figures of gsmtools.analysis.quasistatic over the frames past 1 %,
+    and the verdict follows them."""
+    from gsmtools.analysis.quasistatic import GAP_MAX, GAP_MEDIAN, WALL_AGREEMENT
+
+    _, dem = tiny
+    q = sheared[1]["summary"]["quasi_static"]
+    assert q["frames_checked"] == 3  # 1, 1.5 and 2 % strain
+    assert q["inertial_number"] == pytest.approx(1.0 * dem["coarse_size_m"] * np.sqrt(2600 / 2e5))
+    figures = [q[k] for k in ("gap_xx_max", "gap_yy_max", "gap_xx_median", "gap_yy_median", "axial_walls_worst_1pct",
+                              "lateral_walls_worst_1pct", "unbalanced_median", "unbalanced_max")]
+    assert np.all(np.isfinite(figures)) and min(figures) >= 0
+    passed = (max(figures[:2]) <= GAP_MAX and max(figures[2:4]) <= GAP_MEDIAN and max(figures[4:6]) <= WALL_AGREEMENT)
+    assert q["quasi_static"] == (1.0 if passed else 0.0)
 
 
 def test_one_and_two_ranks_agree(sheared):
@@ -156,3 +175,6 @@ def test_sand_only_sample_packs(tmp_path, tiny):
         summary = json.loads(f.attrs["summary"])
         assert len(f["final_state/bodies/body_id"]) == 0
     assert summary["unbalanced_force_ratio"] <= dem["unbalanced_force_ratio"]
+    # the equilibrium is reached under the config's damping alone: local damping, no dashpots
+    assert summary["equilibrium_damping"] == {"local_damping": 0.7, "contact_damping_ratio": 0.0}
+    assert summary["steps_with_own_damping"] > 0

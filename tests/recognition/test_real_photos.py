@@ -33,7 +33,8 @@ from gsmtools.recognition import shipped_weights
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 from real_photos import FH_MM_PER_PX, FH_SIZE_MM, MIN_MM, OBJECT_SIZE_PX, recognisers, whole_hand_labels
 
-from gsmtools.recognition.recognise import read_image, within_sizes
+from gsmtools.io.images import read_image
+from gsmtools.recognition.recognise import within_sizes
 
 REAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "real"
 if not REAL.is_dir():
