@@ -28,7 +28,10 @@ and flips, size range ``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-
 classical baseline with polarity auto; the grain segmenter with the config's thresholds
 and the same size range (the view zoom: its smallest size drawn at ``min_grain_px``),
 and also on the photo resampled by ``SCALES`` with the size range, a wide one
-(``WIDE_SIZE_MM``, two passes) and none (the zoom found from the photo). Threshold sweeps: detector score
+(``WIDE_SIZE_MM``, two passes) and none (the photo's pixels: ``min_grain_px`` to half
+its shorter side). Zoom scan: the median size, in view pixels, of the grains the
+segmenter finds at each of ``SCAN_ZOOMS`` (why no size range is not estimated from the
+grains found). Threshold sweeps: detector score
 (``SWEEP``) and the segmenter's interior threshold (``GRAIN_SWEEP``). Coins and candies
 have no scale: read at a nominal 1 mm/px, objects 30-90 px (``OBJECT_SIZE_PX``), counted.
 
@@ -81,6 +84,7 @@ SWEEP = (0.1, 0.2, 0.3, 0.4)
 GRAIN_SWEEP = (0.3, 0.4, 0.5, 0.6, 0.7)
 SCALES = (0.5, 1.0, 2.0, 3.0)
 WIDE_SIZE_MM = (2.0, 63.0)  # ratio 31.5: two passes of the grain segmenter
+SCAN_ZOOMS = (0.125, 0.25, 0.5, 0.71, 1.0, 1.41, 2.0)
 OTHERS = {"skimage/coins.png": 24, "opencv/smarties.png": 12}
 ISSUE_BASELINE = {"unet": {"f1": 0.36, "precision": 0.48, "recall": 0.30, "mean_iou": 0.69},
                   "classical": {"f1": 0.13, "precision": None, "recall": None, "mean_iou": 0.50}}
@@ -299,7 +303,7 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
     """The result (JSON) and, per test photo, its outline overlay (for the figure)."""
     torch.set_num_threads(1)
     photos = fh_photos(real)
-    rows, sweeps, autos, hand, overlays = [], [], [], {}, {}
+    rows, sweeps, autos, scans, hand, overlays = [], [], [], [], {}, {}
     for k in folds:
         test = photos[k - 1]
         others = [p for p in photos if p != test]
@@ -342,10 +346,17 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
                 parts, seconds = _timed(rec, img_f)
                 autos.append({"photo": test.name, "factor": factor, "mm_per_px": scale,
                               "size_range": None if size_range is None else list(size_range),
-                              "passes": len(rec.passes) or 1, "zoom": rec.last_zoom,
+                              "passes": len(rec.last_passes), "zoom": rec.last_passes[-1][0],
                               **_brief(scores(parts, mask_f, (b, d), scale, factor**2 * MIN_AREA_PX)),
                               "seconds": seconds})
-                print({key: v for key, v in autos[-1].items() if key != "grain_b_axis_mm"}, flush=True)
+                print(autos[-1], flush=True)
+        rec = methods["grains"]
+        for zoom in SCAN_ZOOMS:
+            view, _ = rec.view_labels(image, zoom)
+            d = np.sqrt(4 * np.bincount(view.ravel())[1:] / np.pi)
+            d = d[d >= rec.min_grain_px / 2]
+            scans.append({"photo": test.name, "zoom": zoom, "grains": int(d.size),
+                          "median_view_px": float(np.median(d)) if d.size else None})
     others_rows = []
     shipped = shipped_weights("grains")
     for name, count in OTHERS.items():
@@ -367,7 +378,7 @@ def run(real: Path, weights: Path, cfg: dict, work: Path, folds: list[int], trai
             "grains": {k: cfg["recognition"]["grains"][k] for k in ("arch", "min_grain_px", "interior_threshold",
                                                                    "foreground_threshold", "recipe")},
             "hand": hand, "rows": rows, "pooled": pooled(rows), "issue_baseline": ISSUE_BASELINE, "target": TARGET,
-            "sweeps": sweeps, "auto_zoom": autos, "others": others_rows}, overlays
+            "sweeps": sweeps, "auto_zoom": autos, "zoom_scan": scans, "others": others_rows}, overlays
 
 
 def _f(v, spec: str = ".2f") -> str:
@@ -438,14 +449,24 @@ def markdown(result: dict) -> str:
     lines += ["", "Grain segmenter across scales: each test photo resampled by a factor (its scale divided by it; "
               f"scored grains of at least {result['min_area_px']} px times the factor squared), with the size range "
               f"{result['fh_size_mm'][0]}-{result['fh_size_mm'][1]} mm (one pass), {WIDE_SIZE_MM[0]}-{WIDE_SIZE_MM[1]} "
-              "mm (two passes), or none (the zoom found from the photo; last zoom).", "",
+              "mm (two passes), or none (photo px: from min_grain_px pixels, zoom 1, to half the photo's shorter "
+              "side); zoom: of the finest pass. Upsampled photos (factor > 1) are blurred versions of the same "
+              "pixels, which no training view was: what their finer passes see is not a sharper camera's photo.", "",
               "| photo | factor | mm/px | size range | passes | zoom | F1 | precision / recall | mean IoU | "
               "b-axis D50 error |", "|---|---:|---:|---|---:|---:|---:|---|---:|---:|"]
     for r in result["auto_zoom"]:
-        rng = "found" if r["size_range"] is None else f"{r['size_range'][0]:g}-{r['size_range'][1]:g} mm"
+        rng = "photo px" if r["size_range"] is None else f"{r['size_range'][0]:g}-{r['size_range'][1]:g} mm"
         lines.append(f"| {r['photo']} | {r['factor']:g} | {r['mm_per_px']:.3f} | {rng} | {r['passes']} | "
                      f"{r['zoom']:.2f} | {_f(r['f1'])} | {_f(r['precision'])} / {_f(r['recall'])} | "
                      f"{_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
+    lines += ["", "Zoom scan: grains the segmenter finds on each test photo seen at a zoom (of at least min_grain_px / 2 "
+              "view pixels across) and their median size in view pixels. It hardly follows the zoom: a gravel-sand "
+              "mixture offers grains of every size, so the size of the grains found does not tell the scale.", "",
+              "| photo | " + " | ".join(f"zoom {z:g}" for z in SCAN_ZOOMS) + " |",
+              "|---|" + "---:|" * len(SCAN_ZOOMS)]
+    for photo in dict.fromkeys(r["photo"] for r in result["zoom_scan"]):
+        cells = [f"{r['grains']}, {_f(r['median_view_px'], '.1f')} px" for r in result["zoom_scan"] if r["photo"] == photo]
+        lines.append(f"| {photo} | " + " | ".join(cells) + " |")
     lines += ["", f"Objects without a scale, read at a nominal 1 mm/px, size range {result['object_size_px'][0]:.0f}-"
               f"{result['object_size_px'][1]:.0f} px (grain segmenter: the shipped weights, never trained on them):", "",
               "| photo | method | count | true count | median px |", "|---|---|---:|---:|---:|"]

@@ -256,7 +256,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--size-mm", type=_positive, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
                    "to this range, and only particles in it are kept (README: real photographs); --method grains "
-                   "without it finds the scale of the grains from each photo")
+                   "without it looks for grains from min_grain_px (16) pixels across to half the photo's shorter side")
     p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
                    help="classical: particles lighter or darker than the ground (default: the config's "
                    "recognition.classical.polarity)")

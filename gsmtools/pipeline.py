@@ -118,7 +118,7 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
         if source == "classical":
             rec = ClassicalRecogniser(ClassicalSettings(**recognition_cfg["classical"], cls=cls))
             n = classical_contours(scenes_path, rec, settings, out_path, provenance)
-        elif source == "grains":  # no size range: the zoom is found from each scene
+        elif source == "grains":  # no size range: min_grain_px to half a scene's side (gsmtools.recognition.grains)
             weights = dict(inputs or {}).get("grains", shipped_weights("grains"))
             rec = grain_recogniser(weights, recognition_cfg["grains"], None, None, cls, min_area_px=settings.min_area_px)
             n = scene_contours(scenes_path, rec, "grains", settings, out_path, provenance)

@@ -11,12 +11,13 @@ classical baseline (:class:`gsmtools.recognition.particles.Recogniser`):
    :data:`MAX_RATIO` is cut into passes of equal size ratio, each at the zoom of its own
    smallest size; from the coarsest pass down, a pass keeps its grains of at least its
    smallest size (the finest pass keeps all) that do not lie more than 30 % on a grain
-   already kept. Without a size range
-   the zoom is found from the image: a first pass at zoom 1, then the zoom that brings
-   the median equivalent diameter of the grains found to the median of the labelled
-   training grains in their views (``median_view_px`` in the weights), repeated until it
-   moves by less than 15 % (at most :data:`AUTO_PASSES` passes), as Cellpose estimates
-   a diameter before segmenting.
+   already kept. Without a size range, the range is that of the photo's pixels: from
+   ``min_grain_px`` pixels (the finest grains the network can see at the photo's own
+   resolution, zoom 1) to half the photo's shorter side, in passes as above. It is not
+   estimated from the grains found: a mixture of gravel and sand looks alike at every
+   zoom (at zooms from 1/8 to 2 of an FH photo, the median grain the network finds stays
+   17-28 view pixels across, bench/results/real_photos.md), so such an estimate has no
+   fixed point to find.
 2. **Probabilities** of background, interior and boundary at every view pixel, tile by
    tile (:func:`gsmtools.recognition.segmenter.predict_probs`).
 3. **Instances** (:func:`split_grains`): the connected regions (4-connected) of
@@ -45,12 +46,10 @@ import numpy as np
 from scipy import ndimage
 
 from gsmtools.recognition.particles import Particle
-from gsmtools.recognition.segmenter import load_segmenter, predict_probs, resize_to_view, view_zoom
+from gsmtools.recognition.segmenter import load_segmenter, predict_probs, resize_to_view
 
 log = logging.getLogger("gsmtools")
 
-AUTO_PASSES = 4
-_AUTO_TOLERANCE = 0.15
 ZOOM_RANGE = (0.05, 8.0)
 """Least and largest view zoom; a size range or an estimate outside it stops with a message."""
 MAX_RATIO = 10.0
@@ -111,8 +110,8 @@ class GrainRecogniser:
         Scale of the photos; needed with ``size_range_mm``.
     size_range_mm : (2,) sequence of float, optional
         Smallest and largest equivalent diameter of the grains to find, mm; default:
-        the zoom is found from each image. Grains outside it are not dropped here
-        (:func:`gsmtools.recognition.recognise.within_sizes` does).
+        ``min_grain_px`` pixels to half the shorter side of each image. Grains outside it
+        are not dropped here (:func:`gsmtools.recognition.recognise.within_sizes` does).
     interior_threshold, foreground_threshold : float
         Of :func:`split_grains`.
     tile_px, overlap_px : int
@@ -131,9 +130,7 @@ class GrainRecogniser:
                  cls: str = "coarse", flip_tta: bool = False) -> None:
         self.model, payload = load_segmenter(weights_path)
         self.min_grain_px = float(payload["min_grain_px"])
-        self.median_view_px = float(payload["median_view_px"])
         self.grow_px = 2 * float(payload["boundary_px"]) + 1
-        self.zoom = None
         self.passes: list[tuple[float, float]] = []
         if size_range_mm is not None:
             lo, hi = (float(v) for v in size_range_mm)
@@ -141,13 +138,10 @@ class GrainRecogniser:
                 raise ValueError(f"a size range needs 0 < smallest < largest (mm), got {lo} and {hi}")
             if mm_per_px is None:
                 raise ValueError("size_range_mm needs the scale mm_per_px of the images")
-            n = max(1, int(np.ceil(np.log(hi / lo) / np.log(MAX_RATIO) - 1e-9)))
-            for k in range(n - 1, -1, -1):  # coarsest first
-                smallest = lo * (hi / lo) ** (k / n)
-                zoom = view_zoom(mm_per_px, smallest, self.min_grain_px)
+            self.passes = size_passes(lo / mm_per_px, hi / mm_per_px, self.min_grain_px)
+            for zoom, _ in self.passes:
                 _check_zoom(zoom, f"--size-mm {lo:g} {hi:g} at {mm_per_px:g} mm/px")
-                self.passes.append((zoom, smallest / mm_per_px if k else 0.0))
-            self.zoom = self.passes[-1][0]
+        self.zoom = self.passes[-1][0] if self.passes else None
         self.interior_threshold = interior_threshold
         self.foreground_threshold = foreground_threshold
         self.tile_px = tile_px
@@ -155,7 +149,8 @@ class GrainRecogniser:
         self.min_area_px = min_area_px
         self.cls = cls
         self.flip_tta = flip_tta
-        self.last_zoom: float | None = None
+        self.last_passes: list[tuple[float, float]] = []
+        """Passes (zoom, least_px) over the last image recognised (:func:`size_passes`)."""
 
     def view_labels(self, image: np.ndarray, zoom: float) -> tuple[np.ndarray, np.ndarray]:
         """Instance labels (Hv, Wv) int32 and class probabilities (3, Hv, Wv) of an image seen at ``zoom``."""
@@ -167,26 +162,11 @@ class GrainRecogniser:
         prob = predict_probs(self.model, view, self.tile_px, self.overlap_px, self.flip_tta)
         return split_grains(prob, self.interior_threshold, self.foreground_threshold, self.grow_px), prob
 
-    def find_zoom(self, image: np.ndarray) -> float:
-        """View zoom of an image without a size range (module docstring, step 1)."""
-        zoom = 1.0
-        for _ in range(AUTO_PASSES):
-            labels, _ = self.view_labels(image, zoom)
-            areas = np.bincount(labels.ravel())[1:]
-            areas = areas[areas >= np.pi / 4 * (self.min_grain_px / 2) ** 2]
-            if not len(areas):
-                raise ValueError("no grain found to estimate the scale from; give the grains' size range (--size-mm)")
-            new = float(np.clip(zoom * self.median_view_px / np.median(np.sqrt(4 * areas / np.pi)), *ZOOM_RANGE))
-            done = abs(np.log(new / zoom)) < np.log1p(_AUTO_TOLERANCE)
-            zoom = new
-            if done:
-                break
-        return zoom
-
     def recognise(self, image: np.ndarray) -> list[Particle]:
         """Grains of an (H, W, 3) uint8 RGB image (module docstring)."""
-        passes = self.passes or [(self.find_zoom(image), 0.0)]
-        self.last_zoom = passes[-1][0]
+        passes = self.passes or size_passes(self.min_grain_px, max(min(image.shape[:2]) / 2, self.min_grain_px),
+                                            self.min_grain_px)
+        self.last_passes = passes
         kept: list[Particle] = []
         cover = np.zeros(image.shape[:2], bool)
         for zoom, smallest_px in passes:
@@ -199,6 +179,30 @@ class GrainRecogniser:
                     continue  # mostly a grain of a coarser pass
                 kept.append(p)
         return kept
+
+
+def size_passes(smallest_px: float, largest_px: float, min_grain_px: float) -> list[tuple[float, float]]:
+    """Passes over a size range of grains (module docstring, step 1), coarsest first.
+
+    Parameters
+    ----------
+    smallest_px, largest_px : float
+        Equivalent diameters of the smallest and largest grains to find, photo pixels.
+    min_grain_px : float
+        Size of the smallest grain in a view, view pixels.
+
+    Returns
+    -------
+    list of (zoom, least_px)
+        View zoom of each pass and the least equivalent diameter (photo pixels) it keeps
+        (0 for the finest pass, which keeps all).
+    """
+    n = max(1, int(np.ceil(np.log(largest_px / smallest_px) / np.log(MAX_RATIO) - 1e-9)))
+    out = []
+    for k in range(n - 1, -1, -1):
+        least = smallest_px * (largest_px / smallest_px) ** (k / n)
+        out.append((min_grain_px / least, least if k else 0.0))
+    return out
 
 
 def _claim(cover: np.ndarray, part: Particle, most: float = 0.3) -> bool:

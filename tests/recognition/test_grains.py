@@ -248,7 +248,8 @@ def test_training_learns_to_split_touching_grains(tmp_path):
 
 
 def test_wide_size_range_is_cut_into_passes(tmp_path):
-    """6.3-63 mm (ratio 10) is one pass; 2-200 mm (ratio 100) two passes of ratio 10, coarsest first."""
+    """6.3-63 mm (ratio 10) is one pass; 2-200 mm (ratio 100) two passes of ratio 10, coarsest first; without a
+    size range, the photo's pixels."""
     torch.manual_seed(0)
     arch = SegmenterArch(base=4, depth=2)
     save_weights(tmp_path / "g.pt", "grains", arch, GrainNet(arch).state_dict(), {},
@@ -259,6 +260,13 @@ def test_wide_size_range_is_cut_into_passes(tmp_path):
     assert [z for z, _ in two.passes] == pytest.approx([16 * 0.5 / 20.0, 16 * 0.5 / 2.0])
     assert two.passes[0][1] == pytest.approx(20.0 / 0.5) and two.passes[1][1] == 0.0
     assert two.zoom == pytest.approx(4.0)
+    # no size range: 16 px (zoom 1) to half the shorter side, 16-64 px and 64-256 px for a 512 x 600 photo
+    free = GrainRecogniser(tmp_path / "g.pt", tile_px=64, overlap_px=16)
+    assert free.passes == [] and free.zoom is None
+    free.recognise(np.zeros((512, 600, 3), np.uint8))
+    assert free.last_passes == [(pytest.approx(0.25), pytest.approx(64.0)), (pytest.approx(1.0), 0.0)]
+    free.recognise(np.zeros((40, 30, 3), np.uint8))  # smaller than 2 x 16 px: one pass at zoom 1
+    assert free.last_passes == [(pytest.approx(1.0), 0.0)]
 
 
 def test_passes_keep_each_grain_once(tmp_path, monkeypatch):

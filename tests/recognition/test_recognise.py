@@ -190,7 +190,7 @@ def untrained_grains(tmp_path_factory):
 
 
 def test_grain_contours_of_scenes(tmp_path, scenes_file, untrained_grains):
-    """contours.source grains: the segmenter on each scene, the zoom found from the scene (untrained: plumbing)."""
+    """contours.source grains: the segmenter on each scene, no size range (untrained: plumbing)."""
     cfg = {"source": "grains", "resample_points": 64, "min_area_px": 20, "smooth_px": 0.7}
     knobs = {"grains": {"tile_px": 64, "overlap_px": 16, "interior_threshold": 0.5, "foreground_threshold": 0.5}}
     try:
