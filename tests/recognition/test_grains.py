@@ -300,7 +300,8 @@ def test_passes_keep_each_grain_once(tmp_path, monkeypatch):
 @pytest.mark.slow
 def test_rule_train_grains_end_to_end(tmp_path):
     """make_grain_weights on a tiny config: a label-image set (train), a partial COCO set (val), synthetic
-    scenes; weights load with weights_only and record what they were trained on; the curves are drawn."""
+    scenes; weights load with weights_only and record what they were trained on; the curves are drawn; a
+    second run gives the same weights bit for bit (what `make weights` relies on to reproduce the shipped ones)."""
     import json
 
     from gsmtools.pipeline import make_grain_weights
@@ -337,3 +338,7 @@ def test_rule_train_grains_end_to_end(tmp_path):
     assert payload["val_sets"] == ["val"] and payload["history"]["step"] == [2, 4]
     assert "val_recall" in payload["history"] and (tmp_path / "g.png").stat().st_size > 0
     GrainRecogniser(tmp_path / "g.pt", 1.0, (20.0, 30.0), tile_px=64, overlap_px=16).recognise(photo.image)
+    make_grain_weights(grains_cfg, materials, 7, tmp_path / "again.pt", tmp_path / "again.png")
+    again = torch.load(tmp_path / "again.pt", weights_only=True)["state_dict"]
+    assert again.keys() == payload["state_dict"].keys()
+    assert all(torch.equal(again[k], v) for k, v in payload["state_dict"].items())
