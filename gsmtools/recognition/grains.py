@@ -14,10 +14,11 @@ classical baseline (:class:`gsmtools.recognition.particles.Recogniser`):
    already kept. Without a size range, the range is that of the photo's pixels: from
    ``min_grain_px`` pixels (the finest grains the network can see at the photo's own
    resolution, zoom 1) to half the photo's shorter side, in passes as above. It is not
-   estimated from the grains found: a mixture of gravel and sand looks alike at every
-   zoom (at zooms from 1/8 to 2 of an FH photo, the median grain the network finds stays
-   17-28 view pixels across, bench/results/real_photos.md), so such an estimate has no
-   fixed point to find.
+   estimated from the grains found: a mixture of gravel and sand offers grains of every
+   size, so the network finds grains of its favourite size at any zoom (over zooms of
+   1/4 to 2 of the FH photos, the median grain found stays 14-34 view pixels across,
+   bench/results/real_photos.md), and an estimate that brings it to the training median
+   runs off (at 2x and 3x resampled photos it zoomed in, not out, and found nothing).
 2. **Probabilities** of background, interior and boundary at every view pixel, tile by
    tile (:func:`gsmtools.recognition.segmenter.predict_probs`).
 3. **Instances** (:func:`split_grains`): the connected regions (4-connected) of
