@@ -244,10 +244,11 @@ def outline_overlay(image: np.ndarray, mask: np.ndarray, parts, scored: np.ndarr
 def figure(result: dict, overlays: dict, out_png: Path) -> None:
     """Scores per fold and method, hand and recognised b-axis distributions, and fold 3's outlines (PNG)."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import NullFormatter, ScalarFormatter
 
     from gsmtools.io.atomic import atomic_path
 
-    fig = Figure(figsize=(15, 4.8), dpi=110, layout="constrained")
+    fig = Figure(figsize=(15, 5.0), dpi=110, layout="constrained")
     ax_s, ax_g, ax_o = fig.subplots(1, 3, gridspec_kw={"width_ratios": [1.3, 1.0, 1.0]})
     keys = ("f1", "precision", "recall", "mean_iou")
     methods = ("unet", "classical", "grains")
@@ -263,7 +264,9 @@ def figure(result: dict, overlays: dict, out_png: Path) -> None:
             x = i * (len(groups) + 1) + np.arange(len(groups))
             ax_s.bar(x + (j - 1) * width, vals, width, color=f"C{j}", label=names[method] if i == 0 else None)
     ticks = [i * (len(groups) + 1) + g for i in range(len(keys)) for g in range(len(groups))]
-    ax_s.set_xticks(ticks, [f"{k.replace('mean_iou', 'IoU')}\nfold {f}" for k in keys for f, _ in groups], fontsize=7)
+    short = {"f1": "F1", "precision": "P", "recall": "R", "mean_iou": "IoU"}
+    ax_s.set_xticks(ticks, [f"{short[k]}\n{f}" for k in keys for f, _ in groups], fontsize=7)
+    ax_s.set_xlabel("score and fold (test photo)", fontsize=8)
     ax_s.axhline(TARGET["f1"], color="k", lw=0.8, ls="--", label="target F1, IoU 0.8")
     ax_s.set_ylim(0, 1)
     ax_s.set_ylabel("grain by grain, grains >= 200 px, IoU >= 0.5")
@@ -278,6 +281,9 @@ def figure(result: dict, overlays: dict, out_png: Path) -> None:
                 ax_g.step(values, 100 * np.arange(1, values.size + 1) / values.size, style, where="post",
                           color=f"C{j + 3}", label=f"fold {fold} {who} (n={values.size})")
     ax_g.set_xscale("log")
+    ax_g.xaxis.set_major_formatter(ScalarFormatter())
+    ax_g.xaxis.set_minor_formatter(NullFormatter())
+    ax_g.set_xticks([5, 10, 20, 50])
     ax_g.set_xlabel("b-axis (minimum Feret), mm")
     ax_g.set_ylabel("percent finer by number")
     ax_g.grid(alpha=0.3, which="both")
@@ -286,8 +292,8 @@ def figure(result: dict, overlays: dict, out_png: Path) -> None:
     photo = groups[-1][1] if groups else None
     if photo in overlays:
         ax_o.imshow(overlays[photo])
-        ax_o.set_title(f"fold {groups[-1][0]}, {photo}: scored hand grains found (green) and missed (red);\n"
-                       "grain segmenter (blue)", fontsize=8)
+        ax_o.set_title(f"fold {groups[-1][0]}, {photo}:\nscored hand grains found (green), missed (red); "
+                       "segmenter (blue)", fontsize=8)
     ax_o.set_axis_off()
     with atomic_path(out_png) as tmp:
         fig.savefig(tmp)
