@@ -16,7 +16,7 @@ classical baseline (:class:`gsmtools.recognition.particles.Recogniser`):
    resolution, zoom 1) to half the photo's shorter side, in passes as above. It is not
    estimated from the grains found: a mixture of gravel and sand offers grains of every
    size, so the network finds grains of its favourite size at any zoom (over zooms of
-   1/4 to 2 of the FH photos, the median grain found stays 14-34 view pixels across,
+   1/4 to 2 of the FH photos, the median grain found stays 15-34 view pixels across,
    bench/results/real_photos.md), and an estimate that brings it to the training median
    runs off (at 2x and 3x resampled photos it zoomed in, not out, and found nothing).
 2. **Probabilities** of background, interior and boundary at every view pixel, tile by
