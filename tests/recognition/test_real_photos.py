@@ -5,7 +5,8 @@ The FH photos are cobble-sand mixtures at 0.39 mm/px whose hand masks label ever
 sand-sized ones included; they are compared with the hand-labelled whole grains (touching no
 border) of at least 6.2 mm (200 px), and both recognisers keep only grains of 6.2-63 mm
 (the settings of ``bench/real_photos.py``: the networks look at the photo resampled to ISO
-14688-1 medium and coarse gravel, 6.3-63 mm). Nothing was trained on these photos.
+14688-1 medium and coarse gravel, 6.3-63 mm). The detector + U-Net never saw these photos;
+the shipped grain segmenter was trained on FH photos 1 and 2 and is scored on photo 3 only.
 
 Oracle for "plausible" (bench/results/real_photos.md has the measured values): the count
 within a factor 2 of the hand count and the median equivalent diameter within a factor 2
