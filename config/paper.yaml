@@ -42,6 +42,20 @@ recognition:                     # paper 2.2; DESIGN.md section 2; README "Recog
   detector: {input_px: 256, width: 12, score_threshold: 0.3, nms_iou: 0.45, flip_tta: true}
   unet: {input_px: 64, base: 8, depth: 3, margin: 0.15, epochs: 30, photometric_materials: [cobble, sand]}   # epochs at the recipe's batch, lr and decay
   classical: {blur_px: 1.5, open_px: 3, min_area_px: 60, polarity: lighter}
+  grains:                        # whole-image grain segmenter: gsm recognise --method grains; README "The grain segmenter"
+    arch: {base: 8, depth: 4}    # 0.49 M parameters, 1 MB shipped
+    min_grain_px: 16             # a photo is seen with its smallest grain (--size-mm MIN) 16 px across (FH: zoom 0.99)
+    tile_px: 384                 # views are predicted in tiles of 384 px ...
+    overlap_px: 64               # ... overlapping by 64 px, blended by a linear ramp
+    interior_threshold: 0.5      # least interior probability of a grain's core (bench/results/real_photos.md sweeps it)
+    foreground_threshold: 0.5    # least foreground probability of the pixels a core grows over
+    recipe: {steps: 2000, batch: 8, crop_px: 128, lr: 4.0e-3, weight_decay: 1.0e-4, boundary_px: 2, boundary_weight: 3.0, zoom_jitter: 1.3, colour_jitter: 0.2, grey_fraction: 0.2, ema_decay: 0.995, val_every: 500}   # README "The grain segmenter": how it was chosen
+    synthetic: {material: cobble, train_scenes: 16, val_scenes: 4, size_mm: [18.0, 60.0], weight: 0.1}   # touching grains with exact outlines
+    sets:                        # the real photos are not in the repository: ../shared/data/real/README.md
+      # FH photo 3_P1060343_3 is held out: the shipped weights' test photo (bench/real_photos.py, fold 3)
+      - {name: imagegrains_FH, split: train, weight: 0.8, photos: [1_P1060330_1, 2_P1060338_0], folder: ../shared/data/real/imagegrains_FH, format: label_image, suffix: _mask.tif, mm_per_px_csv: ../shared/data/real/imagegrains_FH/FH_resolutions.csv, size_mm: [6.3, 63.0], partial: false}
+      - {name: rocks_coco_train, split: train, weight: 0.1, folder: ../shared/data/real/rocks_coco/images, format: coco, coco: ../shared/data/real/rocks_coco/train.json, grain_categories: [roca], mm_per_px: 1.0, size_mm: [15.0, 80.0], partial: true}   # no scale: nominal 1 mm/px, grains 15-80 px by eye
+      - {name: rocks_coco_val, split: val, folder: ../shared/data/real/rocks_coco/images, format: coco, coco: ../shared/data/real/rocks_coco/val.json, grain_categories: [roca], mm_per_px: 1.0, size_mm: [15.0, 80.0], partial: true}
 
 shapes:                          # shape indexes, paper Eqs. 3-12
   resample_points: 256
