@@ -135,9 +135,10 @@ def test_bad_config_stops_before_any_work(tmp_path, repo_root, section, key, val
 
 
 def test_grain_segmenter_knob_reruns_nothing_while_contours_come_from_the_unet(study, repo_root):
+    """Only the report, which prints the whole config, reruns."""
     jobs = plan_after_change(study, repo_root, "grains_knob",
                              lambda c: c["recognition"]["grains"].__setitem__("interior_threshold", 0.6))
-    assert jobs == {}
+    assert set(jobs) == {"report", "all"}
 
 
 def test_contours_from_the_grain_segmenter_rerun_contours_and_downstream(study, repo_root):
