@@ -209,6 +209,7 @@ class Simulation:
         self._started = False
         self._locals_current = False  # may the contact computes be read now (:meth:`_current_locals`)
         self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
+        self._wall_rows: tuple[int, np.ndarray | None] = (-1, None)  # the last step's wall contacts (:meth:`wall_contacts`)
         self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
         self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
         self._lateral_sums = list(carried.get("lateral_sums", (0.0, 0.0)))  # the lateral servo's integrals, m
@@ -523,6 +524,7 @@ class Simulation:
         contact computes are only read right after one (``contacts.lmp``). Applies what waits
         for the next run (:meth:`set_damping`, :meth:`rebalance`); collective."""
         if not self._locals_current:
+            self._wall_rows = (self.step, self._wall_contact_rows())
             self._started = False
             self.run(0)
 
@@ -531,7 +533,23 @@ class Simulation:
         return None if data is None else np.asarray(data).reshape(-1, width)
 
     def wall_contacts(self) -> dict[str, np.ndarray] | None:
-        """Disc-wall contacts (rank 0): wall index, atom, body, contact point, force on the atom."""
+        """Disc-wall contacts (rank 0): wall index, atom, body, contact point, force on the atom.
+
+        Those the last step computed, also after :meth:`contacts` set up again: a set-up
+        recomputes the wall forces with the lateral walls where their servo (``fix controller``,
+        at the end of each step) has already moved them for the next step; at 1 /s in the demo
+        box that is 0.6 of a wall contact's overlap further out, and the contacts read 40 %
+        weaker than the walls' force over the step.
+        """
+        t = self._wall_rows[1] if self._wall_rows[0] == self.step else self._wall_contact_rows()
+        if self.rank != 0:
+            return None
+        atom = t[:, 1].astype(np.int64)
+        return {"wall": t[:, 0].astype(np.int64), "atom": atom, "body": self.atom_body[atom - 1],
+                "force": t[:, 3:5], "point": t[:, 6:8]}
+
+    def _wall_contact_rows(self) -> np.ndarray | None:
+        """(C, 9) rows wall, atom id, then the wall fix's columns (rank 0; None elsewhere); collective."""
         tables = []
         for w, name in enumerate(WALLS):
             rows = self._gather_rows(self._local_atom_rows(f"w{name}", 7), 8)
@@ -540,10 +558,7 @@ class Simulation:
                 tables.append(np.column_stack([np.full(len(rows), w), rows]))
         if self.rank != 0:
             return None
-        t = np.concatenate(tables) if tables else np.zeros((0, 9))
-        atom = t[:, 1].astype(np.int64)
-        return {"wall": t[:, 0].astype(np.int64), "atom": atom, "body": self.atom_body[atom - 1],
-                "force": t[:, 3:5], "point": t[:, 6:8]}
+        return np.concatenate(tables) if tables else np.zeros((0, 9))
 
     def snapshot(self) -> AssemblyState:
         """The current state (all ranks): atoms by id, rigid bodies by body id."""

@@ -114,6 +114,15 @@ def test_a_shearing_run_reports_its_quasi_static_evidence(sheared, tiny):
     assert q["quasi_static"] == (1.0 if passed else 0.0)
 
 
+def test_every_shearing_frame_reads_the_walls_as_the_dynamics_left_them(sheared):
+    """Eq. 13 with its wall terms equals the walls' stress in a quasi-static frame (1 /s here). A frame
+    read after the set-up that the contact computes need would see the lateral walls where their
+    servo put them for the next step (about 0.6 of an overlap further out at 1 /s in the demo box),
+    not where the forces were computed: their contacts 40 % weaker than the walls' mean."""
+    q = sheared[1]["summary"]["quasi_static"]
+    assert q["gap_xx_max"] < 0.03 and q["gap_yy_max"] < 0.03
+
+
 def test_one_and_two_ranks_agree(sheared):
     a, b = sheared[1], sheared[2]
     n = min(len(a["axial_strain"]), len(b["axial_strain"]))
