@@ -87,6 +87,7 @@ dem:                             # paper Tables 1-2, SI units
   kn_ks_ratio: 1.25
   local_damping: 0.7             # PFC local damping of every body's net force and moment (the paper's 0.7)
   local_damping_frame: affine    # damp velocities relative to the walls' homogeneous deformation (README: why)
+  local_damping_conserves_momentum: true   # its net force on the sample taken back: the axial walls agree (README: why)
   contact_damping_ratio: 0.0     # viscous dashpots, same ratio on every contact; 0: none, as in the paper
   friction_packing: 0.0
   friction_shearing: 0.5

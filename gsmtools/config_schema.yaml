@@ -248,7 +248,7 @@ properties:
     description: Biaxial test (DESIGN.md section 6, paper Tables 1-2). SI units.
     additionalProperties: false
     required: [scale, boxes, coarse_size_m, fine_size_m, density_kg_m3, kn_particle_N_m, kn_wall_N_m,
-               kn_ks_ratio, local_damping, local_damping_frame, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
+               kn_ks_ratio, local_damping, local_damping_frame, local_damping_conserves_momentum, contact_damping_ratio, friction_packing, friction_shearing, wall_friction_shearing,
                confining_stress_Pa, stress_tolerance, unbalanced_force_ratio, axial_strain_rate_per_s,
                max_inertial_number, final_axial_strain, timestep_factor, output_strain_interval,
                checkpoint_strain_interval, mpi_tasks, packed_solid_fraction, loose_factor, max_stage_steps,
@@ -270,6 +270,7 @@ properties:
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
       local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "PFC local (Cundall) damping coefficient of every body, rigid clump or lone disc: F_d = -alpha |F| sign(v) on its net force and moment, dimensionless, [0, 1) (paper: 0.7)"}
       local_damping_frame: {enum: [lab, affine], description: "frame of the velocities local damping opposes: lab (PFC's: the damping then also drags on the sample's bulk deformation, measurable at the demo's rates) or affine (relative to the homogeneous deformation of the four walls; the two agree in the quasi-static limit)"}
+      local_damping_conserves_momentum: {type: boolean, description: "true: the local damping forces' sum over all bodies, a net force that a non-affine deformation (a shear band) leaves on the sample and the top and bottom walls would carry as a difference, is taken back from every body in proportion to its mass (a uniform acceleration); false: PFC's law as is. The two agree in the quasi-static limit (README, DEM: Damping)"}
       contact_damping_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, description: "viscous dashpots on every contact (particle and wall, normal and tangential) as a fraction of critical damping, the same ratio whatever the masses, dimensionless, [0, 1); 0 = none (the paper's PFC set-up)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}

@@ -20,10 +20,20 @@ The zero-mean fluctuations of a sheared body's contact force are damped by the s
 velocity, which is mostly the sign of its affine velocity: a drag of about alpha times the
 force fluctuation against the deformation, which only a systematic net contact force along
 the deformation can balance. The contact stress of Eq. 13 then differs from the walls' by
-that force weighted by position (measured on SC20B at I = 1e-3: sigma_xx 50-90 % above the
-lateral walls, sigma_yy 20-25 % below the axial ones, unbalanced-force ratio 0.04). In the
-paper's slow test (I ~ 7e-5) the drag is negligible; relative to the affine field it is
-absent at any rate, and the two frames agree in the quasi-static limit.
+that force weighted by position (measured on the demo's SC0B at I = 1e-3 to 30 % strain: a
+gap of 15 % (median) and 28 % (largest frame) in the lab frame, 1.5 % and 5.6 % in the affine
+frame). In the paper's slow test (I ~ 7e-5) the drag is negligible; relative to the affine
+field it is absent at any rate, and the two frames agree in the quasi-static limit.
+
+Why conserve momentum (``conserve_momentum``): where the deformation is not affine (a shear
+band, a block sliding on it) the signs of the bodies' relative velocities do not cancel, and
+the damping forces add up to a net force on the whole sample, which only the walls can
+balance: the top and bottom walls then disagree by that force (SC0B at I = 1e-3: 12.7 % on
+1 %-strain means, the wall difference equal to the summed damping forces of a frame within
+3 %). Taking the sum back from every disc in proportion to its mass, a uniform acceleration
+that leaves the bodies' relative motion damped as before, cut it to 2.9 %, gaps unchanged.
+It does work only on the sample's centre-of-mass motion (slow between walls) and vanishes where
+PFC's law exerts no net force, so the two agree in the quasi-static limit.
 
 It must act on the body, never on the discs of a clump one by one: inside a clump the discs
 carry large contact forces that balance over the body, and their damping forces, each
@@ -90,16 +100,20 @@ class BodyDamping:
         Body id of each atom, by atom id - 1.
     affine : bool
         Damp velocities relative to the walls' affine field instead of the lab frame.
+    conserve_momentum : bool
+        Take the damping forces' sum back from every disc in proportion to its mass.
 
     Per step and rank the callback costs a few vectorised passes over the local discs; with
     several ranks, the bodies whose discs are split between ranks have their sums (and their
     owner's centre of mass) added up in one ``Allreduce``.
     """
 
-    def __init__(self, lmp, comm, alpha: float, atom_body: np.ndarray, affine: bool = False) -> None:
+    def __init__(self, lmp, comm, alpha: float, atom_body: np.ndarray, affine: bool = False,
+                 conserve_momentum: bool = False) -> None:
         if not 0.0 <= alpha < 1.0:
             raise ValueError(f"local damping coefficient must lie in [0, 1), got {alpha!r}")
         self.lmp, self.comm, self.alpha, self.affine = lmp, comm, float(alpha), bool(affine)
+        self.conserve_momentum = bool(conserve_momentum)
         body = np.asarray(atom_body, dtype=np.int64)
         self.body_ids = np.unique(body)  # (B,)
         self._row_of_body = np.full(int(body.max()) + 1 if body.size else 1, -1, dtype=np.int64)
@@ -206,6 +220,13 @@ class BodyDamping:
         fext[:, 0] = share_x[r]
         fext[:, 1] = share_y[r]
         torque[:nlocal, 2] += torque_share[r]
+        if self.conserve_momentum:
+            mass = lmp.numpy.extract_atom("rmass")[:nlocal]
+            local = np.array([fext[:, 0].sum(), fext[:, 1].sum(), mass.sum()])
+            total = self.comm.allreduce(local) if self.parallel else local
+            if total[2] > 0:
+                fext[:, 0] -= total[0] / total[2] * mass
+                fext[:, 1] -= total[1] / total[2] * mass
 
     def _share_split_bodies(self, sums: np.ndarray, centres: np.ndarray,
                             owned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

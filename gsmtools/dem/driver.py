@@ -139,7 +139,8 @@ def _run_locked(comm, stage: str, start: Path, out: Path, params_json: str, para
                       friction=params.friction, wall_friction=params.wall_friction, local_damping=params.local_damping,
                       contact_damping_ratio=params.contact_damping_ratio, timestep=params.timestep_s,
                       skin=float(state.atoms["radius"].min()), servo_steps=servo_interval_steps(params),
-                      local_damping_affine=params.local_damping_affine == 1.0)
+                      local_damping_affine=params.local_damping_affine == 1.0,
+                      local_damping_conserves_momentum=params.local_damping_conserves_momentum == 1.0)
 
     mass_scale = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
     with Simulation(comm, state, physics, checkpoint_dir / f"{stage}.lammps", mass_scale, resume=resume) as sim:

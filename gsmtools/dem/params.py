@@ -21,6 +21,7 @@ from gsmtools.dem.timestep import inertial_number, stable_timestep
 SAMPLE_KNOBS = ("scale", "boxes", "coarse_size_m", "fine_size_m", "density_kg_m3", "packed_solid_fraction",
                 "loose_factor")
 _COMMON_KNOBS = ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping", "local_damping_frame",
+                 "local_damping_conserves_momentum",
                  "contact_damping_ratio",
                  "confining_stress_Pa", "timestep_factor", "max_stage_steps")
 STAGE_KNOBS = {
@@ -80,6 +81,7 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.Pat
     dt = stable_timestep(float(np.min(masses)), k_max, knobs["timestep_factor"])
     params = {"stage": stage, "timestep_s": dt, "max_steps": knobs["max_stage_steps"], "fines_mass_scale": scale,
               "local_damping_affine": 1.0 if knobs["local_damping_frame"] == "affine" else 0.0,
+              "local_damping_conserves_momentum": 1.0 if knobs["local_damping_conserves_momentum"] else 0.0,
               **{k: knobs[k] for k in ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping",
                                        "contact_damping_ratio", "confining_stress_Pa")}}
     if stage == "pack":

@@ -40,6 +40,8 @@ class Physics:
     friction, wall_friction : Coulomb friction coefficients, dimensionless
     local_damping : Cundall local damping coefficient of every body, in [0, 1)
     local_damping_affine : damp velocities relative to the walls' affine deformation, not the lab frame
+    local_damping_conserves_momentum : take the damping's net force on all bodies back from them as a
+        uniform acceleration (:mod:`gsmtools.dem.damping`)
     contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
         (0: no dashpots, the paper's PFC set-up)
     timestep : s
@@ -58,6 +60,7 @@ class Physics:
     skin: float
     servo_steps: int
     local_damping_affine: bool = False
+    local_damping_conserves_momentum: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.local_damping < 1.0:
@@ -238,6 +241,7 @@ class Simulation:
         if plugin is not None:
             values["plugin_file"] = plugin
         values["affine_frame"] = int(physics.local_damping_affine)
+        values["conserve_momentum"] = int(physics.local_damping_conserves_momentum)
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
         self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
@@ -247,7 +251,7 @@ class Simulation:
         """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
         if self.body_damping == "python":
             self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
-                                        physics.local_damping_affine)
+                                        physics.local_damping_affine, physics.local_damping_conserves_momentum)
             self._damping.attach("bodydamping")
             if "damping_walls" in carried:  # the plugin keeps this in the restart file
                 self._damping.restore_wall_state(carried["damping_walls"])
@@ -371,7 +375,8 @@ class Simulation:
                  fill("wall_law.lmp", values, t)]
         if self.body_damping == "plugin":
             decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
-                                              "affine_frame": int(physics.local_damping_affine)}, t))
+                                              "affine_frame": int(physics.local_damping_affine),
+                                              "conserve_momentum": int(physics.local_damping_conserves_momentum)}, t))
         self._before_next_run.extend(decks)
         if self.body_damping == "python":
             self._damping.alpha = physics.local_damping

@@ -51,6 +51,11 @@ MIN_SERVO_INTERVAL_STEPS = 10  # fewest timesteps between two servo updates in s
 STRAIN_PER_INTERVAL = 2e-4  # shearing: most axial strain between two servo updates (at 5 /s and the
 # gravel's timestep, 100 steps were 0.2 % strain, and the lateral stress swung to 7 times the target)
 AXIAL_RAMP_STRAIN = 0.005  # shearing: the axial walls reach their speed over this strain (no start shock)
+LATERAL_SPEED_LIMIT = 2.0  # shearing: the lateral servo's speed scale, in units of the axial walls' speed (in a box
+# half as wide as high, a sample dilating at 37 deg, widening 4x as fast as it shortens, moves each lateral wall at
+# twice the axial walls' speed). The packing servo's limit (a wall's travel
+# per interval, 5 m/s at I = 4e-3 with 10-step intervals) let a wall losing contact chatter: SC0B blew up at
+# 2 % strain (discs at 25 m/s with local damping, 167 m/s with dashpots); at this limit it shears on.
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body
@@ -87,6 +92,7 @@ class StageParams:
     fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
     inertial_number: float = 0.0  # shearing: I of the loading rate for the coarse size (0 in packing)
     local_damping_affine: float = 0.0  # 1: local damping relative to the walls' affine field (dem.local_damping_frame)
+    local_damping_conserves_momentum: float = 0.0  # 1: its net force taken back (dem.local_damping_conserves_momentum)
 
     def __post_init__(self) -> None:
         if self.stage not in ("pack", "shear"):
@@ -333,7 +339,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     interval = servo_interval_steps(params)
     target, dt = params.confining_stress_Pa, params.timestep_s
     v_axial = 0.5 * params.axial_strain_rate_per_s * height0
-    v_max = max(_max_wall_speed(state, params), 2.0 * v_axial)  # the lateral walls must be able to keep up
+    v_max = LATERAL_SPEED_LIMIT * v_axial
     sim.servo_lateral_walls(LATERAL_INTEGRAL / dt)
     velocities = np.zeros(4)
     strain = (height0 - (sim.walls()[3] - sim.walls()[2])) / height0

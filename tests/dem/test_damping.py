@@ -302,3 +302,42 @@ def test_contacts_read_between_a_damping_switch_and_the_next_run_are_those_of_th
     out = run_case(tmp_path, SWITCH, "plugin", ranks=2)
     assert out["pairs"] == 7 and out["fn"] > 0
     assert out["same"]
+
+
+CONSERVED = '''
+import sys
+from pathlib import Path
+from gsmtools.dem.simulation import Physics, Simulation
+work = Path(sys.argv[1])
+# the TRANSLATION case (clump pushed by -3 N/m, lone disc by -0.2 N/m, both moving at +1 m/s) with the
+# damping's net force taken back from the discs in proportion to their mass
+forces = "fix push all addforce v_fx 0.0 0.0\\nvariable fx atom -1.0*(type==1)-0.2*(type==2)"
+physics = Physics(kn_particle=1e6, kn_wall=1e6, kn_ks_ratio=1.25, friction=0.5, wall_friction=0.0,
+                  local_damping=0.7, contact_damping_ratio=0.0, timestep=1e-5, skin=0.001, servo_steps=10,
+                  local_damping_conserves_momentum=True)
+sim = Simulation(comm, clump_state(vx=1.0, lone_vx=1.0), physics, work, forces=forces)
+start = body(sim)
+sim.run(100)
+end = body(sim)
+if comm.Get_rank() == 0:
+    print(dict(start=start, end=end))
+'''
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_conserving_momentum_the_damping_exerts_no_net_force_and_still_damps_relative_motion(tmp_path, ranks,
+                                                                                              implementation):
+    """The damping forces (-2.1 N/m on the clump, -0.14 on the disc) are taken back as a uniform
+    acceleration, 2.24 N/m over the 0.03 kg/m of both: the momentum changes by the pushes alone."""
+    out = run_case(tmp_path, CONSERVED, implementation, ranks)
+    t = 100 * DT
+    taken_back = (ALPHA * 3.0 + ALPHA * 0.2) / (MASS + 0.01)  # m/s^2
+    dv_clump = (-3.0 - ALPHA * 3.0 + MASS * taken_back) / MASS * t
+    dv_lone = (-0.2 - ALPHA * 0.2 + 0.01 * taken_back) / 0.01 * t
+    assert out["end"]["vx"] - out["start"]["vx"] == pytest.approx(dv_clump, rel=1e-9)
+    assert out["end"]["lone_vx"] - out["start"]["lone_vx"] == pytest.approx(dv_lone, rel=1e-9)
+    momentum = MASS * (out["end"]["vx"] - out["start"]["vx"]) + 0.01 * (out["end"]["lone_vx"] - out["start"]["lone_vx"])
+    assert momentum == pytest.approx(-3.2 * t, rel=1e-9)  # the pushes' impulse, nothing from the damping
+    # their motion relative to each other is damped exactly as without (a uniform acceleration drops out)
+    relative = out["end"]["vx"] - out["start"]["vx"] - (out["end"]["lone_vx"] - out["start"]["lone_vx"])
+    assert relative == pytest.approx(-(1 + ALPHA) * (3.0 / MASS - 0.2 / 0.01) * t, rel=1e-9)

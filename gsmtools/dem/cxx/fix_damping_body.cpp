@@ -1,13 +1,17 @@
 // gsmtools: fix gsm/damping/body, PFC local (Cundall) damping of every body: rigid clumps as
 // bodies, lone discs as themselves.
 //
-//   fix ID group gsm/damping/body alpha centres affine
+//   fix ID group gsm/damping/body alpha centres affine conserve
 //
 //   alpha   = damping coefficient in [0, 1)
 //   centres = ID of a `compute rigid/local ... bodies mol x y` of the fix rigid/small that
 //             integrates the clumps (columns: body id, centre of mass x, y)
 //   affine  = 0: velocities in the lab frame (PFC's); 1: relative to the affine velocity field
 //             of the four walls, read each step from the equal-style variables xlo xhi ylo yhi
+//   conserve = 0: the law as is (PFC's); 1: the damping forces' sum over the group, which would
+//             push the whole sample against its walls, is taken back from every disc in
+//             proportion to its mass (a uniform acceleration: the bodies' relative motion is
+//             damped as before, the group's momentum is not)
 //
 // Bodies are the atoms' molecule ids. Each step (post_force, after every force fix defined
 // before it) the net force F and the net moment M about the centre of mass X of every body
@@ -64,12 +68,14 @@ class FixDampingBody : public Fix {
  public:
   FixDampingBody(LAMMPS *lmp, int narg, char **arg) : Fix(lmp, narg, arg)
   {
-    if (narg != 6)
-      error->all(FLERR, "Illegal fix gsm/damping/body command: fix ID group gsm/damping/body alpha centres affine");
+    if (narg != 7)
+      error->all(FLERR,
+                 "Illegal fix gsm/damping/body command: fix ID group gsm/damping/body alpha centres affine conserve");
     alpha = std::stod(arg[3]);
     if (!(alpha >= 0.0 && alpha < 1.0)) error->all(FLERR, "fix gsm/damping/body: alpha must lie in [0, 1)");
     centres_id = arg[4];
     affine = std::stoi(arg[5]) != 0;
+    conserve = std::stoi(arg[6]) != 0;
     restart_global = 1;
   }
 
@@ -176,6 +182,8 @@ class FixDampingBody : public Fix {
     if (comm->nprocs > 1) share_split_bodies();
     if (affine) update_walls();
 
+    double applied[3] = {0.0, 0.0, 0.0};    // damping force applied on this rank, N/m, and the discs' mass
+    const double *rmass = atom->rmass;
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
       const int b = (int) molecule[i];
@@ -198,6 +206,19 @@ class FixDampingBody : public Fix {
       f[i][0] += dx / n;
       f[i][1] += dy / n;
       torque[i][2] += (dm - (lever_x * dy - lever_y * dx)) / n;
+      applied[0] += dx / n;
+      applied[1] += dy / n;
+      applied[2] += rmass[i];
+    }
+    if (!conserve) return;
+    double total[3];
+    MPI_Allreduce(applied, total, 3, MPI_DOUBLE, MPI_SUM, world);
+    if (total[2] <= 0.0) return;
+    const double ax = total[0] / total[2], ay = total[1] / total[2];
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      f[i][0] -= ax * rmass[i];
+      f[i][1] -= ay * rmass[i];
     }
   }
 
@@ -258,6 +279,7 @@ class FixDampingBody : public Fix {
 
   double alpha = 0.0;
   bool affine = false;
+  bool conserve = false;
   int wall_var[4] = {-1, -1, -1, -1};
   double wall_x[4] = {0.0, 0.0, 0.0, 0.0}, wall_u[4] = {0.0, 0.0, 0.0, 0.0};
   bigint wall_step = -1;
