@@ -237,8 +237,13 @@ def _damping_line(dem: Mapping[str, Any]) -> str:
     local, ratio = dem["local_damping"], dem["contact_damping_ratio"]
     parts = []
     if local > 0:
+        frame = ("relative to the walls' homogeneous deformation" if dem["local_damping_frame"] == "affine"
+                 else "in the lab frame (PFC's)")
+        net = ("; its net force on the sample taken back as a uniform acceleration, so that it pushes no sample "
+               "against its walls" if dem["local_damping_conserves_momentum"] else "")
         parts.append(f"local (Cundall) damping {local} of every body's net force and moment, rigid clump or lone disc "
-                     "(the paper's PFC damping, 0.7; acting on the body, never disc by disc, which would lock a clump)")
+                     "(the paper's PFC damping, 0.7; acting on the body, never disc by disc, which would lock a clump), "
+                     f"opposing velocities {frame}{net}")
     if ratio > 0:
         parts.append(f"viscous dashpots of {ratio} of critical on every contact, normal and tangential, whatever the masses")
     if not parts:
