@@ -40,6 +40,8 @@ class Physics:
     friction, wall_friction : Coulomb friction coefficients, dimensionless
     local_damping : Cundall local damping coefficient of every body, in [0, 1)
     local_damping_affine : damp velocities relative to the walls' affine deformation, not the lab frame
+    local_damping_conserves_momentum : take the damping's net force on all bodies back from them as a
+        uniform acceleration (:mod:`gsmtools.dem.damping`)
     contact_damping_ratio : viscous dashpot of every contact as a fraction of critical, in [0, 1)
         (0: no dashpots, the paper's PFC set-up)
     timestep : s
@@ -58,6 +60,7 @@ class Physics:
     skin: float
     servo_steps: int
     local_damping_affine: bool = False
+    local_damping_conserves_momentum: bool = False
 
     def __post_init__(self) -> None:
         if not 0.0 <= self.local_damping < 1.0:
@@ -209,6 +212,7 @@ class Simulation:
         self._started = False
         self._locals_current = False  # may the contact computes be read now (:meth:`_current_locals`)
         self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
+        self._wall_rows: tuple[int, np.ndarray | None] = (-1, None)  # the last step's wall contacts (:meth:`wall_contacts`)
         self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
         self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
         self._lateral_sums = list(carried.get("lateral_sums", (0.0, 0.0)))  # the lateral servo's integrals, m
@@ -237,6 +241,7 @@ class Simulation:
         if plugin is not None:
             values["plugin_file"] = plugin
         values["affine_frame"] = int(physics.local_damping_affine)
+        values["conserve_momentum"] = int(physics.local_damping_conserves_momentum)
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
         self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
@@ -246,7 +251,7 @@ class Simulation:
         """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
         if self.body_damping == "python":
             self._damping = BodyDamping(self.lmp, comm, physics.local_damping, self.atom_body,
-                                        physics.local_damping_affine)
+                                        physics.local_damping_affine, physics.local_damping_conserves_momentum)
             self._damping.attach("bodydamping")
             if "damping_walls" in carried:  # the plugin keeps this in the restart file
                 self._damping.restore_wall_state(carried["damping_walls"])
@@ -370,7 +375,8 @@ class Simulation:
                  fill("wall_law.lmp", values, t)]
         if self.body_damping == "plugin":
             decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
-                                              "affine_frame": int(physics.local_damping_affine)}, t))
+                                              "affine_frame": int(physics.local_damping_affine),
+                                              "conserve_momentum": int(physics.local_damping_conserves_momentum)}, t))
         self._before_next_run.extend(decks)
         if self.body_damping == "python":
             self._damping.alpha = physics.local_damping
@@ -523,6 +529,7 @@ class Simulation:
         contact computes are only read right after one (``contacts.lmp``). Applies what waits
         for the next run (:meth:`set_damping`, :meth:`rebalance`); collective."""
         if not self._locals_current:
+            self._wall_rows = (self.step, self._wall_contact_rows())
             self._started = False
             self.run(0)
 
@@ -531,7 +538,23 @@ class Simulation:
         return None if data is None else np.asarray(data).reshape(-1, width)
 
     def wall_contacts(self) -> dict[str, np.ndarray] | None:
-        """Disc-wall contacts (rank 0): wall index, atom, body, contact point, force on the atom."""
+        """Disc-wall contacts (rank 0): wall index, atom, body, contact point, force on the atom.
+
+        Those the last step computed, also after :meth:`contacts` set up again: a set-up
+        recomputes the wall forces with the lateral walls where their servo (``fix controller``,
+        at the end of each step) has already moved them for the next step; at 1 /s in the demo
+        box that is 0.6 of a wall contact's overlap further out, and the contacts read 40 %
+        weaker than the walls' force over the step.
+        """
+        t = self._wall_rows[1] if self._wall_rows[0] == self.step else self._wall_contact_rows()
+        if self.rank != 0:
+            return None
+        atom = t[:, 1].astype(np.int64)
+        return {"wall": t[:, 0].astype(np.int64), "atom": atom, "body": self.atom_body[atom - 1],
+                "force": t[:, 3:5], "point": t[:, 6:8]}
+
+    def _wall_contact_rows(self) -> np.ndarray | None:
+        """(C, 9) rows wall, atom id, then the wall fix's columns (rank 0; None elsewhere); collective."""
         tables = []
         for w, name in enumerate(WALLS):
             rows = self._gather_rows(self._local_atom_rows(f"w{name}", 7), 8)
@@ -540,10 +563,7 @@ class Simulation:
                 tables.append(np.column_stack([np.full(len(rows), w), rows]))
         if self.rank != 0:
             return None
-        t = np.concatenate(tables) if tables else np.zeros((0, 9))
-        atom = t[:, 1].astype(np.int64)
-        return {"wall": t[:, 0].astype(np.int64), "atom": atom, "body": self.atom_body[atom - 1],
-                "force": t[:, 3:5], "point": t[:, 6:8]}
+        return np.concatenate(tables) if tables else np.zeros((0, 9))
 
     def snapshot(self) -> AssemblyState:
         """The current state (all ranks): atoms by id, rigid bodies by body id."""
