@@ -28,6 +28,7 @@ time of the driver). Writes ``quasi_static.json``, ``.md`` and ``quasi_static.pn
 from __future__ import annotations
 
 import argparse
+import hashlib
 import json
 import math
 import resource
@@ -67,6 +68,14 @@ def shear_params(dem: dict, change: dict, sample_h5: Path, final_strain: float) 
     return params
 
 
+def provenance(dem: dict, pack: Path) -> dict:
+    """Where a row comes from: the code's commit, a digest of the config's dem section and of the packing."""
+    commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                            cwd=Path(__file__).parent).stdout.strip() or "unknown"
+    config = hashlib.sha256(json.dumps(dem, sort_keys=True).encode()).hexdigest()[:12]
+    return {"commit": commit, "dem_config_digest": config, "pack_digest": hashlib.sha256(pack.read_bytes()).hexdigest()[:12]}
+
+
 def run_case(name: str, change: dict, sample: str, runs: Path, work: Path, dem: dict, final_strain: float) -> dict:
     """Shear one sample in one case and analyse it; the row of the table."""
     from gsmtools.analysis.run import AnalysisSettings, analyse_run
@@ -91,7 +100,8 @@ def run_case(name: str, change: dict, sample: str, runs: Path, work: Path, dem: 
            "local_damping_affine": params.get("local_damping_affine", 0.0),
            "contact_damping_ratio": params["contact_damping_ratio"], "final_axial_strain": final_strain,
            "core_seconds": cpu, "wall_seconds": time.perf_counter() - t0,
-           **{q: summary[q] for q in QUANTITIES}, **{k: v for k, v in summary.items() if k.startswith("qs_")}}
+           **{q: summary[q] for q in QUANTITIES}, **{k: v for k, v in summary.items() if k.startswith("qs_")},
+           **provenance(dem, runs / sample / "pack.h5")}
     return row
 
 
@@ -102,6 +112,9 @@ def table(rows: list[dict]) -> str:
              "of top vs bottom or left vs right); QS: the quasi-static verdict of gsmtools.analysis.quasistatic.", "",
              "| case | sample | I | gap median | gap max | walls | unbalanced median | QS | phi_p | phi_c | eps_v end (%) "
              "| Z_cs | core-s |", "|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
+    origins = sorted({(r.get("commit", "?"), r.get("dem_config_digest", "?")) for r in rows})
+    lines[2:2] = ["Rows from " + "; ".join(f"commit {c}, dem config digest {d}" for c, d in origins)
+                  + " (`provenance` in quasi_static.json: also each packing's digest).", ""]
     for r in sorted(rows, key=lambda r: (SAMPLES.index(r["sample"]), r["case"])):
         gap_med = max(r["qs_gap_xx_median"], r["qs_gap_yy_median"])
         gap_max = max(r["qs_gap_xx_max"], r["qs_gap_yy_max"])
