@@ -40,15 +40,18 @@ set-resources:
   # MPICH speaks PMI-2 (with plain srun on a cluster whose MpiDefault is none, every rank would
   # be a separate 1-rank run: the driver refuses that). Where a cluster lacks the pmi2 plugin,
   # set mpi to the absolute path of the environment's mpirun, which launches through srun itself.
+  # --kill-on-bad-exit=1: a rank that dies ends the step at once, so the job fails and is retried
+  # (restart-times) instead of its other ranks waiting for it until the time limit (a rank failing
+  # in MPI_Init under srun, now and then on the one-node test cluster, left the other waiting 11 min).
   pack:
-    mpi: "srun --mpi=pmi2"
+    mpi: "srun --mpi=pmi2 --kill-on-bad-exit=1"
     cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
     mem_mb: 4000             # a paper-scale sample (1.4e5-1.6e5 discs) needs well under 1 GB; head room for the run file
     runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.35-0.6 h (README "Cluster",
                              # bench/results/cluster_scaling.md); its step count is an estimate, hence 3x.
                              # A job cut off at its limit resumes from its checkpoint (restart-times above)
   shear:
-    mpi: "srun --mpi=pmi2"
+    mpi: "srun --mpi=pmi2 --kill-on-bad-exit=1"
     cpus_per_task: 1
     mem_mb: 4000
     runtime: 180             # minutes: paper-scale shearing to 30 % at 1 /s on 16 ranks estimated at 0.45-0.8 h

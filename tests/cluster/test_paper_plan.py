@@ -56,9 +56,10 @@ def test_dem_stages_are_16_rank_srun_jobs(plan):
         jobs = job_resources(plan, rule)
         assert len(jobs) == 8
         for res in jobs:
-            assert res["tasks"] == "16" and res["cpus_per_task"] == "1" and res["mpi"] == "srun --mpi=pmi2"
+            assert res["tasks"] == "16" and res["cpus_per_task"] == "1"
+            assert res["mpi"] == "srun --mpi=pmi2 --kill-on-bad-exit=1"
             assert int(res["runtime"]) >= 60
-    assert "gsmtools.dem.launch --mpi 'srun --mpi=pmi2' --tasks 16 shear" in plan
+    assert "gsmtools.dem.launch --mpi 'srun --mpi=pmi2 --kill-on-bad-exit=1' --tasks 16 shear" in plan
 
 
 def test_short_jobs_are_grouped(plan):

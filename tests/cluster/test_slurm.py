@@ -128,7 +128,7 @@ def test_every_job_ran_in_a_slurm_job(slurm_study, local_study):
 
 def test_shearing_ran_on_two_ranks_through_srun(slurm_study):
     workdir, log = slurm_study
-    assert re.search(r"gsmtools\.dem\.launch --mpi 'srun --mpi=pmi2' --tasks 2 shear", log)
+    assert re.search(r"gsmtools\.dem\.launch --mpi 'srun --mpi=pmi2 --kill-on-bad-exit=1' --tasks 2 shear", log)
     with h5py.File(workdir / "results" / "runs" / SAMPLE / "shear.h5") as f:
         assert json.loads(f.attrs["summary"])["ranks"] == 2
 
