@@ -91,9 +91,24 @@ node_state() {
     sinfo -h -N -n "$NODE" -o %T 2>/dev/null || true
 }
 
+# MPICH's shared-memory segments that no live process maps: leftovers of MPI runs killed while
+# starting (the reliability tests SIGKILL drivers; a live job's segment is unlinked once its ranks
+# have attached). With 124 of them in /dev/shm, 2-rank srun steps failed in MPI_Init twice in a row
+# ("message truncated", "invalid parameter" in the UCX address exchange); whether they are the
+# cause is not established, but they are garbage either way.
+remove_orphan_mpich_segments() {
+    local mapped seg
+    mapped=$(cat /proc/[0-9]*/maps 2>/dev/null | grep -o 'mpich_shm_[0-9a-f_]*' | sort -u || true)
+    for seg in /dev/shm/mpich_shm_*; do
+        [ -e "$seg" ] || continue
+        grep -qx "$(basename "$seg")" <<<"$mapped" || rm -f "$seg"
+    done
+}
+
 start() {
     [ "$(id -u)" -eq 0 ] || die "must run as root (it installs packages and starts daemons)"
     mkdir -p "$DIR"
+    remove_orphan_mpich_segments
     install_packages
     write_conf
     if ! [ -S "$MUNGE_SOCKET" ] || ! munge -n </dev/null >/dev/null 2>&1; then
