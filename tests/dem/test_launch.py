@@ -10,7 +10,8 @@ from gsmtools.dem.launch import launch_command
 
 
 @pytest.mark.parametrize("command", ["srun --mpi=pmi2", "srun", "mpiexec -bind-to core",
-                                     str(lammps_env.mpirun()), "srun --mpi=pmi2 --cpu-bind=cores"])
+                                     str(lammps_env.mpirun()), "srun --mpi=pmi2 --cpu-bind=cores",
+                                     "srun --mpi=pmi2 --kill-on-bad-exit=1"])
 def test_launchers_of_the_profiles_pass(command):
     assert lammps_env.mpi_launcher(command) == command.split()
 
