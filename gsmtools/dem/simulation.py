@@ -115,6 +115,12 @@ def law_values(physics: Physics) -> dict[str, float]:
             "kt_wall": physics.kn_wall / physics.kn_ks_ratio, "wall_friction": physics.wall_friction}
 
 
+def damping_values(physics: Physics) -> dict[str, float | int]:
+    """The numbers of the body damping template (``damping.lmp``) for ``physics``."""
+    return {"local_damping": physics.local_damping, "affine_frame": int(physics.local_damping_affine),
+            "conserve_momentum": int(physics.local_damping_conserves_momentum)}
+
+
 @dataclass(frozen=True)
 class Resume:
     """Where a :class:`Simulation` resumed from a checkpoint starts.
@@ -226,9 +232,9 @@ class Simulation:
             "data_file": data, "rigid_file": rigid, "skin_m": physics.skin, "timestep_s": physics.timestep,
             "ghost_cutoff_m": ghost_cutoff(state, physics.skin),
             "wall_reach_m": float(state.atoms["radius"].max()) + physics.skin,
-            "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi, "local_damping": physics.local_damping,
+            "xlo": xlo, "xhi": xhi, "ylo": ylo, "yhi": yhi,
             **dict(zip(("procs_x", "procs_y"), processor_grid(comm.Get_size(), xhi - xlo, yhi - ylo))),
-            **law_values(physics),
+            **law_values(physics), **damping_values(physics),
         }
         if resume is not None:
             values["restart_file"] = resume.restart_file
@@ -240,8 +246,6 @@ class Simulation:
                 log.info("%s", note)
         if plugin is not None:
             values["plugin_file"] = plugin
-        values["affine_frame"] = int(physics.local_damping_affine)
-        values["conserve_momentum"] = int(physics.local_damping_conserves_momentum)
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
         self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
@@ -369,14 +373,12 @@ class Simulation:
             raise ValueError("local damping can only be switched on in a stage that has it")
         physics = dataclasses.replace(self.physics, local_damping=float(local_damping),
                                       contact_damping_ratio=float(contact_damping_ratio))
-        values = {**law_values(physics), "local_damping": physics.local_damping}
+        values = {**law_values(physics), **damping_values(physics)}
         t = self._templates
         decks = [fill("pair_viscous.lmp" if contact_damping_ratio > 0 else "pair_elastic.lmp", values, t),
                  fill("wall_law.lmp", values, t)]
         if self.body_damping == "plugin":
-            decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin,
-                                              "affine_frame": int(physics.local_damping_affine),
-                                              "conserve_momentum": int(physics.local_damping_conserves_momentum)}, t))
+            decks.append(fill("damping.lmp", {**values, "plugin_file": self._plugin}, t))
         self._before_next_run.extend(decks)
         if self.body_damping == "python":
             self._damping.alpha = physics.local_damping

@@ -53,9 +53,9 @@ STRAIN_PER_INTERVAL = 2e-4  # shearing: most axial strain between two servo upda
 AXIAL_RAMP_STRAIN = 0.005  # shearing: the axial walls reach their speed over this strain (no start shock)
 LATERAL_SPEED_LIMIT = 2.0  # shearing: the lateral servo's speed scale, in units of the axial walls' speed (in a box
 # half as wide as high, a sample dilating at 37 deg, widening 4x as fast as it shortens, moves each lateral wall at
-# twice the axial walls' speed). The packing servo's limit (a wall's travel
-# per interval, 5 m/s at I = 4e-3 with 10-step intervals) let a wall losing contact chatter: SC0B blew up at
-# 2 % strain (discs at 25 m/s with local damping, 167 m/s with dashpots); at this limit it shears on.
+# twice the axial walls' speed). The packing servo's limit (a wall's travel per interval, 5 m/s at I = 4e-3 with
+# 10-step intervals) let a wall losing contact chatter: SC0B blew up at 2 % strain (discs at 25 m/s with local
+# damping, 167 m/s with dashpots); at this limit it shears on.
 EQUILIBRIUM_CHECK_INTERVALS = 10  # servo intervals between two equilibrium checks in packing
 PACK_CHECKPOINT_INTERVALS = 200  # servo intervals between two packing checkpoints
 WALL_TRAVEL_PER_INTERVAL = 0.05  # most a wall moves in one interval, in diameters of the smallest body

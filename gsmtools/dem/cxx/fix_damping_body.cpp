@@ -206,9 +206,11 @@ class FixDampingBody : public Fix {
       f[i][0] += dx / n;
       f[i][1] += dy / n;
       torque[i][2] += (dm - (lever_x * dy - lever_y * dx)) / n;
-      applied[0] += dx / n;
-      applied[1] += dy / n;
-      applied[2] += rmass[i];
+      if (conserve) {
+        applied[0] += dx / n;
+        applied[1] += dy / n;
+        applied[2] += rmass[i];
+      }
     }
     if (!conserve) return;
     double total[3];
