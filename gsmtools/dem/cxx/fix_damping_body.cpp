@@ -25,8 +25,9 @@
 // likewise, u the walls' velocities over the last step. F_d is shared equally by the discs;
 // disc torques make the moment of the shares about X exactly M_d. V follows from any disc
 // of a clump: v_i = V + omega z x (r_i - X) (fix rigid/small sets the discs' velocities and
-// omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X; a lone disc is
-// its own centre. Quasi-2D only (z forces and torques are left alone), x and y not periodic.
+// omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X. A clump's damping
+// is worked out once per body, then added to its discs; a lone disc is its own body (its force,
+// torque, velocity and spin, no sums: most bodies of a sand-bearing sample). Quasi-2D only (z forces and torques are left alone), x and y not periodic.
 //
 // Clumps whose discs lie on several MPI ranks have their partial sums, and the centre of
 // mass that only the owning rank's compute rigid/local lists, added up in one MPI_Allreduce
@@ -111,6 +112,7 @@ class FixDampingBody : public Fix {
     MPI_Allreduce(local_count.data(), ndiscs.data(), nbody, MPI_DOUBLE, MPI_SUM, world);
     sums.assign((size_t) nbody * NSUM, 0.0);
     com.assign((size_t) nbody * 2, 0.0);
+    shares.assign((size_t) nbody * 3, 0.0);
     owned.assign(nbody, 0);
   }
 
@@ -141,9 +143,10 @@ class FixDampingBody : public Fix {
     double **x = atom->x, **v = atom->v, **f = atom->f, **omega = atom->omega, **torque = atom->torque;
     int *mask = atom->mask;
     tagint *molecule = atom->molecule;
+    const double *rmass = atom->rmass;
     const int nlocal = atom->nlocal;
 
-    // reset what the last step touched
+    // reset what the last step touched (clumps only: a lone disc needs no sums)
     for (int b : touched) {
       std::fill_n(&sums[(size_t) b * NSUM], NSUM, 0.0);
       com[2 * b] = com[2 * b + 1] = 0.0;
@@ -154,6 +157,7 @@ class FixDampingBody : public Fix {
     for (int i = 0; i < nlocal; i++) {
       if (!(mask[i] & groupbit)) continue;
       const int b = (int) molecule[i];
+      if (ndiscs[b] == 1.0) continue;
       double *s = &sums[(size_t) b * NSUM];
       if (s[8] == 0.0) touched.push_back(b);
       const double w = omega[i][2];
@@ -180,35 +184,57 @@ class FixDampingBody : public Fix {
     }
 
     if (comm->nprocs > 1) share_split_bodies();
-    if (affine) update_walls();
+    // the affine field A(X) = a + s (X - X_lo) on each axis (zero in the lab frame)
+    double a[2] = {0.0, 0.0}, slope[2] = {0.0, 0.0}, origin[2] = {0.0, 0.0};
+    if (affine) {
+      update_walls();
+      for (int k = 0; k < 2; k++) {
+        a[k] = wall_u[2 * k];
+        slope[k] = (wall_u[2 * k + 1] - wall_u[2 * k]) / (wall_x[2 * k + 1] - wall_x[2 * k]);
+        origin[k] = wall_x[2 * k];
+      }
+    }
 
-    double applied[3] = {0.0, 0.0, 0.0};    // damping force applied on this rank, N/m, and the discs' mass
-    const double *rmass = atom->rmass;
-    for (int i = 0; i < nlocal; i++) {
-      if (!(mask[i] & groupbit)) continue;
-      const int b = (int) molecule[i];
+    // each clump's damping, once per body: the share of one disc of its force and its moment
+    for (int b : touched) {
       const double *s = &sums[(size_t) b * NSUM];
       const double n = ndiscs[b], here = s[8];
-      const bool lone = n == 1.0;    // a lone disc is its own body: its centre, no rigid-body row
-      const double cx = lone ? x[i][0] : com[2 * b], cy = lone ? x[i][1] : com[2 * b + 1];
+      const double cx = com[2 * b], cy = com[2 * b + 1];
       const double w = s[7] / here;
-      double vx = s[5] / here - w * cy, vy = s[6] / here + w * cx;
-      if (affine) {    // relative to the walls' homogeneous deformation at the centre of mass
-        vx -= wall_u[0] + (cx - wall_x[0]) / (wall_x[1] - wall_x[0]) * (wall_u[1] - wall_u[0]);
-        vy -= wall_u[2] + (cy - wall_x[2]) / (wall_x[3] - wall_x[2]) * (wall_u[3] - wall_u[2]);
-      }
+      const double vx = s[5] / here - w * cy - a[0] - slope[0] * (cx - origin[0]);
+      const double vy = s[6] / here + w * cx - a[1] - slope[1] * (cy - origin[1]);
       const double fx = s[0], fy = s[1];
       const double moment = s[2] - (cx * fy - cy * fx);
       const double dx = -alpha * std::fabs(fx) * sign(vx);
       const double dy = -alpha * std::fabs(fy) * sign(vy);
       const double dm = -alpha * std::fabs(moment) * sign(w);
       const double lever_x = s[3] / n - cx, lever_y = s[4] / n - cy;
-      f[i][0] += dx / n;
-      f[i][1] += dy / n;
-      torque[i][2] += (dm - (lever_x * dy - lever_y * dx)) / n;
+      double *share = &shares[(size_t) b * 3];
+      share[0] = dx / n;
+      share[1] = dy / n;
+      share[2] = (dm - (lever_x * dy - lever_y * dx)) / n;
+    }
+
+    double applied[3] = {0.0, 0.0, 0.0};    // damping force applied on this rank, N/m, and the discs' mass
+    for (int i = 0; i < nlocal; i++) {
+      if (!(mask[i] & groupbit)) continue;
+      const int b = (int) molecule[i];
+      double dx, dy;
+      if (ndiscs[b] == 1.0) {    // a lone disc is its own body: its own force, moment and velocity
+        dx = -alpha * std::fabs(f[i][0]) * sign(v[i][0] - a[0] - slope[0] * (x[i][0] - origin[0]));
+        dy = -alpha * std::fabs(f[i][1]) * sign(v[i][1] - a[1] - slope[1] * (x[i][1] - origin[1]));
+        torque[i][2] -= alpha * std::fabs(torque[i][2]) * sign(omega[i][2]);
+      } else {
+        const double *share = &shares[(size_t) b * 3];
+        dx = share[0];
+        dy = share[1];
+        torque[i][2] += share[2];
+      }
+      f[i][0] += dx;
+      f[i][1] += dy;
       if (conserve) {
-        applied[0] += dx / n;
-        applied[1] += dy / n;
+        applied[0] += dx;
+        applied[1] += dy;
         applied[2] += rmass[i];
       }
     }
@@ -288,7 +314,7 @@ class FixDampingBody : public Fix {
   std::string centres_id;
   Compute *centres = nullptr;
   int nbody = 0;
-  std::vector<double> ndiscs, sums, com;
+  std::vector<double> ndiscs, sums, com, shares;
   std::vector<char> owned;
   std::vector<int> touched;
 };
