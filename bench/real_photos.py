@@ -21,7 +21,7 @@ trains it (``gsmtools.pipeline.train_grain_segmenter``, the config's recipe, wit
 set cut to the two other photos; rocks_coco and the synthetic scenes as in the config)
 and scores it on photo k, which it never saw. Fold weights are kept in ``--work`` and
 reused while they record the same training photos and recipe. Nothing was tuned on a
-fold's test photo (README, "The grain segmenter": how the recipe was chosen).
+fold's test photo (docs/recognition.md, "The grain segmenter": how the recipe was chosen).
 
 Settings: detector + U-Net with the cobble weights, the shipped config's score threshold
 and flips, size range ``FH_SIZE_MM`` (ISO 14688-1 medium and coarse gravel, 6.3-63 mm);

@@ -1,7 +1,7 @@
 # The paper-scale study (Li et al., Tables 1-2): the demo study of config/config.yaml in the
 # paper's 0.60 m x 1.20 m box (about 1e5 bodies per sample at SC = 30 %), sheared quasi-statically.
 # Meant for a cluster:  snakemake --profile profiles/slurm --configfile config/paper.yaml
-# README "Cluster" gives the measured cost and what the profile requests for it.
+# docs/cluster.md gives the measured cost and what the profile requests for it.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 
 study:
@@ -33,7 +33,7 @@ contours:
   smooth_px: 0.7                 # Gaussian smoothing of the mask before the 0.5 iso-line, pixels
 
 
-recognition:                     # paper 2.2; DESIGN.md section 2; README "Recognition"
+recognition:                     # paper 2.2; DESIGN.md section 2; docs/recognition.md
   retrain: false                 # false: use the weights shipped in gsmtools/recognition/weights/ (inference only)
   recipe: paper                  # the paper's recipe (400/100/100 scenes, 80 epochs) when retraining
   recipes:
@@ -42,14 +42,14 @@ recognition:                     # paper 2.2; DESIGN.md section 2; README "Recog
   detector: {input_px: 256, width: 12, score_threshold: 0.3, nms_iou: 0.45, flip_tta: true}
   unet: {input_px: 64, base: 8, depth: 3, margin: 0.15, epochs: 30, photometric_materials: [cobble, sand]}   # epochs at the recipe's batch, lr and decay
   classical: {blur_px: 1.5, open_px: 3, min_area_px: 60, polarity: lighter}
-  grains:                        # whole-image grain segmenter: gsm recognise --method grains; README "The grain segmenter"
+  grains:                        # whole-image grain segmenter: gsm recognise --method grains; docs/recognition.md, "The grain segmenter"
     arch: {base: 8, depth: 4}    # 0.49 M parameters, 1 MB shipped
     min_grain_px: 16             # a photo is seen with its smallest grain (--size-mm MIN) 16 px across (FH: zoom 0.99)
     tile_px: 384                 # views are predicted in tiles of 384 px ...
     overlap_px: 64               # ... overlapping by 64 px, blended by a linear ramp
     interior_threshold: 0.5      # least interior probability of a grain's core (bench/results/real_photos.md sweeps it)
     foreground_threshold: 0.5    # least foreground probability of the pixels a core grows over
-    recipe: {steps: 2000, batch: 8, crop_px: 128, lr: 4.0e-3, weight_decay: 1.0e-4, boundary_px: 2, boundary_weight: 3.0, zoom_jitter: 1.3, colour_jitter: 0.2, grey_fraction: 0.2, ema_decay: 0.995, val_every: 500}   # README "The grain segmenter": how it was chosen
+    recipe: {steps: 2000, batch: 8, crop_px: 128, lr: 4.0e-3, weight_decay: 1.0e-4, boundary_px: 2, boundary_weight: 3.0, zoom_jitter: 1.3, colour_jitter: 0.2, grey_fraction: 0.2, ema_decay: 0.995, val_every: 500}   # docs/recognition.md, "The grain segmenter": how it was chosen
     synthetic: {material: cobble, train_scenes: 16, val_scenes: 4, size_mm: [18.0, 60.0], weight: 0.1}   # touching grains with exact outlines
     sets:                        # the real photos are not in the repository: ../shared/data/real/README.md
       # FH photo 3_P1060343_3 is held out: the shipped weights' test photo (bench/real_photos.py, fold 3)
@@ -88,8 +88,8 @@ dem:                             # paper Tables 1-2, SI units
   kn_wall_N_m: 1.0e+9
   kn_ks_ratio: 1.25
   local_damping: 0.7             # PFC local damping of every body's net force and moment (the paper's 0.7)
-  local_damping_frame: affine    # damp velocities relative to the walls' homogeneous deformation (README: why)
-  local_damping_conserves_momentum: true   # its net force on the sample taken back: the axial walls agree (README: why)
+  local_damping_frame: affine    # damp velocities relative to the walls' homogeneous deformation (docs/dem.md, Damping: why)
+  local_damping_conserves_momentum: true   # its net force on the sample taken back: the axial walls agree (docs/dem.md, Damping: why)
   contact_damping_ratio: 0.0     # viscous dashpots, same ratio on every contact; 0: none, as in the paper
   friction_packing: 0.0
   friction_shearing: 0.5
@@ -103,10 +103,10 @@ dem:                             # paper Tables 1-2, SI units
   timestep_factor: 0.2
   output_strain_interval: 0.01
   checkpoint_strain_interval: 0.05
-  mpi_tasks: 16                  # ranks per LAMMPS run, ~1e4 discs each: README "Cluster" (bench/cluster_scaling.py)
+  mpi_tasks: 16                  # ranks per LAMMPS run, ~1e4 discs each: docs/cluster.md (bench/cluster_scaling.py)
   packed_solid_fraction: 0.80
   loose_factor: 1.8
-  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s, packing ~3e5 (README "Cluster"): room for 100x
+  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s, packing ~3e5 (docs/cluster.md): room for 100x
   packing_fines_mass_scaling: true   # packing: fines as heavy as the lightest gravel body, 5x larger timestep
   shearing_fines_mass_scaling: true  # shearing too (a simplification; bench/results/quasi_static.md measures it)
 

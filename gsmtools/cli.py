@@ -243,11 +243,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--method", choices=["unet", "classical", "grains"], default="unet",
                    help="detector + U-Net (shipped weights; whole particles for shape libraries), the classical "
                    "watershed baseline, or the grain segmenter (every visible grain of a real photo, touching ones "
-                   "split; README: the grain segmenter)")
+                   "split; docs/recognition.md: the grain segmenter)")
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
     p.add_argument("--score-threshold", type=_fraction, help="least detection score kept (default: the config's "
-                   "recognition.detector.score_threshold; on real photos the count follows it, README); for "
+                   "recognition.detector.score_threshold; on real photos the count follows it, docs/recognition.md); for "
                    "--method grains the least interior probability of a grain's core (recognition.grains."
                    "interior_threshold)")
     p.add_argument("--weights", type=Path, help="--method grains: segmenter weights other than the shipped ones")
@@ -255,7 +255,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "--out, named <out stem>_gsd.png)")
     p.add_argument("--size-mm", type=_positive, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
-                   "to this range, and only particles in it are kept (README: real photographs); --method grains "
+                   "to this range, and only particles in it are kept (docs/recognition.md: your own photos); --method grains "
                    "without it looks for grains from min_grain_px (16) pixels across to half the photo's shorter side")
     p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
                    help="classical: particles lighter or darker than the ground (default: the config's "

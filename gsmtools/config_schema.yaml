@@ -140,7 +140,7 @@ properties:
           polarity: {enum: [lighter, darker, auto], description: "particles are lighter or darker than the ground, or auto: the side of Otsu's threshold holding two thirds of the border pixels is the ground (else lighter)"}
       grains:
         type: object
-        description: "The whole-image grain segmenter (gsmtools.recognition.segmenter, grains, grain_training): gsm recognise --method grains, contours.source grains; README \"The grain segmenter\"."
+        description: "The whole-image grain segmenter (gsmtools.recognition.segmenter, grains, grain_training): gsm recognise --method grains, contours.source grains; docs/recognition.md, \"The grain segmenter\"."
         additionalProperties: false
         required: [arch, min_grain_px, tile_px, overlap_px, interior_threshold, foreground_threshold, recipe, synthetic, sets]
         properties:
@@ -270,7 +270,7 @@ properties:
       kn_ks_ratio: {type: number, exclusiveMinimum: 0, maximum: 100, description: "normal-to-shear stiffness ratio, dimensionless (paper: 1.25)"}
       local_damping: {type: number, minimum: 0, exclusiveMaximum: 1, description: "PFC local (Cundall) damping coefficient of every body, rigid clump or lone disc: F_d = -alpha |F| sign(v) on its net force and moment, dimensionless, [0, 1) (paper: 0.7)"}
       local_damping_frame: {enum: [lab, affine], description: "frame of the velocities local damping opposes: lab (PFC's: the damping then also drags on the sample's bulk deformation, measurable at the demo's rates) or affine (relative to the homogeneous deformation of the four walls; the two agree in the quasi-static limit)"}
-      local_damping_conserves_momentum: {type: boolean, description: "true: the local damping forces' sum over all bodies, a net force that a non-affine deformation (a shear band) leaves on the sample and the top and bottom walls would carry as a difference, is taken back from every body in proportion to its mass (a uniform acceleration); false: PFC's law as is. The two agree in the quasi-static limit (README, DEM: Damping)"}
+      local_damping_conserves_momentum: {type: boolean, description: "true: the local damping forces' sum over all bodies, a net force that a non-affine deformation (a shear band) leaves on the sample and the top and bottom walls would carry as a difference, is taken back from every body in proportion to its mass (a uniform acceleration); false: PFC's law as is. The two agree in the quasi-static limit (docs/dem.md, Damping)"}
       contact_damping_ratio: {type: number, minimum: 0, exclusiveMaximum: 1, description: "viscous dashpots on every contact (particle and wall, normal and tangential) as a fraction of critical damping, the same ratio whatever the masses, dimensionless, [0, 1); 0 = none (the paper's PFC set-up)"}
       friction_packing: {type: number, minimum: 0, maximum: 10, description: "particle and wall friction during packing, dimensionless (paper: 0)"}
       friction_shearing: {type: number, minimum: 0, maximum: 10, description: "particle friction during shearing, dimensionless (paper: 0.5)"}

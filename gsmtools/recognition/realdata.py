@@ -166,7 +166,7 @@ class LabelledSet:
         """Every photo of the set with its labels (module docstring); raises ValueError naming a bad file."""
         folder = Path(self.folder)
         if not folder.is_dir():
-            raise ValueError(f"labelled set {self.name}: {os.fspath(folder)} is not a folder (see the README: the "
+            raise ValueError(f"labelled set {self.name}: {os.fspath(folder)} is not a folder (see docs/recognition.md: the "
                              "real photos are not in the repository)")
         photos = _read_coco(self, folder) if self.format == "coco" else _read_label_images(self, folder)
         if self.photos is not None:

@@ -1,6 +1,6 @@
 """A whole-image grain segmenter: per pixel background, grain interior or grain boundary.
 
-Why this method (README "Recognition: the grain segmenter"): real photos of gravel-sand
+Why this method (docs/recognition.md, "The grain segmenter"): real photos of gravel-sand
 mixtures are crowded; most grains touch a neighbour or sink into sand, and the
 detector + U-Net of the paper, which first proposes boxes of fully visible particles,
 never proposes two thirds of the grains a person outlines on them. A fully

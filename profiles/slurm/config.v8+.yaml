@@ -31,8 +31,8 @@ default-resources:
 
 set-resources:
   # The two LAMMPS stages are MPI jobs: `tasks` ranks of one CPU each (the rank count is the
-  # study's dem.mpi_tasks; config/paper.yaml asks for 16, about 1e4 discs per rank: README
-  # "Cluster"). The `mpi` resource makes the plugin submit with --ntasks and leave the launch
+  # study's dem.mpi_tasks; config/paper.yaml asks for 16, about 1e4 discs per rank:
+  # docs/cluster.md). The `mpi` resource makes the plugin submit with --ntasks and leave the launch
   # to the rule's own command:
   #   srun --mpi=pmi2 -n TASKS python -m gsmtools.dem.driver ...
   # srun, not the mpich wheel's mpirun: srun places the ranks on the CPUs SLURM gave the job
@@ -47,7 +47,7 @@ set-resources:
     mpi: "srun --mpi=pmi2 --kill-on-bad-exit=1"
     cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
     mem_mb: 4000             # a paper-scale sample (1.4e5-1.6e5 discs) needs well under 1 GB; head room for the run file
-    runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.35-0.6 h (README "Cluster",
+    runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.35-0.6 h (docs/cluster.md,
                              # bench/results/cluster_scaling.md); its step count is an estimate, hence 3x.
                              # A job cut off at its limit resumes from its checkpoint (restart-times above)
   shear:
