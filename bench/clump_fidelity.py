@@ -49,7 +49,8 @@ from gsmtools.config import derived_seed, load_config
 from gsmtools.dem.sample import BodyTemplates, generate_sample
 from gsmtools.library.store import read_library
 from gsmtools.dem.params import dem_knobs
-from gsmtools.pipeline import clump_knobs, sample_spec
+from gsmtools.clumps.knobs import clump_knobs
+from gsmtools.pipeline import sample_spec
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 TOLERANCES = ((0.05, 0.08, 0.85), (0.03, 0.05, 0.90), (0.02, 0.035, 0.93))

@@ -45,7 +45,8 @@ from gsmtools.config import derived_seed, load_config
 from gsmtools.dem import lammps_env
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.params import dem_knobs, stage_params
-from gsmtools.pipeline import clump_knobs, make_analysis, make_clump_templates, make_sample
+from gsmtools.clumps.knobs import clump_knobs
+from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
 
 #: Tolerance sets: name -> clumps knobs for both classes (None: the config's own).
 TOLERANCE_SETS = {

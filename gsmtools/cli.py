@@ -176,7 +176,8 @@ def cmd_shapes_measure(args: argparse.Namespace) -> int:
 
 
 def cmd_clumps(args: argparse.Namespace) -> int:
-    from gsmtools.pipeline import clump_knobs, make_clump_templates, material_config
+    from gsmtools.clumps.knobs import clump_knobs
+    from gsmtools.pipeline import make_clump_templates, material_config
 
     cfg = _config(args)
     png = args.png or args.out.with_suffix(".png")

@@ -26,9 +26,11 @@ from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
+from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import read_templates
-from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_preview_png, write_sample
+from gsmtools.dem.plot import write_preview_png
+from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_sample
 from gsmtools.dem.params import stage_params
 from gsmtools.dem.stages import StageParams
 from gsmtools.io.atomic import atomic_path
@@ -356,14 +358,6 @@ def measure_outline_file(in_path: PathLike, out_path: PathLike, shapes_cfg: Mapp
 
 
 # ---- DEM ---------------------------------------------------------------------------------
-
-
-def clump_knobs(clumps_cfg: Mapping[str, Any], body_class: str) -> dict[str, Any]:
-    """The ``clumps`` knobs that the templates of one body class ("coarse" or "sand") depend on."""
-    return {"max_ei_error": clumps_cfg[f"max_ei_error_{body_class}"],
-            "max_hausdorff": clumps_cfg[f"max_hausdorff_{body_class}"],
-            "min_area_iou": clumps_cfg[f"min_area_iou_{body_class}"], "max_discs": clumps_cfg["max_discs"],
-            "discs_only": body_class == "sand" and bool(clumps_cfg["sand_as_discs"])}
 
 
 def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h5: PathLike,

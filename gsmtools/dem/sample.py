@@ -61,9 +61,6 @@ from typing import Any
 
 import h5py
 import numpy as np
-from matplotlib.collections import EllipseCollection
-from matplotlib.figure import Figure
-from matplotlib.patches import Rectangle
 
 from gsmtools.dem.placement import BoxFullError, Placement, place_bodies
 from gsmtools.io.atomic import atomic_path
@@ -476,53 +473,3 @@ def read_sample(path: str | os.PathLike) -> Sample:
         fields["body_class"] = fields["body_class"].astype(str)
         box = tuple(float(v) for v in f.attrs["box"])
         return Sample(box=box, width_m=float(f.attrs["width_m"]), height_m=float(f.attrs["height_m"]), **fields)
-
-
-def write_preview_png(path: str | os.PathLike, sample: Sample) -> None:
-    """Draw the sample's discs, coloured by body class, with the box outlines, to a PNG.
-
-    The generation box is drawn solid, the target ``W x H`` box (same lower left corner)
-    dashed; the title gives the body and disc counts, the sand content and the solid fraction.
-
-    Parameters
-    ----------
-    path : path-like
-        Destination PNG, written atomically.
-    sample : Sample
-    """
-    xlo, xhi, ylo, yhi = sample.box
-    aspect = (yhi - ylo) / (xhi - xlo)
-    side = 7.0 / max(aspect, 1.0)  # the longer side of the axes gets about 7 inches
-    fig = Figure(figsize=(side + 1.2, side * aspect + 1.2), dpi=150, layout="constrained")
-    ax = fig.add_subplot()
-    colour = np.where(sample.atom_type == ATOM_TYPE["coarse"], "#8c6d46", "#e8b04a")
-    diameter = 2.0 * sample.atom_radius
-    ax.add_collection(
-        EllipseCollection(
-            diameter,
-            diameter,
-            np.zeros_like(diameter),
-            units="xy",
-            offsets=np.column_stack([sample.atom_x, sample.atom_y]),
-            offset_transform=ax.transData,
-            facecolors=colour,
-            edgecolors="none",
-        )
-    )
-    ax.add_patch(Rectangle((xlo, ylo), xhi - xlo, yhi - ylo, fill=False, edgecolor="k", linewidth=1.0))
-    target = Rectangle((xlo, ylo), sample.width_m, sample.height_m, fill=False, edgecolor="0.4", linestyle="--")
-    ax.add_patch(target)
-    pad = 0.02 * (xhi - xlo)
-    ax.set_xlim(xlo - pad, xhi + pad)
-    ax.set_ylim(ylo - pad, yhi + pad)
-    ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
-    ax.set_title(
-        f"{sample.n_coarse} coarse + {sample.n_sand} sand bodies, {sample.n_atoms} discs\n"
-        f"SC {100 * sample.sand_content_by_area:.1f} % by area, "
-        f"solid fraction {sample.solid_fraction:.3f} in the generation box",
-        fontsize=9,
-    )
-    with atomic_path(path) as tmp:
-        fig.savefig(tmp)

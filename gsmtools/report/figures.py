@@ -27,17 +27,12 @@ from gsmtools.analysis.replicates import SampleReplicates, group_replicates
 from gsmtools.analysis.series import SampleSeries
 from gsmtools.dem.state import read_state
 from gsmtools.io.atomic import atomic_path
+from gsmtools.report.names import STUDY_FIGURES
 
 STYLE = {"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.4, "lines.markersize": 4,
          "legend.fontsize": 8, "legend.frameon": False, "axes.spines.top": False, "axes.spines.right": False}
 TYPE_COLOURS = {"GG": "#4c72b0", "GS": "#dd8452", "SS": "#55a868"}
 DPI = 120
-
-STUDY_FIGURES = ("fig13_friction_angle", "fig14_peak_residual", "fig15_volumetric_strain", "fig16_normal_force",
-                 "fig17_coordination", "fig18_coordination_parts", "fig19_sliding", "fig20_eq28",
-                 "fig21_anisotropy", "fig22_anisotropy_sc")
-"""File stems of the study figures, in the paper's order."""
-
 
 def _colour(sc: float, top: float) -> tuple:
     return matplotlib.colormaps["viridis"](0.85 * sc / top if top > 0 else 0.0)

@@ -28,7 +28,7 @@ from gsmtools.config import load_schema
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
 from gsmtools.report.clump_errors import clump_error_rows
-from gsmtools.report.figures import STUDY_FIGURES
+from gsmtools.report.names import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3

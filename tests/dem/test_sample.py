@@ -16,9 +16,9 @@ from gsmtools.dem.sample import (
     body_counts,
     generate_sample,
     read_sample,
-    write_preview_png,
     write_sample,
 )
+from gsmtools.dem.plot import write_preview_png
 
 ELLIPSE_J = math.pi / 4 * (0.5 + 0.125) / 4  # ellipse of area pi/4 with axes ratio 2: A (a^2 + b^2) / 4
 

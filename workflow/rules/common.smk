@@ -9,8 +9,8 @@ from snakemake.utils import update_config
 from gsmtools.config import ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
-from gsmtools.pipeline import clump_knobs
-from gsmtools.report.figures import STUDY_FIGURES
+from gsmtools.clumps.knobs import clump_knobs
+from gsmtools.report.names import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 
 try:
