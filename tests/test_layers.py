@@ -1,0 +1,52 @@
+"""The package's floors (gsmtools/__init__.py): every import of a gsmtools module, lazy ones
+included, goes to the same floor or one below it."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+PACKAGE = Path(__file__).resolve().parents[1] / "gsmtools"
+FLOORS = (("shapes", "config"), ("io",), ("library", "scenes"), ("clumps", "recognition"), ("analysis",), ("dem",),
+          ("report",), ("pipeline", "cli", "doctor"))
+FLOOR = {name: level for level, names in enumerate(FLOORS) for name in names}
+
+
+def _part(path: Path) -> str:
+    """The floor name of a module file: its subpackage, or the module's own name at the top level."""
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0] if len(rel.parts) > 1 else rel.stem
+
+
+def _imported_parts(path: Path) -> set[str]:
+    parts = set()
+    for node in ast.walk(ast.parse(path.read_text())):
+        names = ([node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0
+                 else [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+        for name in names:
+            words = name.split(".")
+            if words[0] == "gsmtools" and len(words) > 1:
+                parts.add(words[1])
+    return parts
+
+
+def test_every_module_is_on_a_floor():
+    modules = {_part(p) for p in PACKAGE.rglob("*.py")} - {"__init__"}
+    assert modules <= set(FLOOR), f"modules on no floor: {sorted(modules - set(FLOOR))}"
+
+
+def test_no_import_runs_back_up():
+    upward = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        here = _part(path)
+        if here == "__init__":
+            continue
+        upward += [f"{path.relative_to(PACKAGE)} imports gsmtools.{there}" for there in _imported_parts(path)
+                   if there in FLOOR and FLOOR[there] > FLOOR[here]]
+    assert upward == []
+
+
+def test_the_checker_sees_an_upward_import(tmp_path):
+    module = tmp_path / "m.py"
+    module.write_text("def f():\n    from gsmtools.report.page import write_report\n")
+    assert _imported_parts(module) == {"report"}
