@@ -95,7 +95,7 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 0.35  # demo: I = 3.0e-4, where SC0B and SC0C are quasi-static by every criterion (bench/results/quasi_static.md)
+  axial_strain_rate_per_s: 0.35  # demo: I = 3.0e-4, every demo sample quasi-static by every criterion (docs/dem.md, "Loading rate")
   max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.2
