@@ -27,7 +27,8 @@
 // of a clump: v_i = V + omega z x (r_i - X) (fix rigid/small sets the discs' velocities and
 // omega from the body's), so V = mean_i(v_i - omega z x r_i) + omega z x X. A clump's damping
 // is worked out once per body, then added to its discs; a lone disc is its own body (its force,
-// torque, velocity and spin, no sums: most bodies of a sand-bearing sample). Quasi-2D only (z forces and torques are left alone), x and y not periodic.
+// torque, velocity and spin, no sums: most bodies of a sand-bearing sample). Quasi-2D only (z
+// forces and torques are left alone), x and y not periodic.
 //
 // Clumps whose discs lie on several MPI ranks have their partial sums, and the centre of
 // mass that only the owning rank's compute rigid/local lists, added up in one MPI_Allreduce
