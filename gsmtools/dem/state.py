@@ -3,10 +3,12 @@
 It is what a stage starts from (the generated sample, or the end of packing) and what a
 checkpoint stores. Units SI, 2D quantities per metre of thickness.
 
-Atoms (A,): ``atom_id`` (1-based), ``atom_type`` (1 disc of a coarse body, 2 sand grain),
-``atom_body`` (body id), ``radius`` m, ``x``, ``y`` m, ``vx``, ``vy`` m/s, ``omega`` rad/s,
-``mass`` kg/m (sand: the grain's mass; coarse discs: body mass shared evenly, used only
-for bookkeeping since LAMMPS takes the body's mass from the rigid-body file).
+Atoms (A,): ``atom_id`` (1-based), ``atom_type`` (LAMMPS type: 1 disc of a rigid clump,
+2 lone disc, whatever the body's class; the sample file's ``atom_type`` is the class code
+instead), ``atom_body`` (body id), ``radius`` m, ``x``, ``y`` m, ``vx``, ``vy`` m/s,
+``omega`` rad/s, ``mass`` kg/m (a lone disc: its body's mass; a clump's discs: the body
+mass shared evenly, used only for bookkeeping since LAMMPS takes the body's mass from the
+rigid-body file).
 
 Rigid bodies (R,), the coarse bodies: ``body_id``, ``mass`` kg/m, ``com_x``, ``com_y`` m,
 ``inertia`` kg m (polar, about the centre of mass, per metre), ``vx``, ``vy`` m/s,
