@@ -248,16 +248,17 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--material", default="cobble", choices=["ballast", "cobble", "sand"],
                    help="whose weights and class to use (default: %(default)s)")
     p.add_argument("--score-threshold", type=_fraction, help="least detection score kept (default: the config's "
-                   "recognition.detector.score_threshold; on real photos the count follows it, docs/recognition.md); for "
-                   "--method grains the least interior probability of a grain's core (recognition.grains."
-                   "interior_threshold)")
+                   "recognition.detector.score_threshold; on real photos the count follows it, "
+                   "docs/recognition.md); for --method grains the least interior probability of a grain's core "
+                   "(recognition.grains.interior_threshold)")
     p.add_argument("--weights", type=Path, help="--method grains: segmenter weights other than the shipped ones")
     p.add_argument("--gsd-png", type=Path, help="figure of each photo's grain-size distribution (default: next to "
                    "--out, named <out stem>_gsd.png)")
     p.add_argument("--size-mm", type=_positive, nargs=2, metavar=("MIN", "MAX"),
                    help="equivalent diameters of the grains to find, mm: the networks look at each photo resampled "
-                   "to this range, and only particles in it are kept (docs/recognition.md: your own photos); --method grains "
-                   "without it looks for grains from min_grain_px (16) pixels across to half the photo's shorter side")
+                   "to this range, and only particles in it are kept (docs/recognition.md: your own photos); "
+                   "--method grains without it looks for grains from min_grain_px (16) pixels across to half the "
+                   "photo's shorter side")
     p.add_argument("--polarity", choices=["lighter", "darker", "auto"],
                    help="classical: particles lighter or darker than the ground (default: the config's "
                    "recognition.classical.polarity)")

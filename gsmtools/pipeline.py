@@ -26,7 +26,6 @@ from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
-from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.plot import write_preview_png
@@ -364,7 +363,7 @@ def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h
                          out_png: PathLike) -> None:
     """Rule ``clumps``: multisphere templates of every library contour, and a picture of some.
 
-    ``knobs`` is :func:`clump_knobs` of the material's body class.
+    ``knobs`` is :func:`gsmtools.clumps.knobs.clump_knobs` of the material's body class.
     """
     _progress()
     tolerance = ShapeTolerance(knobs["max_ei_error"], knobs["max_hausdorff"], knobs["min_area_iou"])

@@ -21,8 +21,12 @@ def _part(path: Path) -> str:
 def _imported_parts(path: Path) -> set[str]:
     parts = set()
     for node in ast.walk(ast.parse(path.read_text())):
-        names = ([node.module or ""] if isinstance(node, ast.ImportFrom) and node.level == 0
-                 else [a.name for a in node.names] if isinstance(node, ast.Import) else [])
+        if isinstance(node, ast.Import):
+            names = [a.name for a in node.names]
+        elif isinstance(node, ast.ImportFrom) and node.level == 0:
+            names = [node.module or ""]
+        else:
+            continue
         for name in names:
             words = name.split(".")
             if words[0] == "gsmtools" and len(words) > 1:
