@@ -4,6 +4,7 @@
 
     gsm doctor
     gsm config validate [CONFIG]
+    gsm config init [PATH]
     gsm scenes generate --material M --out SCENES.h5 [--preview P.png] [--config CONFIG]
     gsm contours extract SCENES.h5 --out CONTOURS.h5 [--config CONFIG]
     gsm recognise FOLDER (--mm-per-px X | --board) --out CONTOURS.h5 [--method unet|classical|grains] [--material M]
@@ -15,9 +16,13 @@
     gsm shapes measure FILE(.dxf|.csv) --out OUT(.csv|.json) [--config CONFIG]
     gsm clumps LIB.h5 --out CLUMPS.h5 [--png P.png] [--config CONFIG]
     gsm sample NAME --coarse CLUMPS.h5 [--sand CLUMPS.h5] --out SAMPLE.h5 [--png P.png] [--config CONFIG]
+    gsm pack SAMPLE.h5 --out PACK.h5 [--ranks N] [--checkpoint DIR] [--config CONFIG]
+    gsm shear PACK.h5 [--sample SAMPLE.h5] --out SHEAR.h5 [--ranks N] [--checkpoint DIR] [--config CONFIG]
     gsm analyse NAME SHEAR.h5 [--pack PACK.h5] --out ANALYSIS.h5 [--config CONFIG]
 
-Every verb that takes ``--config`` validates the whole config before it does any work.
+Every verb that takes ``--config`` validates the whole config before it does any work, and
+says on stderr which config it used: the one given, else ``config/config.yaml`` of the
+working folder, else the packaged demo config (``gsm config init`` copies it out to edit).
 Numeric options are checked by the argument parser (``--mm-per-px 0``, ``nan`` or ``-1`` are
 refused). Errors are printed as one message (no traceback) and give exit status 2; an
 unexpected one names the verb and the exception's type, and ``GSM_DEBUG=1`` shows its
@@ -33,9 +38,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from gsmtools.config import ConfigError, derived_seed, load_config
-
-DEFAULT_CONFIG = Path("config/config.yaml")
+from gsmtools.config import STUDY_CONFIG, ConfigError, default_config_path, derived_seed, load_config, study_config_path
 
 
 def _number(text: str) -> float:
@@ -77,6 +80,9 @@ def _count(text: str) -> int:
 
 
 def _config(args: argparse.Namespace) -> dict:
+    """The validated config of ``--config`` (or the fallback of :func:`study_config_path`), named on stderr."""
+    args.config = study_config_path(args.config)
+    print(f"gsm: config {args.config}", file=sys.stderr)
     return load_config(args.config)
 
 
@@ -88,7 +94,8 @@ def _entry(cfg: dict, section: str, name: str, config_path: Path) -> dict:
 
 
 def _add_config(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--config", type=Path, default=DEFAULT_CONFIG, help="study config (default: %(default)s)")
+    p.add_argument("--config", type=Path, help=f"study config (default: {STUDY_CONFIG} if this folder has one, "
+                   "else the packaged demo config)")
 
 
 def cmd_doctor(args: argparse.Namespace) -> int:
@@ -100,8 +107,18 @@ def cmd_doctor(args: argparse.Namespace) -> int:
 
 
 def cmd_config_validate(args: argparse.Namespace) -> int:
-    cfg = load_config(args.file)
-    print(f"{args.file}: valid ({len(cfg['materials'])} materials, {len(cfg['samples'])} samples)")
+    path = study_config_path(args.file)
+    cfg = load_config(path)
+    print(f"{path}: valid ({len(cfg['materials'])} materials, {len(cfg['samples'])} samples)")
+    return 0
+
+
+def cmd_config_init(args: argparse.Namespace) -> int:
+    if args.path.exists():
+        raise ValueError(f"{args.path} exists; give another path, or remove it first")
+    args.path.parent.mkdir(parents=True, exist_ok=True)
+    args.path.write_text(default_config_path().read_text())
+    print(f"wrote {args.path} (the demo study's config; every key is described in gsmtools/config_schema.yaml)")
     return 0
 
 
@@ -200,6 +217,38 @@ def cmd_sample(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run_stage(args: argparse.Namespace, stage: str, start: Path, sample_h5: Path) -> int:
+    """Write the stage's parameters next to ``--out`` and run the MPI driver on ``--ranks`` ranks."""
+    from gsmtools.dem.launch import run_driver
+    from gsmtools.dem.params import dem_knobs
+    from gsmtools.pipeline import make_stage_params
+
+    cfg = _config(args)
+    params = args.out.with_suffix(".json")
+    checkpoint = args.checkpoint or args.out.with_name(args.out.stem + "_checkpoints")
+    make_stage_params(stage, dem_knobs(cfg["dem"], stage), sample_h5, params)
+    status = run_driver(args.ranks, [stage, str(start), str(args.out), "--params", str(params), "--checkpoint",
+                                     str(checkpoint)])
+    if status != 0:
+        raise ValueError(f"{stage} of {start} stopped with exit status {status} (its messages are above); the same "
+                         f"command resumes from the checkpoint in {checkpoint} where one was written")
+    if checkpoint.is_dir() and not any(checkpoint.iterdir()):
+        checkpoint.rmdir()
+    print(f"wrote {args.out} (parameters in {params})")
+    return 0
+
+
+def cmd_pack(args: argparse.Namespace) -> int:
+    return _run_stage(args, "pack", args.sample, args.sample)
+
+
+def cmd_shear(args: argparse.Namespace) -> int:
+    sample_h5 = args.sample or args.pack.with_name("sample.h5")
+    if not sample_h5.is_file():
+        raise ValueError(f"{sample_h5} is not a file; give the sample the packing started from with --sample")
+    return _run_stage(args, "shear", args.pack, sample_h5)
+
+
 def cmd_analyse(args: argparse.Namespace) -> int:
     from gsmtools.pipeline import make_analysis
 
@@ -218,8 +267,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     config = verbs.add_parser("config", help="study configs").add_subparsers(dest="action", required=True)
     p = config.add_parser("validate", help="validate a config against the schema")
-    p.add_argument("file", type=Path, nargs="?", default=DEFAULT_CONFIG)
+    p.add_argument("file", type=Path, nargs="?", help=f"config file (default: {STUDY_CONFIG} if this folder has "
+                   "one, else the packaged demo config)")
     p.set_defaults(func=cmd_config_validate)
+    p = config.add_parser("init", help="write the demo study's config to edit for your own study")
+    p.add_argument("path", type=Path, nargs="?", default=STUDY_CONFIG, help="where (default: %(default)s)")
+    p.set_defaults(func=cmd_config_init)
 
     scenes = verbs.add_parser("scenes", help="synthetic scenes").add_subparsers(dest="action", required=True)
     p = scenes.add_parser("generate", help="seeded synthetic scenes of one material with ground truth")
@@ -307,6 +360,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--png", type=Path)
     _add_config(p)
     p.set_defaults(func=cmd_sample)
+
+    for stage, start, what in (("pack", "sample", "a generated sample (`gsm sample`)"),
+                               ("shear", "pack", "a packing run file (`gsm pack`)")):
+        p = verbs.add_parser(stage, help=f"the {stage} stage of the biaxial test in LAMMPS, from {what}, as rule "
+                             f"{stage} runs it (docs/dem.md)")
+        p.add_argument(start, type=Path, help=f"{what.split(' (')[0]}, HDF5")
+        if stage == "shear":
+            p.add_argument("--sample", type=Path, help="the sample it was packed from, for the timestep (default: "
+                           "sample.h5 next to the packing, as the rules lay them out)")
+        p.add_argument("--out", type=Path, required=True, help=f"{stage} run file (HDF5); its parameters are written "
+                       "next to it as JSON")
+        p.add_argument("--ranks", type=_count, default=1, help="MPI ranks (default: %(default)s)")
+        p.add_argument("--checkpoint", type=Path, help="checkpoint folder; a stopped run resumes from it (default: "
+                       "<out stem>_checkpoints next to --out)")
+        _add_config(p)
+        p.set_defaults(func=cmd_pack if stage == "pack" else cmd_shear)
 
     p = verbs.add_parser("analyse", help="macro and micro analysis of a shearing run file (paper Eqs. 13-28)")
     p.add_argument("name", help="sample name in the config, e.g. SC10B")

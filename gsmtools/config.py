@@ -157,6 +157,23 @@ def load_schema() -> dict[str, Any]:
     return yaml.safe_load(text)
 
 
+STUDY_CONFIG = Path("config/config.yaml")
+"""Where a study keeps its config, relative to the folder it runs in (Snakemake's convention)."""
+
+
+def default_config_path() -> Path:
+    """The packaged demo study config (the repository's ``config/config.yaml`` links to it)."""
+    return Path(__file__).with_name("default_config.yaml")
+
+
+def study_config_path(path: str | Path | None = None) -> Path:
+    """The config a command uses: ``path`` when given, else the working folder's
+    ``config/config.yaml``, else the packaged demo config (so ``gsm`` works outside a study)."""
+    if path is not None:
+        return Path(path)
+    return STUDY_CONFIG if STUDY_CONFIG.is_file() else default_config_path()
+
+
 def load_config(path: str | Path) -> dict[str, Any]:
     """Read a YAML config file and validate it; return the validated dictionary."""
     path = Path(path)

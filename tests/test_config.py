@@ -5,7 +5,7 @@ import copy
 import pytest
 import yaml
 
-from gsmtools.config import ConfigError, derived_seed, load_config, load_schema, validate_config
+from gsmtools.config import ConfigError, default_config_path, derived_seed, load_config, load_schema, validate_config
 
 
 def _set(cfg, dotted, value):
@@ -151,3 +151,8 @@ def test_grain_training_sets_are_checked(demo_config):
     del sets[1]["mm_per_px_csv"], sets[1]["coco"]
     with pytest.raises(ConfigError, match=r"recognition\.grains\.sets\.1\.coco'"):
         validate_config(demo_config)
+
+
+def test_study_config_in_config_folder_is_the_packaged_default(repo_root):
+    """config/config.yaml links to the package's copy, so `gsm` outside the repository reads the same demo study."""
+    assert (repo_root / "config" / "config.yaml").resolve() == default_config_path().resolve()

@@ -20,7 +20,7 @@ A stage keeps, in its checkpoint folder (``results/runs/{sample}/checkpoints/``)
 
 The HDF5 file is written last and atomically and names its restart file, so an interrupted
 write leaves the previous checkpoint whole; restart files it does not name are removed
-after it. The stage removes its checkpoint when it finishes.
+after it. The stage removes its checkpoint and its input files when it finishes.
 """
 
 from __future__ import annotations

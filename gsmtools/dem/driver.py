@@ -27,6 +27,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import shutil
 import signal
 import sys
 import traceback
@@ -175,6 +176,7 @@ def _run_locked(comm, stage: str, start: Path, out: Path, params_json: str, para
     if rank0:
         write_run(out, stage, params_json, recorder, final, body_class, summary, {"stage": stage})
         remove_checkpoint(ckpt)
+        shutil.rmtree(checkpoint_dir / f"{stage}.lammps", ignore_errors=True)
     comm.Barrier()
     return summary
 

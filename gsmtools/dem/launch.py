@@ -16,10 +16,11 @@ from __future__ import annotations
 import argparse
 import os
 import shutil
+import subprocess
 import sys
 from collections.abc import Sequence
 
-from gsmtools.dem.lammps_env import mpi_launcher
+from gsmtools.dem.lammps_env import mpi_launcher, mpirun, subprocess_env
 
 
 def launch_command(mpi: str, tasks: int, driver_args: Sequence[str]) -> list[str]:
@@ -31,6 +32,13 @@ def launch_command(mpi: str, tasks: int, driver_args: Sequence[str]) -> list[str
     if program is None:
         raise ValueError(f"MPI launcher {words[0]!r} not found on PATH")
     return [program, *words[1:], "-n", str(tasks), sys.executable, "-m", "gsmtools.dem.driver", *driver_args]
+
+
+def run_driver(tasks: int, driver_args: Sequence[str]) -> int:
+    """Run the driver on ``tasks`` ranks through this environment's ``mpirun`` (``gsm pack``,
+    ``gsm shear``), its messages on this process's stderr; return its exit status."""
+    cmd = launch_command(str(mpirun()), tasks, driver_args)
+    return subprocess.run(cmd, env=subprocess_env(), check=False).returncode
 
 
 def main(argv: Sequence[str] | None = None) -> None:

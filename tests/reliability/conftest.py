@@ -11,7 +11,8 @@ from gsmtools.cli import main
 
 @pytest.fixture
 def gsm(capsys) -> Callable[..., tuple[int, str]]:
-    """``gsm(*args) -> (exit status, stderr)``; argparse's refusals (SystemExit) give their status too."""
+    """``gsm(*args) -> (exit status, stderr)``, stdout kept in ``gsm.out``; argparse's refusals (SystemExit)
+    give their status too."""
 
     def run(*args) -> tuple[int, str]:
         capsys.readouterr()
@@ -19,7 +20,9 @@ def gsm(capsys) -> Callable[..., tuple[int, str]]:
             status = main([str(a) for a in args])
         except SystemExit as exc:
             status = exc.code
-        return status, capsys.readouterr().err
+        captured = capsys.readouterr()
+        run.out = captured.out
+        return status, captured.err
 
     return run
 
