@@ -35,7 +35,7 @@ def run(cfg: dict, workdir: Path) -> dict:
         t0 = time.perf_counter()
         make_scenes(material, mcfg, derived_seed(cfg, "scenes", material), scenes, preview)
         t1 = time.perf_counter()
-        make_contours(scenes, cfg["contours"], contours, cfg["recognition"])
+        make_contours(scenes, cfg["contours"], contours, cfg["recognition"], body_class=mcfg["class"])
         t2 = time.perf_counter()
         make_library(contours, cfg["shapes"], mcfg["library"], library)
         t3 = time.perf_counter()

@@ -193,7 +193,7 @@ def run(cfg: dict, weights: Path) -> dict:
         recipe = Recipe(**cfg["recognition"]["recipes"][cfg["recognition"]["recipe"]])
         test = split_scenes(material, settings, seed, recipe, "test")
         tests[material] = test
-        cls = "sand" if material == "sand" else "coarse"
+        cls = mcfg["class"]
         low = neural(weights, material, cfg, settings.mm_per_px)
         low.score_threshold = 0.001
 

@@ -20,9 +20,9 @@
     gsm shear PACK.h5 [--sample SAMPLE.h5] --out SHEAR.h5 [--ranks N] [--checkpoint DIR] [--config CONFIG]
     gsm analyse NAME SHEAR.h5 [--pack PACK.h5] --out ANALYSIS.h5 [--config CONFIG]
 
-Every verb that takes ``--config`` validates the whole config before it does any work, and
-says on stderr which config it used: the one given, else ``config/config.yaml`` of the
-working folder, else the packaged demo config (``gsm config init`` copies it out to edit).
+Every verb that takes ``--config`` validates the whole config before it does any work.
+Without ``--config`` it reads ``config/config.yaml`` of the working folder, else the
+packaged demo config (``gsm config init`` copies it out to edit), and says on stderr which.
 Numeric options are checked by the argument parser (``--mm-per-px 0``, ``nan`` or ``-1`` are
 refused). Errors are printed as one message (no traceback) and give exit status 2; an
 unexpected one names the verb and the exception's type, and ``GSM_DEBUG=1`` shows its
@@ -80,9 +80,11 @@ def _count(text: str) -> int:
 
 
 def _config(args: argparse.Namespace) -> dict:
-    """The validated config of ``--config`` (or the fallback of :func:`study_config_path`), named on stderr."""
-    args.config = study_config_path(args.config)
-    print(f"gsm: config {args.config}", file=sys.stderr)
+    """The validated config of ``--config``, else of the fallback of :func:`study_config_path`, which is named
+    on stderr."""
+    if args.config is None:
+        args.config = study_config_path()
+        print(f"gsm: config {args.config}", file=sys.stderr)
     return load_config(args.config)
 
 
@@ -133,10 +135,11 @@ def cmd_scenes_generate(args: argparse.Namespace) -> int:
 
 
 def cmd_contours_extract(args: argparse.Namespace) -> int:
-    from gsmtools.pipeline import make_contours
+    from gsmtools.pipeline import make_contours, material_config
 
     cfg = _config(args)
-    make_contours(args.scenes, cfg["contours"], args.out, cfg["recognition"])
+    make_contours(args.scenes, cfg["contours"], args.out, cfg["recognition"],
+                  body_class=material_config(cfg, args.scenes)["class"])
     return 0
 
 

@@ -166,6 +166,11 @@ def default_config_path() -> Path:
     return Path(__file__).with_name("default_config.yaml")
 
 
+def sand_material(cfg: Mapping[str, Any]) -> str | None:
+    """Name of the study's sand: the material of class ``sand`` (at most one, :func:`validate_config`)."""
+    return next((m for m, mcfg in cfg["materials"].items() if mcfg["class"] == "sand"), None)
+
+
 def study_config_path(path: str | Path | None = None) -> Path:
     """The config a command uses: ``path`` when given, else the working folder's
     ``config/config.yaml``, else the packaged demo config (so ``gsm`` works outside a study)."""
@@ -231,11 +236,19 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
     """Rules that involve more than one key."""
     problems = []
     materials = cfg["materials"]
+    sands = [m for m, mcfg in materials.items() if mcfg["class"] == "sand"]
+    if len(sands) > 1:
+        problems.append(f"config key 'materials': {sands} are all of class sand; a study has one sand (the fines of "
+                        "every sample), so give the others class coarse")
     for name, sample in cfg["samples"].items():
         if sample["coarse"] not in materials:
             problems.append(f"config key 'samples.{name}.coarse': {sample['coarse']!r} is not among materials {sorted(materials)}")
-        if sample["sand_content_percent"] > 0 and "sand" not in materials:
-            problems.append(f"config key 'samples.{name}.sand_content_percent': sand content needs a 'sand' material")
+        elif materials[sample["coarse"]]["class"] != "coarse":
+            problems.append(f"config key 'samples.{name}.coarse': material {sample['coarse']!r} is of class sand; "
+                            "name a material of class coarse")
+        if sample["sand_content_percent"] > 0 and not sands:
+            problems.append(f"config key 'samples.{name}.sand_content_percent': sand content needs a material of "
+                            "class sand")
     shapes = cfg["shapes"]
     for knob in ("ai_harmonics", "rg_harmonics"):
         if 2 * shapes[knob] >= shapes["resample_points"]:

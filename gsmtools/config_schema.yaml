@@ -301,7 +301,7 @@ properties:
       additionalProperties: false
       required: [coarse, sand_content_percent]
       properties:
-        coarse: {enum: [ballast, cobble], description: "material of the coarse bodies"}
+        coarse: {type: string, description: "material of the coarse bodies: a key of materials whose class is coarse"}
         sand_content_percent: {type: number, minimum: 0, maximum: 100, description: "sand content SC by solid area, percent"}
 
   analysis:

@@ -90,7 +90,8 @@ def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_s
 
 
 def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_path: PathLike,
-                  recognition_cfg: Mapping[str, Any] | None = None, inputs: Mapping[str, PathLike] | None = None) -> None:
+                  recognition_cfg: Mapping[str, Any] | None = None, inputs: Mapping[str, PathLike] | None = None, *,
+                  body_class: str) -> None:
     """Rule ``contours``: contours (mm) U_m of the particles of a scenes file.
 
     ``contours.source`` chooses how: ``ground_truth`` (masks of the fully visible
@@ -98,7 +99,9 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
     detection run here when that is absent) or ``classical`` (the OpenCV baseline,
     ``recognition.classical``). ``inputs`` may name ``detections``, ``detector`` and
     ``unet`` files (``grains`` for source ``grains``, the grain segmenter,
-    ``recognition.grains``); missing weights are the shipped ones.
+    ``recognition.grains``); missing weights are the shipped ones. ``body_class`` (the
+    config's ``materials.<material>.class``) is the class the classical and grain
+    recognisers give their contours.
     """
     _progress()
     cfg = dict(contours_cfg)
@@ -115,13 +118,13 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
 
         with h5py.File(scenes_path, "r") as f:
             material = str(f.attrs["material"])
-            cls = "sand" if material == "sand" else "coarse"
         if source == "classical":
-            rec = ClassicalRecogniser(ClassicalSettings(**recognition_cfg["classical"], cls=cls))
+            rec = ClassicalRecogniser(ClassicalSettings(**recognition_cfg["classical"], cls=body_class))
             n = classical_contours(scenes_path, rec, settings, out_path, provenance)
         elif source == "grains":  # no size range: min_grain_px to half a scene's side (gsmtools.recognition.grains)
             weights = dict(inputs or {}).get("grains", shipped_weights("grains"))
-            rec = grain_recogniser(weights, recognition_cfg["grains"], None, None, cls, min_area_px=settings.min_area_px)
+            rec = grain_recogniser(weights, recognition_cfg["grains"], None, None, body_class,
+                                   min_area_px=settings.min_area_px)
             n = scene_contours(scenes_path, rec, "grains", settings, out_path, provenance)
         else:
             files = dict(inputs or {})
@@ -171,7 +174,10 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
     from gsmtools.recognition.recognise import NeuralRecogniser, recognise_folder
 
     rec_cfg = cfg["recognition"]
-    cls = "sand" if material == "sand" else "coarse"
+    if material not in cfg["materials"]:
+        raise ValueError(f"material {material!r} is not in the config's materials {sorted(cfg['materials'])}; "
+                         "give --material one of them, or a --config that lists it")
+    cls = cfg["materials"][material]["class"]
     det = rec_cfg["detector"]
     if method not in ("unet", "classical", "grains"):
         raise ValueError(f"method must be 'unet', 'classical' or 'grains', got {method!r}")
@@ -318,12 +324,8 @@ def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library
     """Rule ``library``: shape indexes of every contour, stored as the library ``library_name``."""
     _progress()
     settings = ShapeIndexSettings(**shapes_cfg)
-    lib = build_library(contours_path, out_path, settings, {"shapes": dict(shapes_cfg), "library": library_name})
-    if lib.library_name != library_name:
-        raise ValueError(
-            f"{contours_path}: material {lib.material!r} makes library {lib.library_name}, "
-            f"but the config names it {library_name}; fix materials.{lib.material}.library"
-        )
+    lib = build_library(contours_path, out_path, settings, library_name,
+                        {"shapes": dict(shapes_cfg), "library": library_name})
     log.info("%s: %d records, mean EI %.3f, AI %.3f, Rg %.4f", library_name, len(lib), lib.EI.mean(), lib.AI.mean(), lib.Rg.mean())
 
 

@@ -5,7 +5,8 @@ import copy
 import pytest
 import yaml
 
-from gsmtools.config import ConfigError, default_config_path, derived_seed, load_config, load_schema, validate_config
+from gsmtools.config import (ConfigError, default_config_path, derived_seed, load_config, load_schema, sand_material,
+                             validate_config)
 
 
 def _set(cfg, dotted, value):
@@ -92,6 +93,8 @@ def test_every_numeric_knob_is_ranged_and_has_a_unit():
         ("dem.fine_size_m", 0.01, "dem.fine_size_m"),
         ("shapes.ai_harmonics", 200, "shapes.ai_harmonics"),
         ("samples.SC0B.coarse", "cobble", None),  # allowed: cobble is a material
+        ("samples.SC0B.coarse", "sand", "material 'sand' is of class sand"),
+        ("materials.cobble.class", "sand", "['cobble', 'sand'] are all of class sand"),
         ("dem.output_strain_interval", 0.5, "dem.output_strain_interval"),
         ("recognition.grains.overlap_px", 200, "recognition.grains.overlap_px"),
         ("recognition.grains.tile_px", 400, "recognition.grains.tile_px"),
@@ -111,6 +114,15 @@ def test_cross_key_rules(demo_config, key, value, needle):
 def test_sample_needs_its_coarse_material(demo_config):
     del demo_config["materials"]["cobble"]
     with pytest.raises(ConfigError, match="samples.SC0C.coarse"):
+        validate_config(demo_config)
+
+
+def test_the_sand_is_the_material_of_class_sand(demo_config):
+    """Samples take their fines from the material the config gives class sand; none, and SC > 0 is refused."""
+    assert sand_material(demo_config) == "sand"
+    demo_config["materials"]["sand"]["class"] = "coarse"
+    assert sand_material(demo_config) is None
+    with pytest.raises(ConfigError, match="samples.SC10B.sand_content_percent.*class sand"):
         validate_config(demo_config)
 
 

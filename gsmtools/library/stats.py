@@ -23,7 +23,8 @@ JSON layout written by :func:`write_stats`::
                      "AI": {...}, "Rg": {...}}},
         ...]}
 
-Libraries are ordered ballast, cobble, sand, then any other material, as the rows of Fig. 11.
+Libraries keep the order they are given in (the config's materials: ballast, cobble, sand in
+the demo), as the rows of Fig. 11.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from matplotlib.figure import Figure
 from scipy import stats as st
 
 from gsmtools.io.atomic import atomic_path
-from gsmtools.library.store import LIBRARY_NAMES, ShapeLibrary, read_library
+from gsmtools.library.store import ShapeLibrary, read_library
 
 #: The indexes of Fig. 11, one column each.
 FIG11_INDEXES = ("EI", "AI", "Rg")
@@ -112,10 +113,8 @@ def library_stats(libs: Sequence[ShapeLibrary], bins: int | str = "auto") -> dic
     Returns
     -------
     dict
-        ``{"libraries": [...]}`` in the order ballast, cobble, sand, others (module docstring).
+        ``{"libraries": [...]}`` in the order of ``libs`` (module docstring).
     """
-    order = list(LIBRARY_NAMES)
-    ranked = sorted(libs, key=lambda lib: order.index(lib.material) if lib.material in order else len(order))
     return {
         "libraries": [
             {
@@ -124,7 +123,7 @@ def library_stats(libs: Sequence[ShapeLibrary], bins: int | str = "auto") -> dic
                 "n": len(lib),
                 "indexes": {name: fit_index(getattr(lib, name), bins) for name in FIG11_INDEXES},
             }
-            for lib in ranked
+            for lib in libs
         ]
     }
 

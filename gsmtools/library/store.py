@@ -9,7 +9,7 @@ Root attributes
     ``material`` : str
         ``ballast``, ``cobble``, ``sand`` (or another material name).
     ``library_name`` : str
-        ``L_B``, ``L_C``, ``L_F`` for ballast, cobble, sand; ``L_<MATERIAL>`` otherwise.
+        The config's ``materials.<material>.library`` (``L_B``, ``L_C``, ``L_F`` in the paper).
     ``contours_file`` : str
         The contours file U_m the library was built from.
     ``shape_index_settings`` : str
@@ -56,9 +56,6 @@ import numpy as np
 from gsmtools.io.h5 import atomic_h5, open_h5, read_ragged, write_ragged
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
-#: Library names of the paper, by material.
-LIBRARY_NAMES = {"ballast": "L_B", "cobble": "L_C", "sand": "L_F"}
-
 #: Measured float fields of a record: name -> (unit, description).
 INDEX_FIELDS: dict[str, tuple[str, str]] = {
     "size": ("mm", "equivalent diameter sqrt(4 A / pi)"),
@@ -86,11 +83,6 @@ _CONTOUR_RECORDS = ("class", "source", "bbox_px", "confidence")
 """What a library is built from: the ragged contours and these records of the contours file."""
 
 
-def library_name(material: str) -> str:
-    """Paper name of the library of ``material``: ``L_B``, ``L_C``, ``L_F``, else ``L_<MATERIAL>``."""
-    return LIBRARY_NAMES.get(material, f"L_{material.upper()}")
-
-
 @dataclasses.dataclass(frozen=True, eq=False)
 class ShapeLibrary:
     """Shape records of one material, validated and read-only.
@@ -99,6 +91,9 @@ class ShapeLibrary:
     ----------
     material : str
         Material name (``ballast``, ``cobble``, ``sand``, ...).
+    library_name : str
+        Name of the library (the config's ``materials.<material>.library``: ``L_B``, ``L_C``,
+        ``L_F`` in the paper).
     contours : sequence of (n_i, 2) ndarray of float, mm
         Closed particle outlines (last point not repeated), n_i >= 3. Stored as a tuple.
     number : (N,) ndarray of int64
@@ -123,6 +118,7 @@ class ShapeLibrary:
     """
 
     material: str
+    library_name: str
     contours: tuple[np.ndarray, ...]
     number: np.ndarray
     size: np.ndarray
@@ -167,11 +163,6 @@ class ShapeLibrary:
     def __len__(self) -> int:
         return len(self.contours)
 
-    @property
-    def library_name(self) -> str:
-        """Paper name of this library (``L_B``, ``L_C``, ``L_F``)."""
-        return library_name(self.material)
-
     def subset(self, indices: Sequence[int] | np.ndarray) -> ShapeLibrary:
         """Return the library of the records at positions ``indices`` (not record numbers), in that order."""
         idx = np.asarray(indices, dtype=np.int64).reshape(-1)
@@ -192,6 +183,7 @@ def build_library(
     contours_path: str | os.PathLike,
     out_path: str | os.PathLike,
     settings: ShapeIndexSettings,
+    library_name: str,
     provenance: Mapping[str, Any],
     classes: Collection[str] | None = None,
 ) -> ShapeLibrary:
@@ -207,6 +199,8 @@ def build_library(
         Library file to write (layout in this module's docstring).
     settings : ShapeIndexSettings
         Knobs of the shape-index measurement, stored in the library.
+    library_name : str
+        Name of the library (the config's ``materials.<material>.library``).
     provenance : mapping
         Config values that made the library (root attribute ``config``).
     classes : collection of str, optional
@@ -240,6 +234,7 @@ def build_library(
     values = measure(kept, settings)
     lib = ShapeLibrary(
         material=material,
+        library_name=library_name,
         contours=kept,
         number=keep,
         **{f: values[f] for f in INDEX_FIELDS},
@@ -307,11 +302,13 @@ def read_library(path: str | os.PathLike) -> ShapeLibrary:
     -------
     ShapeLibrary
     """
-    with open_h5(path, "shape library", [*_RAGGED, *(f"records/{n}" for n in RECORD_FIELDS)], ["material"],
+    with open_h5(path, "shape library", [*_RAGGED, *(f"records/{n}" for n in RECORD_FIELDS)],
+                 ["material", "library_name"],
                  "build it again (`gsm library build`, or delete it and rerun snakemake)") as f:
         rec = f["records"]
         return ShapeLibrary(
             material=str(f.attrs["material"]),
+            library_name=str(f.attrs["library_name"]),
             contours=read_ragged(f["contours"]),
             **{name: rec[name][...] for name in RECORD_FIELDS if name != "source"},
             source=rec["source"].asstr()[...],

@@ -114,6 +114,7 @@ def test_make_clumps_and_draw(tmp_path):
     lib = tmp_path / "sand.h5"
     with h5py.File(lib, "w") as f:  # the minimum of a library file that read_library needs
         f.attrs["material"] = "sand"
+        f.attrs["library_name"] = "L_F"
         write_ragged(f.create_group("contours"), shapes)
         rec = f.create_group("records")
         rec["number"] = np.arange(3)

@@ -56,7 +56,8 @@ def write_contours_file() -> Callable[..., None]:
 
 @pytest.fixture
 def make_library(rng) -> Callable[..., ShapeLibrary]:
-    """Return ``make(material="ballast", n=None, **fields)``: a library with the given field values.
+    """Return ``make(material="ballast", n=None, **fields)``: a library with the given field values, named as the
+    demo config names it (``L_B``, ``L_C``, ``L_F``; ``L_<first letter>`` for any other material).
 
     Fields not given are filled with seeded random values; contours are blobs of the given size.
     """
@@ -77,6 +78,7 @@ def make_library(rng) -> Callable[..., ShapeLibrary]:
         values.update(fields)
         return ShapeLibrary(
             material=material,
+            library_name={"sand": "L_F"}.get(material, f"L_{material[0].upper()}"),
             contours=[blob(rng, s / 2) for s in size],
             number=np.arange(n, dtype=np.int64) * 2 + 5,
             size=size,

@@ -48,9 +48,10 @@ def _libs(make_library, rng, materials):
     ]
 
 
-def test_rows_follow_the_paper_order(make_library, rng):
+def test_rows_follow_the_order_given(make_library, rng):
+    """The rule gives the libraries in the config's materials order (ballast, cobble, sand: Fig. 11's rows)."""
     stats = library_stats(_libs(make_library, rng, ["sand", "ballast", "cobble"]))
-    assert [e["library_name"] for e in stats["libraries"]] == ["L_B", "L_C", "L_F"]
+    assert [e["library_name"] for e in stats["libraries"]] == ["L_F", "L_B", "L_C"]
     assert set(stats["libraries"][0]["indexes"]) == {"EI", "AI", "Rg"}
 
 

@@ -40,8 +40,12 @@ def test_round_trip_is_exact(tmp_path, make_library):
         assert f["records/size"].attrs["unit"] == "mm"
 
 
-def test_library_names_of_the_paper(make_library):
-    assert [make_library(m, n=1).library_name for m in ("ballast", "cobble", "sand")] == ["L_B", "L_C", "L_F"]
+def test_the_library_is_named_as_its_builder_says(tmp_path, write_contours_file, blobs):
+    """The name is the config's materials.<material>.library, nothing derived from the material's name."""
+    src = tmp_path / "gravel.h5"
+    write_contours_file(src, blobs(2), material="gravel")
+    build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), "L_G", {})
+    assert read_library(tmp_path / "L.h5").library_name == "L_G"
 
 
 def test_arrays_are_read_only_copies(make_library):
@@ -82,7 +86,7 @@ def test_build_library_measures_every_contour(tmp_path, write_contours_file, blo
     src = tmp_path / "contours" / "sand.h5"
     write_contours_file(src, contours, material="sand")
     settings = ShapeIndexSettings()
-    lib = build_library(src, tmp_path / "library" / "sand.h5", settings, {"k": 1})
+    lib = build_library(src, tmp_path / "library" / "sand.h5", settings, "L_F", {"k": 1})
     expected = measure(contours, settings)
     back = read_library(tmp_path / "library" / "sand.h5")
     assert back.library_name == "L_F"
@@ -100,7 +104,7 @@ def test_build_library_measures_every_contour(tmp_path, write_contours_file, blo
 def test_build_library_keeps_chosen_classes(tmp_path, write_contours_file, blobs):
     src = tmp_path / "ballast.h5"
     write_contours_file(src, blobs(4), classes=["coarse", "sand", "coarse", "sand"])
-    lib = build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), {}, classes={"coarse"})
+    lib = build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), "L_C", {}, classes={"coarse"})
     np.testing.assert_array_equal(lib.number, [0, 2])
 
 
@@ -108,10 +112,10 @@ def test_empty_library_names_the_input(tmp_path, write_contours_file, blobs):
     src = tmp_path / "cobble.h5"
     write_contours_file(src, [], material="cobble")
     with pytest.raises(ValueError, match="cobble.h5"):
-        build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), {})
+        build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), "L_C", {})
     write_contours_file(src, blobs(2), material="cobble", classes=["sand", "sand"])
     with pytest.raises(ValueError, match=r"cobble\.h5.*class \['coarse'\]"):
-        build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), {}, classes={"coarse"})
+        build_library(src, tmp_path / "L.h5", ShapeIndexSettings(), "L_C", {}, classes={"coarse"})
     assert not (tmp_path / "L.h5").exists()
 
 

@@ -51,7 +51,7 @@ def test_detections_then_unet_contours(tmp_path, scenes_file, untrained_weights)
     contours_cfg = {"source": "unet", "resample_points": 64, "min_area_px": 1, "smooth_px": 0.7}
     try:
         make_contours(scenes_file, contours_cfg, tmp_path / "u.h5", {"detector": {}},
-                      {"detections": tmp_path / "det.h5", "detector": det, "unet": unet})
+                      {"detections": tmp_path / "det.h5", "detector": det, "unet": unet}, body_class="coarse")
     except ValueError as exc:  # an untrained U-Net may find no foreground: then nothing is written
         assert "no particle" in str(exc) and not (tmp_path / "u.h5").exists()
         return
@@ -61,11 +61,13 @@ def test_detections_then_unet_contours(tmp_path, scenes_file, untrained_weights)
 
 
 def test_classical_contours_file(tmp_path, scenes_file):
+    """The contours take the class the config gives the material (here sand), not one read off its name."""
     cfg = {"source": "classical", "resample_points": 64, "min_area_px": 20, "smooth_px": 0.7}
-    make_contours(scenes_file, cfg, tmp_path / "c.h5", {"classical": {"blur_px": 1.0, "open_px": 2, "min_area_px": 30}})
+    make_contours(scenes_file, cfg, tmp_path / "c.h5", {"classical": {"blur_px": 1.0, "open_px": 2, "min_area_px": 30}},
+                  body_class="sand")
     contours, records, attrs = read_contours(tmp_path / "c.h5")
     assert attrs["source"] == "classical" and len(contours) >= 2
-    assert set(records["class"]) == {"coarse"}
+    assert set(records["class"]) == {"sand"}
 
 
 def test_folder_with_corrupt_image_names_it_and_writes_nothing(tmp_path, scenes_file):
@@ -194,7 +196,7 @@ def test_grain_contours_of_scenes(tmp_path, scenes_file, untrained_grains):
     cfg = {"source": "grains", "resample_points": 64, "min_area_px": 20, "smooth_px": 0.7}
     knobs = {"grains": {"tile_px": 64, "overlap_px": 16, "interior_threshold": 0.5, "foreground_threshold": 0.5}}
     try:
-        make_contours(scenes_file, cfg, tmp_path / "g.h5", knobs, {"grains": untrained_grains})
+        make_contours(scenes_file, cfg, tmp_path / "g.h5", knobs, {"grains": untrained_grains}, body_class="coarse")
     except ValueError as exc:  # no grain found (untrained), or none to estimate the zoom from: nothing written
         assert "no grain" in str(exc) or "no particle" in str(exc)
         assert not (tmp_path / "g.h5").exists()

@@ -30,7 +30,6 @@ def test_shear_verb_gives_the_rules_run(gsm, tmp_path, tiny_stage, tiny_config, 
     status, err = gsm("shear", tiny_stage.pack, "--sample", tiny_stage.folder / "sample.h5", "--out", out,
                       "--config", tiny_config)
     assert status == 0, err
-    assert f"gsm: config {tiny_config}" in err
     assert json.loads(out.with_suffix(".json").read_text()) == json.loads(tiny_stage.shear_params.read_text())
     mine = history(out)
     for key, values in sheared.items():

@@ -6,7 +6,8 @@ import sys
 
 from snakemake.utils import update_config
 
-from gsmtools.config import ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, typed_overrides, validate_config
+from gsmtools.config import (ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, sand_material,
+                             typed_overrides, validate_config)
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
 from gsmtools.clumps.knobs import clump_knobs
@@ -161,7 +162,7 @@ def get_sample_clumps(wildcards):
     sample = config["samples"][run_sample(wildcards.sample)[0]]
     files = {"coarse": f"results/clumps/{sample['coarse']}.h5"}
     if sample["sand_content_percent"] > 0:
-        files["sand"] = "results/clumps/sand.h5"
+        files["sand"] = f"results/clumps/{sand_material(config)}.h5"
     return files
 
 

@@ -14,6 +14,7 @@ rule contours:
     params:
         contours=config["contours"],
         recognition=get_contour_recognition,
+        body_class=lambda wildcards: get_material(wildcards)["class"],
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
