@@ -52,6 +52,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from gsmtools.clumps.arcs import checked_discs, free_arcs
 from gsmtools.shapes.polygon import Polygon
 
 #: Area of every polygon in the normalised frame (d_eq = 1).
@@ -328,12 +329,8 @@ def outer_outline(xyr: np.ndarray, spacing: float = 0.005) -> tuple[np.ndarray, 
     on_outline : (k,) ndarray of bool
         Whether disc ``i`` contributes an arc to ``outline``.
     """
-    xyr = np.asarray(xyr, dtype=np.float64)
-    if xyr.ndim != 2 or xyr.shape[1] != 3 or len(xyr) == 0:
-        raise ValueError(f"expected (k, 3) discs with k >= 1, got shape {xyr.shape}")
-    if not (np.isfinite(xyr).all() and (xyr[:, 2] > 0).all()):
-        raise ValueError("discs need finite centres and radii > 0")
-    arcs = _free_arcs(xyr)
+    xyr = checked_discs(xyr)
+    arcs = free_arcs(xyr)
     starts = np.array([_point(xyr[i], s) for i, s, _ in arcs])
     owner = np.array([i for i, _, _ in arcs])
     follow = []
@@ -366,42 +363,3 @@ def outer_outline(xyr: np.ndarray, spacing: float = 0.005) -> tuple[np.ndarray, 
 
 def _point(disc: np.ndarray, angle: float) -> np.ndarray:
     return disc[:2] + disc[2] * np.array([np.cos(angle), np.sin(angle)])
-
-
-def _free_arcs(xyr: np.ndarray) -> list[tuple[int, float, float]]:
-    """Arcs ``(disc, start, end)``, ``start < end`` (radians, CCW), covered by no other disc."""
-    centre, rad = xyr[:, :2], xyr[:, 2]
-    arcs = []
-    eps = 1e-12 * rad.max()
-    for i in range(len(xyr)):
-        d = np.linalg.norm(centre - centre[i], axis=1)
-        others = np.arange(len(xyr)) != i
-        inside = others & (d + rad[i] <= rad + eps)
-        # Identical discs: only the first one counts.
-        inside &= (d + rad[i] < rad - eps) | (rad > rad[i] + eps) | (np.arange(len(xyr)) < i)
-        if inside.any():
-            continue
-        cut = others & (d < rad[i] + rad) & (d + rad > rad[i] + eps) & (d > eps)
-        theta = np.arctan2(*(centre[cut] - centre[i])[:, ::-1].T)
-        cos_half = (rad[i] ** 2 + d[cut] ** 2 - rad[cut] ** 2) / (2 * rad[i] * d[cut])
-        half = np.arccos(np.clip(cos_half, -1.0, 1.0))
-        lo = np.mod(theta - half, 2 * np.pi)
-        covered = sorted(
-            [(a, min(a + 2 * h, 2 * np.pi)) for a, h in zip(lo, half)]
-            + [(0.0, a + 2 * h - 2 * np.pi) for a, h in zip(lo, half) if a + 2 * h > 2 * np.pi]
-        )
-        free, reach = [], 0.0
-        for a, b in covered:
-            if a > reach:
-                free.append((reach, a))
-            reach = max(reach, b)
-        if not covered:
-            arcs.append((i, 0.0, 2 * np.pi))
-            continue
-        if reach < 2 * np.pi:
-            free.append((reach, 2 * np.pi))
-        if len(free) > 1 and free[0][0] == 0.0 and free[-1][1] == 2 * np.pi:
-            free[0] = (free[-1][0] - 2 * np.pi, free[0][1])  # one arc across angle 0
-            free.pop()
-        arcs.extend((i, a, b) for a, b in free)
-    return arcs
