@@ -45,7 +45,8 @@ def test_bad_discs_are_refused():
 
 
 @settings(max_examples=30, derandomize=True, deadline=None)
-@given(seed=st.integers(0, 2**32 - 1), angle=st.floats(0, 2 * np.pi), shift=st.tuples(st.floats(-5, 5), st.floats(-5, 5)))
+@given(seed=st.integers(0, 2**32 - 1), angle=st.floats(0, 2 * np.pi),
+       shift=st.tuples(st.floats(-5, 5), st.floats(-5, 5)))
 def test_area_does_not_change_under_rotation_and_translation(seed, angle, shift):
     rng = np.random.default_rng(seed)
     xyr = np.column_stack([rng.uniform(-1, 1, (6, 2)), rng.uniform(0.2, 0.8, 6)])
