@@ -16,6 +16,7 @@
     gsm clumps LIB.h5 --out CLUMPS.h5 [--png P.png] [--config CONFIG]
     gsm sample NAME --coarse CLUMPS.h5 [--sand CLUMPS.h5] --out SAMPLE.h5 [--png P.png] [--config CONFIG]
     gsm analyse NAME SHEAR.h5 [--pack PACK.h5] --out ANALYSIS.h5 [--config CONFIG]
+    gsm export RUN.h5 --out DIR
 
 Every verb that takes ``--config`` validates the whole config before it does any work.
 Numeric options are checked by the argument parser (``--mm-per-px 0``, ``nan`` or ``-1`` are
@@ -210,6 +211,15 @@ def cmd_analyse(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_export(args: argparse.Namespace) -> int:
+    from gsmtools.dem.export import export_run
+
+    done = export_run(args.run, args.out)
+    print(f"wrote {done.bodies} and {done.discs} ({len(done.frames)} frames, extended XYZ for OVITO), "
+          f"{done.collection} and {done.frames[0].name} ... {done.frames[-1].name} (contacts, VTU for ParaView)")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="gsm", description="gsmtools: gravel-sand mixtures from photographs to DEM.")
     verbs = parser.add_subparsers(dest="verb", required=True)
@@ -315,6 +325,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, required=True, help="analysis HDF5 file")
     _add_config(p)
     p.set_defaults(func=cmd_analyse)
+
+    p = verbs.add_parser("export", help="a run file's frames for OVITO (extended XYZ) and ParaView (VTU contacts)")
+    p.add_argument("run", type=Path, help="a packing or shearing run file")
+    p.add_argument("--out", type=Path, required=True, help="folder for bodies.xyz, discs.xyz, contacts.pvd and "
+                   "contacts_NNNN.vtu (format in gsmtools/dem/export.py)")
+    p.set_defaults(func=cmd_export)
     return parser
 
 
