@@ -4,6 +4,7 @@
 #   snakemake --cores 2 --configfile my.yaml   a study of your own (a complete config: copy the demo's)
 #   snakemake --cores 2 --config 'dem={mpi_tasks: 2}'   the demo study with some values changed
 #   snakemake --profile profiles/slurm      the same DAG on a SLURM cluster
+#   snakemake --cores 2 export              every shearing run for OVITO and ParaView (results/export/)
 #
 # The config is validated against config/schema.yaml before any rule runs.
 
@@ -27,6 +28,7 @@ include: "workflow/rules/library.smk"
 include: "workflow/rules/clumps.smk"
 include: "workflow/rules/dem.smk"
 include: "workflow/rules/analysis.smk"
+include: "workflow/rules/export.smk"
 
 
 rule all:
