@@ -6,8 +6,8 @@ import sys
 
 from snakemake.utils import update_config
 
-from gsmtools.config import (ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, sand_material,
-                             typed_overrides, validate_config)
+from gsmtools.config import ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, sand_material
+from gsmtools.config import typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
 from gsmtools.clumps.knobs import clump_knobs
