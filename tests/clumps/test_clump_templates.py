@@ -5,13 +5,14 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
+from png_checks import colour_mask, pixels
 
 import gsmtools.clumps.templates as templates_mod
 from gsmtools.clumps.build import draw_templates, make_clumps
 from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import RECORD_FIELDS, ClumpTemplates, build_templates, read_templates, write_templates
 from gsmtools.io.h5 import write_ragged
-from gsmtools.report.clump_errors import clump_error_figure
+from gsmtools.report.clump_errors import LIBRARY_COLOURS, clump_error_figure
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
 
 
@@ -127,9 +128,12 @@ def test_make_clumps_and_draw(tmp_path):
     assert out.library_name == "L_F"
     assert read_templates(tmp_path / "clumps.h5").n_discs.tolist() == out.n_discs.tolist()
     draw_templates(tmp_path / "c.png", out)
-    assert (tmp_path / "c.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = pixels(tmp_path / "c.png")
+    assert colour_mask(image, "0.9").sum() > 500 and colour_mask(image, "tab:blue", tol=0.1).sum() >= 20  # bodies, discs
     discs = make_clumps(lib, tmp_path / "discs.h5", TOL, 20, {}, discs_only=True)
     assert discs.n_discs.tolist() == [1, 1, 1] and read_templates(tmp_path / "discs.h5").discs_only
     assert discs.hausdorff[1] > 0.05  # the ellipse as a disc: its error is measured and stored
     clump_error_figure([out, discs], tmp_path / "errors.png")
-    assert (tmp_path / "errors.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    image = pixels(tmp_path / "errors.png")
+    for colour in LIBRARY_COLOURS[:2]:  # both clump files' distributions are drawn
+        assert colour_mask(image, colour, tol=0.1).sum() > 100, colour

@@ -6,8 +6,10 @@ import time
 import h5py
 import numpy as np
 import pytest
+from png_checks import nearest_colour_shares
 from scipy.spatial import cKDTree
 
+from gsmtools.clumps.arcs import union_area
 from gsmtools.dem.sample import (
     ATOM_FIELDS,
     BODY_FIELDS,
@@ -177,10 +179,18 @@ def test_failed_write_leaves_no_file(mixture, tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_preview_png_is_written(mixture, tmp_path):
+def test_preview_draws_every_body_in_its_class_colour(mixture, tmp_path):
+    """The sand's share of the coloured pixels is its share of the bodies' disc-union area (within 15 %:
+    anti-aliased coarse-on-white edges are nearer the light sand colour, +10 % measured)."""
     path = tmp_path / "preview.png"
     write_preview_png(path, mixture)
-    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    discs = np.column_stack([mixture.atom_x, mixture.atom_y, mixture.atom_radius])
+    union = np.array([union_area(discs[mixture.atom_body == b]) for b in mixture.body_id])
+    sand_area = union[mixture.body_class == "sand"].sum() / union.sum()
+    shares = nearest_colour_shares(path, {"coarse": "#8c6d46", "sand": "#e8b04a", "paper": "white", "ink": "black"})
+    coarse_px, sand_px = shares["coarse"], shares["sand"]
+    assert coarse_px > 0.05 and sand_px > 0.005
+    assert sand_px / (coarse_px + sand_px) == pytest.approx(sand_area, rel=0.15)
 
 
 def test_five_thousand_body_mixture_generates():

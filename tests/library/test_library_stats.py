@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 from matplotlib.image import imread
+from png_checks import cells_with
 
 from gsmtools.library.stats import fit_index, library_stats, plot_fig11, stats_figure, write_stats
 from gsmtools.library.store import write_library
@@ -61,6 +62,9 @@ def test_fig11_png(tmp_path, make_library, rng, materials):
     plot_fig11(tmp_path / "fig11.png", stats)
     image = imread(tmp_path / "fig11.png")
     assert image.shape[0] > 300 * len(materials) and image.shape[1] > 1000
+    rows = len(materials)
+    for colour in ("0.78", "tab:blue", "tab:red"):  # histogram bars, normal fit, Lorentz fit
+        assert cells_with(tmp_path / "fig11.png", colour, rows, 3) == 3 * rows, colour  # in every panel
 
 
 def test_stats_figure_writes_json_and_png(tmp_path, make_library, rng):
@@ -70,7 +74,7 @@ def test_stats_figure_writes_json_and_png(tmp_path, make_library, rng):
         write_library(paths[-1], lib, {})
     stats = stats_figure(paths, tmp_path / "fig.png", tmp_path / "stats.json")
     assert json.loads((tmp_path / "stats.json").read_text()) == stats
-    assert (tmp_path / "fig.png").read_bytes()[:4] == b"\x89PNG"
+    assert cells_with(tmp_path / "fig.png", "0.78", 2, 3) == 6  # a histogram in each of the 2 x 3 panels
     with pytest.raises(ValueError, match="at least one"):
         stats_figure([], tmp_path / "f.png", tmp_path / "s.json")
 
