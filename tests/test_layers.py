@@ -54,3 +54,20 @@ def test_the_checker_sees_an_upward_import(tmp_path):
     module = tmp_path / "m.py"
     module.write_text("def f():\n    from gsmtools.report.page import write_report\n")
     assert _imported_parts(module) == {"report"}
+
+
+def test_tests_import_helpers_not_other_test_modules():
+    """Shared test code lives in conftest.py files and helper modules (cli_run, dem_runs, png_checks,
+    tiny_study, ...): a test module imported by another would have its tests collected twice."""
+    tests = Path(__file__).resolve().parent
+    found = []
+    for path in sorted(tests.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                names = [a.name for a in node.names]
+            elif isinstance(node, ast.ImportFrom):
+                names = [node.module or ""]
+            else:
+                continue
+            found += [f"{path.relative_to(tests)} imports {n}" for n in names if n.split(".")[-1].startswith("test_")]
+    assert found == []

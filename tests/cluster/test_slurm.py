@@ -21,9 +21,8 @@ import h5py
 import numpy as np
 import pytest
 import yaml
+from tiny_study import tiny_config  # the same tiny study as tests/workflow
 
-sys.path.insert(0, str(Path(__file__).parents[1] / "workflow"))
-from test_dag import tiny_config  # noqa: E402  (the same tiny study as tests/workflow)
 
 pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 

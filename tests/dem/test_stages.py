@@ -10,25 +10,14 @@ import time
 import h5py
 import numpy as np
 import pytest
+from dem_runs import ELONGATED, ROUND, driver
 
 from gsmtools.dem.lammps_env import mpirun, subprocess_env
-from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
+from gsmtools.dem.sample import SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import lateral_deviations
 from gsmtools.dem.params import dem_knobs, stage_params
 
 pytestmark = pytest.mark.slow
-
-ELONGATED = BodyTemplates(xyr=[np.array([[-0.3, 0.0, 0.3], [0.0, 0.0, 0.35], [0.3, 0.0, 0.3]]),
-                               np.array([[-0.2, -0.1, 0.35], [0.25, 0.1, 0.35]])],
-                          polar_moment=np.array([0.16, 0.12]), number=np.array([0, 1]))
-ROUND = BodyTemplates(xyr=[np.array([[0.0, 0.0, 0.5]])], polar_moment=np.array([np.pi / 32]), number=np.array([0]))
-
-
-def driver(stage, start, out, params, ckpt, ranks=1, timeout=600):
-    cmd = [str(mpirun()), "-np", str(ranks), sys.executable, "-m", "gsmtools.dem.driver", stage, str(start), str(out),
-           "--params", str(params), "--checkpoint", str(ckpt)]
-    return subprocess.run(cmd, env=subprocess_env(), capture_output=True, text=True, timeout=timeout)
-
 
 @pytest.fixture(scope="module")
 def tiny(tmp_path_factory, repo_root):
