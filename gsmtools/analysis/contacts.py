@@ -75,7 +75,7 @@ class Bodies:
         return pos
 
     @property
-    def n_gravel(self) -> int:
+    def n_coarse(self) -> int:
         return int(np.count_nonzero(~self.sand))
 
     @property

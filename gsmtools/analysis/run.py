@@ -54,7 +54,7 @@ def _units() -> dict[str, str]:
              "sigma_xx": "Pa", "sigma_yy": "Pa", "sigma_xy": "Pa", "sigma_1": "Pa", "sigma_2": "Pa", "p": "Pa",
              "q": "Pa", "q_over_p": "1", "friction_angle": "deg", "wall_sigma_xx": "Pa", "wall_sigma_yy": "Pa",
              "stress_difference_xx": "1", "stress_difference_yy": "1", "unbalanced_force_ratio": "1",
-             "n_gravel": "1", "n_sand": "1", "n_rattlers": "1", "fn_mean": "N/m", "n_contacts": "1", "S_CP": "%",
+             "n_coarse": "1", "n_sand": "1", "n_rattlers": "1", "fn_mean": "N/m", "n_contacts": "1", "S_CP": "%",
              "strong_fraction": "1", "eq28_half_sum": "1", "eq27_weighted_half_sum": "1", "eq28_residual": "1",
              "eq28_relative_residual": "1", "f0": "N/m", "d0": "m", "dilatancy_angle": "deg", "n_tensile": "1",
              "theta_sigma": "deg", "eq28_directional_half_sum": "1", "eq28_directional_residual": "1"}
@@ -157,7 +157,7 @@ def analyse_frame(frame: Frame, mu: float, sliding_threshold: float) -> dict[str
     s1, s2 = principal_stresses(sym)
     out = {"time": frame.time, "area": float(np.prod(np.diff(frame.walls.reshape(2, 2), axis=1))), **balance,
            "sigma_1": s1, "sigma_2": s2, "p": p, "q": q, "q_over_p": q / p,
-           "friction_angle": float(friction_angle_deg(p, q)), "n_gravel": float(bodies.n_gravel),
+           "friction_angle": float(friction_angle_deg(p, q)), "n_coarse": float(bodies.n_coarse),
            "n_sand": float(bodies.n_sand), "n_tensile": float(np.count_nonzero(~bearing))}
     loose = rattlers(bodies, contacts, walls)
     out["n_rattlers"] = float(np.count_nonzero(loose))
