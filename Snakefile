@@ -4,6 +4,7 @@
 #   snakemake --cores 2 --configfile my.yaml   a study of your own (a complete config: copy the demo's)
 #   snakemake --cores 2 --config 'dem={mpi_tasks: 2}'   the demo study with some values changed
 #   snakemake --profile profiles/slurm      the same DAG on a SLURM cluster
+#   snakemake --report report.zip           after a run: Snakemake's report of it (unzip, open report/report.html)
 #
 # The config is validated against config/schema.yaml before any rule runs.
 
@@ -17,6 +18,9 @@ if not workflow.overwrite_configfiles:  # the demo study (and any --config on to
 
     configfile: f"{workflow.basedir}/config/config.yaml"
 
+
+
+report: "workflow/report/workflow.rst"  # the description of `snakemake --report`; the captions sit beside it
 
 
 include: "workflow/rules/common.smk"

@@ -1,5 +1,6 @@
 # Macro- and micro-mechanical analysis (DESIGN.md section 7), figures and the study report.
 # One analysis job per sample; the table, the study figures and the report depend on all.
+# Outputs flagged report() are what `snakemake --report report.zip` gathers (captions: workflow/report/).
 
 
 rule analysis:
@@ -27,8 +28,20 @@ rule analysis_table:
     input:
         get_analysis_files,
     output:
-        csv="results/analysis/table.csv",
-        md="results/analysis/table.md",
+        csv=report(
+            "results/analysis/table.csv",
+            caption="../report/study_table.rst",
+            category="Analysis",
+            subcategory="Study table",
+            labels={"format": "CSV"},
+        ),
+        md=report(
+            "results/analysis/table.md",
+            caption="../report/study_table.rst",
+            category="Analysis",
+            subcategory="Study table",
+            labels={"format": "Markdown"},
+        ),
     log:
         "logs/analysis_table.log",
     threads: 1
@@ -57,8 +70,20 @@ rule sample_figures:
     input:
         "results/runs/{sample}/shear.h5",
     output:
-        rose="results/figures/rose_{sample}.png",
-        chains="results/figures/force_chains_{sample}.png",
+        rose=report(
+            "results/figures/rose_{sample}.png",
+            caption="../report/rose.rst",
+            category="Analysis",
+            subcategory="Rose diagrams",
+            labels={"sample": "{sample}"},
+        ),
+        chains=report(
+            "results/figures/force_chains_{sample}.png",
+            caption="../report/force_chains.rst",
+            category="Analysis",
+            subcategory="Force chains",
+            labels={"sample": "{sample}"},
+        ),
     log:
         "logs/sample_figures/{sample}.log",
     threads: 1
@@ -76,7 +101,13 @@ rule report:
         table="results/analysis/table.csv",
         table_md="results/analysis/table.md",
     output:
-        "results/report/index.html",
+        report(
+            "results/report/index.html",
+            caption="../report/report_page.rst",
+            category="Study",
+            subcategory="Study page",
+            labels={"page": "gsmtools study page"},
+        ),
     log:
         "logs/report.log",
     params:

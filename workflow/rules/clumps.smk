@@ -6,7 +6,13 @@ rule clumps:
         "results/library/{material}.h5",
     output:
         templates="results/clumps/{material}.h5",
-        figure="results/figures/clumps_{material}.png",
+        figure=report(
+            "results/figures/clumps_{material}.png",
+            caption="../report/clumps.rst",
+            category="Clumps",
+            subcategory="Templates",
+            labels={"material": "{material}"},
+        ),
     log:
         "logs/clumps/{material}.log",
     benchmark:
@@ -26,7 +32,13 @@ rule clump_errors:
     input:
         get_clump_files,
     output:
-        "results/figures/clump_errors.png",
+        report(
+            "results/figures/clump_errors.png",
+            caption="../report/clump_errors.rst",
+            category="Clumps",
+            subcategory="Shape errors",
+            labels={"figure": "per-body errors, every library"},
+        ),
     log:
         "logs/clump_errors.log",
     threads: 1

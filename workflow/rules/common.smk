@@ -217,8 +217,18 @@ def get_clump_files(wildcards):
 
 
 def get_study_figure_outputs():
-    """Named outputs of the study figures: stem -> results/figures/{stem}.png."""
-    return {stem: f"results/figures/{stem}.png" for stem in STUDY_FIGURES}
+    """Named outputs of the study figures: stem -> results/figures/{stem}.png, each in Snakemake's report
+    (category Study, labelled by its paper figure, captioned by workflow/report/{stem}.rst)."""
+    return {
+        stem: report(
+            f"results/figures/{stem}.png",
+            caption=f"../report/{stem}.rst",
+            category="Study",
+            subcategory="Figures 13-22",
+            labels={"figure": f"Fig. {stem.split('_')[0].removeprefix('fig')}"},
+        )
+        for stem in STUDY_FIGURES
+    }
 
 
 def get_report_figures(wildcards):
@@ -229,7 +239,7 @@ def get_report_figures(wildcards):
         *expand("results/figures/clumps_{material}.png", material=MATERIALS),
         "results/figures/clump_errors.png",
         *expand("results/figures/run_{sample}.png", sample=SAMPLES),
-        *get_study_figure_outputs().values(),
+        *(f"results/figures/{stem}.png" for stem in STUDY_FIGURES),
         *expand("results/figures/rose_{sample}.png", sample=SAMPLES),
         *expand("results/figures/force_chains_{sample}.png", sample=SAMPLES),
     ]

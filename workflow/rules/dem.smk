@@ -9,7 +9,13 @@ rule sample:
         unpack(get_sample_clumps),
     output:
         sample="results/runs/{sample}/sample.h5",
-        figure="results/runs/{sample}/sample.png",
+        figure=report(
+            "results/runs/{sample}/sample.png",
+            caption="../report/sample.rst",
+            category="DEM runs",
+            subcategory="Samples as generated",
+            labels={"sample": "{sample}"},
+        ),
     log:
         "logs/sample/{sample}.log",
     params:
@@ -113,7 +119,13 @@ rule run_figure:
     input:
         "results/runs/{sample}/shear.h5",
     output:
-        "results/figures/run_{sample}.png",
+        report(
+            "results/figures/run_{sample}.png",
+            caption="../report/run.rst",
+            category="DEM runs",
+            subcategory="Wall stresses and volumetric strain",
+            labels={"sample": "{sample}"},
+        ),
     log:
         "logs/run_figure/{sample}.log",
     threads: 1

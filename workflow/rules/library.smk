@@ -26,7 +26,13 @@ rule library_sheet:
     input:
         "results/library/{material}.h5",
     output:
-        "results/figures/library_{material}.png",
+        report(
+            "results/figures/library_{material}.png",
+            caption="../report/library_sheet.rst",
+            category="Shape libraries",
+            subcategory="Library sheets",
+            labels={"material": "{material}"},
+        ),
     log:
         "logs/library_sheet/{material}.log",
     threads: 1
@@ -41,8 +47,20 @@ rule library_stats:
     input:
         get_libraries,
     output:
-        figure="results/figures/fig11_shape_indexes.png",
-        table="results/library/stats.json",
+        figure=report(
+            "results/figures/fig11_shape_indexes.png",
+            caption="../report/fig11_shape_indexes.rst",
+            category="Shape libraries",
+            subcategory="Shape indexes (Fig. 11)",
+            labels={"result": "Fig. 11"},
+        ),
+        table=report(
+            "results/library/stats.json",
+            caption="../report/library_stats.rst",
+            category="Shape libraries",
+            subcategory="Shape indexes (Fig. 11)",
+            labels={"result": "fits (JSON)"},
+        ),
     log:
         "logs/library_stats.log",
     params:

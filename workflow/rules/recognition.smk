@@ -8,8 +8,20 @@
 rule train_detector:
     output:
         weights="results/weights/detector_{material}.pt",
-        loss="results/figures/detector_{material}_loss.png",
-        metrics="results/figures/detector_{material}_map.png",
+        loss=report(
+            "results/figures/detector_{material}_loss.png",
+            caption="../report/detector_training.rst",
+            category="Recognition",
+            subcategory="Detector training",
+            labels={"material": "{material}", "curves": "loss"},
+        ),
+        metrics=report(
+            "results/figures/detector_{material}_map.png",
+            caption="../report/detector_training.rst",
+            category="Recognition",
+            subcategory="Detector training",
+            labels={"material": "{material}", "curves": "precision, recall, mAP@0.5"},
+        ),
     log:
         "logs/train_detector/{material}.log",
     benchmark:
@@ -30,7 +42,13 @@ rule train_detector:
 rule train_unet:
     output:
         weights="results/weights/unet_{material}.pt",
-        curves="results/figures/unet_{material}_loss.png",
+        curves=report(
+            "results/figures/unet_{material}_loss.png",
+            caption="../report/unet_training.rst",
+            category="Recognition",
+            subcategory="U-Net training",
+            labels={"material": "{material}"},
+        ),
     log:
         "logs/train_unet/{material}.log",
     benchmark:
@@ -51,7 +69,13 @@ rule train_unet:
 rule train_grains:
     output:
         weights="results/weights/grains.pt",
-        curves="results/figures/grains_training.png",
+        curves=report(
+            "results/figures/grains_training.png",
+            caption="../report/grains_training.rst",
+            category="Recognition",
+            subcategory="Grain segmenter training",
+            labels={"figure": "training curves"},
+        ),
     log:
         "logs/train_grains.log",
     benchmark:

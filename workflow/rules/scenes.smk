@@ -4,7 +4,13 @@
 rule scenes:
     output:
         scenes="results/scenes/{material}.h5",
-        preview="results/scenes/{material}_preview.png",
+        preview=report(
+            "results/scenes/{material}_preview.png",
+            caption="../report/scene_preview.rst",
+            category="Recognition",
+            subcategory="Synthetic scenes",
+            labels={"material": "{material}"},
+        ),
     log:
         "logs/scenes/{material}.log",
     benchmark:
