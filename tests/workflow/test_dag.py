@@ -1,9 +1,11 @@
 """The Snakemake DAG connects, runs a tiny study, and reruns only what a changed knob feeds."""
 
+import json
 import re
 import shutil
 import subprocess
 import sys
+import zipfile
 from pathlib import Path
 
 import h5py
@@ -79,6 +81,48 @@ def test_nothing_to_do_after_a_complete_run(study, repo_root):
     out = snakemake(study, repo_root, "-n")
     assert out.returncode == 0
     assert planned_jobs(out) == {}
+
+
+STAGES = {"Recognition", "Shape libraries", "Clumps", "DEM runs", "Analysis", "Study"}
+
+
+def report_data(html: str, script: str):
+    """The JSON a Snakemake report page keeps in `<script id=SCRIPT>var ... = JSON;</script>`."""
+    return json.loads(re.search(rf'<script id="{script}">\s*var \w+ = (.*?);\s*</script>', html, flags=re.DOTALL)[1])
+
+
+def test_snakemake_report_holds_every_stage_with_captions_from_the_config(study, repo_root):
+    """`snakemake --report report.zip` of the finished study: each stage's figures in its category, the
+    captions and the workflow description filled in from the config, the project's page inside."""
+    out = snakemake(study, repo_root, "--report", str(study / "report.zip"))
+    assert out.returncode == 0, out.stderr[-3000:]
+    with zipfile.ZipFile(study / "report.zip") as z:
+        stored = {Path(n).name for n in z.namelist()}
+        html = z.read("report/report.html").decode()
+    shown = report_data(html, "categories")  # category -> subcategory -> paths
+    assert set(shown) == STAGES
+    assert set(shown["Recognition"]["Synthetic scenes"]) == {f"results/scenes/{m}_preview.png"
+                                                             for m in ("ballast", "cobble", "sand")}
+    assert set(shown["Shape libraries"]["Shape indexes (Fig. 11)"]) == {"results/figures/fig11_shape_indexes.png",
+                                                                      "results/library/stats.json"}
+    assert "results/figures/clumps_sand.png" in shown["Clumps"]["Templates"]
+    assert shown["DEM runs"]["Wall stresses and volumetric strain"] == ["results/figures/run_T10C.png"]
+    assert set(shown["Analysis"]["Study table"]) == {"results/analysis/table.csv", "results/analysis/table.md"}
+    assert len(shown["Study"]["Figures 13-22"]) == 10
+    assert shown["Study"]["Study page"] == ["results/report/index.html"]
+    assert {Path(f).name for sub in shown.values() for files in sub.values() for f in files} <= stored
+    results = report_data(html, "results")
+    assert results["results/figures/fig13_friction_angle.png"]["labels"] == {"figure": "Fig. 13"}
+    assert results["results/figures/run_T10C.png"]["labels"] == {"sample": "T10C"}
+
+    def caption(path: str) -> str:
+        return " ".join(results[path]["caption"].split())
+
+    run = caption("results/figures/run_T10C.png")
+    assert "200 kPa" in run and "to 2 % axial strain" in run  # dem.confining_stress_Pa, the tiny final_axial_strain
+    assert "cobble with 10 % sand" in caption("results/runs/T10C/sample.png")
+    description = " ".join(report_data(html, "workflow-desc").split())
+    assert "T10C: cobble, 10 % sand" in description and "index.html" in description
 
 
 def plan_after_change(study: Path, repo_root: Path, name: str, change) -> dict[str, int]:
