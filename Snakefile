@@ -14,11 +14,11 @@ from snakemake.utils import min_version
 min_version("9.0")
 
 
-if not workflow.overwrite_configfiles:  # the demo study (and any --config on top), unless --configfile gave one
-
+if (
+    not workflow.overwrite_configfiles
+):  # the demo study (and any --config on top), unless --configfile gave one
 
     configfile: f"{workflow.basedir}/config/config.yaml"
-
 
 
 report: "workflow/report/workflow.rst"  # the description of `snakemake --report`; the captions sit beside it
@@ -36,6 +36,6 @@ include: "workflow/rules/export.smk"
 
 
 rule all:
+    default_target: True
     input:
         get_final_outputs(),
-    default_target: True

@@ -13,13 +13,13 @@ rule analysis:
         "logs/analysis/{sample}.log",
     benchmark:
         "benchmarks/analysis/{sample}.tsv"
-    params:
-        sample=get_sample,
-        settings=get_analysis_settings,
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        sample=get_sample,
+        settings=get_analysis_settings,
     script:
         "../scripts/analysis.py"
 
@@ -110,10 +110,10 @@ rule report:
         ),
     log:
         "logs/report.log",
-    params:
-        config=config,
     threads: 1
     resources:
         runtime=5,
+    params:
+        config=config,
     script:
         "../scripts/report.py"

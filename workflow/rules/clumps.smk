@@ -17,13 +17,13 @@ rule clumps:
         "logs/clumps/{material}.log",
     benchmark:
         "benchmarks/clumps/{material}.tsv"
-    params:
-        knobs=get_clump_knobs,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        knobs=get_clump_knobs,
     script:
         "../scripts/clumps.py"
 

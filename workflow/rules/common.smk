@@ -6,7 +6,14 @@ import sys
 
 from snakemake.utils import update_config
 
-from gsmtools.config import ConfigError, derived_seed, read_yaml, replicate_runs, run_sample, sand_material
+from gsmtools.config import (
+    ConfigError,
+    derived_seed,
+    read_yaml,
+    replicate_runs,
+    run_sample,
+    sand_material,
+)
 from gsmtools.config import typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
@@ -15,18 +22,32 @@ from gsmtools.report.names import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 
 try:
-    for path in workflow.configfiles:  # what Snakemake's own reading lets through: a key given twice, alias bombs
+    for (
+        path
+    ) in (
+        workflow.configfiles
+    ):  # what Snakemake's own reading lets through: a key given twice, alias bombs
         read_yaml(path)
-    update_config(config, typed_overrides(workflow.config_settings.config))  # --config 'dem={mpi_tasks: 2}': 2, not '2'
+    update_config(
+        config, typed_overrides(workflow.config_settings.config)
+    )  # --config 'dem={mpi_tasks: 2}': 2, not '2'
     validate_config(config)
 except ConfigError as exc:
-    raise WorkflowError(f"{exc}\nFix the value in config/config.yaml (or in the --configfile or --config you gave).") from None
+    raise WorkflowError(
+        f"{exc}\nFix the value in config/config.yaml (or in the --configfile or --config you gave)."
+    ) from None
 
 MATERIALS = list(config["materials"])
 SAMPLES = list(config["samples"])
-RUNS = replicate_runs(config)  # every sample, then its replicates {sample}_r2 ... (study.replicates)
-PYTHON = sys.executable  # the environment's Python: the one that has gsmtools and the MPI wheel
-MPIRUN = str(mpirun())  # the mpich wheel's launcher; profiles/slurm sets resources mpi="srun --mpi=pmi2"
+RUNS = replicate_runs(
+    config
+)  # every sample, then its replicates {sample}_r2 ... (study.replicates)
+PYTHON = (
+    sys.executable
+)  # the environment's Python: the one that has gsmtools and the MPI wheel
+MPIRUN = str(
+    mpirun()
+)  # the mpich wheel's launcher; profiles/slurm sets resources mpi="srun --mpi=pmi2"
 
 
 wildcard_constraints:
@@ -52,7 +73,11 @@ def get_recognition_seed(wildcards):
 def _training(network):
     """The chosen recipe and one network's knobs: a changed U-Net knob retrains only the U-Nets."""
     rec = config["recognition"]
-    return {"recipe": rec["recipe"], "recipes": {rec["recipe"]: rec["recipes"][rec["recipe"]]}, network: rec[network]}
+    return {
+        "recipe": rec["recipe"],
+        "recipes": {rec["recipe"]: rec["recipes"][rec["recipe"]]},
+        network: rec[network],
+    }
 
 
 def get_detector_training(wildcards):
@@ -86,7 +111,11 @@ def get_grains_seed(wildcards):
 def get_grain_scene_materials(wildcards):
     """The material whose synthetic scenes the grain segmenter trains on, and only that one."""
     material = config["recognition"]["grains"]["synthetic"]["material"]
-    return {material: config["materials"][material]} if material in config["materials"] else {}
+    return (
+        {material: config["materials"][material]}
+        if material in config["materials"]
+        else {}
+    )
 
 
 def get_contour_inputs(wildcards):
@@ -112,7 +141,17 @@ def get_contour_recognition(wildcards):
         return {"detector": config["recognition"]["detector"]}
     if source == "grains":
         grains = config["recognition"]["grains"]
-        return {"grains": {k: grains[k] for k in ("tile_px", "overlap_px", "interior_threshold", "foreground_threshold")}}
+        return {
+            "grains": {
+                k: grains[k]
+                for k in (
+                    "tile_px",
+                    "overlap_px",
+                    "interior_threshold",
+                    "foreground_threshold",
+                )
+            }
+        }
     return None
 
 
@@ -138,7 +177,8 @@ def get_sample(wildcards):
 
 def get_sample_seed(wildcards):
     """Seed of one run's sample generation, derived from the study seed and the run's name
-    (replicate 1 is the sample's own name: its seed does not change with study.replicates)."""
+    (replicate 1 is the sample's own name: its seed does not change with study.replicates).
+    """
     return derived_seed(config, "sample", wildcards.sample)
 
 
@@ -154,7 +194,11 @@ def get_dem_priority(wildcards):
     longest chains start first and the cores finish together (in the demo, SC30B left to
     run last held one core alone for 8 minutes).
     """
-    return int(round(config["samples"][run_sample(wildcards.sample)[0]]["sand_content_percent"]))
+    return int(
+        round(
+            config["samples"][run_sample(wildcards.sample)[0]]["sand_content_percent"]
+        )
+    )
 
 
 def get_sample_clumps(wildcards):
@@ -219,7 +263,8 @@ def get_clump_files(wildcards):
 
 def get_study_figure_outputs():
     """Named outputs of the study figures: stem -> results/figures/{stem}.png, each in Snakemake's report
-    (category Study, labelled by its paper figure, captioned by workflow/report/{stem}.rst)."""
+    (category Study, labelled by its paper figure, captioned by workflow/report/{stem}.rst).
+    """
     return {
         stem: report(
             f"results/figures/{stem}.png",

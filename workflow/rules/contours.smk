@@ -11,14 +11,14 @@ rule contours:
         "logs/contours/{material}.log",
     benchmark:
         "benchmarks/contours/{material}.tsv"
-    params:
-        contours=config["contours"],
-        recognition=get_contour_recognition,
-        body_class=lambda wildcards: get_material(wildcards)["class"],
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        contours=config["contours"],
+        recognition=get_contour_recognition,
+        body_class=lambda wildcards: get_material(wildcards)["class"],
     script:
         "../scripts/contours.py"

@@ -18,15 +18,15 @@ rule sample:
         ),
     log:
         "logs/sample/{sample}.log",
-    params:
-        sample=get_sample,
-        knobs=get_sample_knobs,
-        seed=get_sample_seed,
     priority: get_dem_priority
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        sample=get_sample,
+        knobs=get_sample_knobs,
+        seed=get_sample_seed,
     script:
         "../scripts/sample.py"
 
@@ -38,12 +38,12 @@ rule pack_params:
         "results/runs/{sample}/pack.json",
     log:
         "logs/pack_params/{sample}.log",
-    params:
-        knobs=get_pack_knobs,
     priority: get_dem_priority
     threads: 1
     resources:
         runtime=5,
+    params:
+        knobs=get_pack_knobs,
     script:
         "../scripts/stage_params.py"
 
@@ -55,12 +55,12 @@ rule shear_params:
         "results/runs/{sample}/shear.json",
     log:
         "logs/shear_params/{sample}.log",
-    params:
-        knobs=get_shear_knobs,
     priority: get_dem_priority
     threads: 1
     resources:
         runtime=5,
+    params:
+        knobs=get_shear_knobs,
     script:
         "../scripts/stage_params.py"
 
@@ -75,9 +75,6 @@ rule pack:
         "logs/pack/{sample}.log",
     benchmark:
         "benchmarks/pack/{sample}.tsv"
-    params:
-        python=PYTHON,
-        checkpoints="results/runs/{sample}/checkpoints",
     priority: get_dem_priority
     threads: config["dem"]["mpi_tasks"]
     resources:
@@ -85,6 +82,9 @@ rule pack:
         mpi=MPIRUN,
         mem_mb=4000,
         runtime=120,
+    params:
+        python=PYTHON,
+        checkpoints="results/runs/{sample}/checkpoints",
     shell:
         "{params.python} -m gsmtools.dem.launch --mpi {resources.mpi:q} --tasks {resources.tasks} pack "
         "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"
@@ -100,9 +100,6 @@ rule shear:
         "logs/shear/{sample}.log",
     benchmark:
         "benchmarks/shear/{sample}.tsv"
-    params:
-        python=PYTHON,
-        checkpoints="results/runs/{sample}/checkpoints",
     priority: get_dem_priority
     threads: config["dem"]["mpi_tasks"]
     resources:
@@ -110,6 +107,9 @@ rule shear:
         mpi=MPIRUN,
         mem_mb=4000,
         runtime=240,
+    params:
+        python=PYTHON,
+        checkpoints="results/runs/{sample}/checkpoints",
     shell:
         "{params.python} -m gsmtools.dem.launch --mpi {resources.mpi:q} --tasks {resources.tasks} shear "
         "{input.start} {output} --params {input.params} --checkpoint {params.checkpoints} 2> {log}"

@@ -10,14 +10,14 @@ rule library:
         "logs/library/{material}.log",
     benchmark:
         "benchmarks/library/{material}.tsv"
-    params:
-        shapes=config["shapes"],
-        library_name=get_library_name,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        shapes=config["shapes"],
+        library_name=get_library_name,
     script:
         "../scripts/library.py"
 
@@ -63,11 +63,11 @@ rule library_stats:
         ),
     log:
         "logs/library_stats.log",
-    params:
-        bins=config["library"]["stats_bins"],
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        bins=config["library"]["stats_bins"],
     script:
         "../scripts/library_stats.py"

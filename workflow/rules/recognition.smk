@@ -26,15 +26,15 @@ rule train_detector:
         "logs/train_detector/{material}.log",
     benchmark:
         "benchmarks/train_detector/{material}.tsv"
-    params:
-        material=get_material,
-        recognition=get_detector_training,
-        seed=get_recognition_seed,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=4000,
         runtime=180,
+    params:
+        material=get_material,
+        recognition=get_detector_training,
+        seed=get_recognition_seed,
     script:
         "../scripts/train_detector.py"
 
@@ -53,15 +53,15 @@ rule train_unet:
         "logs/train_unet/{material}.log",
     benchmark:
         "benchmarks/train_unet/{material}.tsv"
-    params:
-        material=get_material,
-        recognition=get_unet_training,
-        seed=get_recognition_seed,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=4000,
         runtime=180,
+    params:
+        material=get_material,
+        recognition=get_unet_training,
+        seed=get_recognition_seed,
     script:
         "../scripts/train_unet.py"
 
@@ -80,14 +80,14 @@ rule train_grains:
         "logs/train_grains.log",
     benchmark:
         "benchmarks/train_grains.tsv"
-    params:
-        grains=config["recognition"]["grains"],
-        materials=get_grain_scene_materials,
-        seed=get_grains_seed,
     threads: 1
     resources:
         mem_mb=6000,
         runtime=240,
+    params:
+        grains=config["recognition"]["grains"],
+        materials=get_grain_scene_materials,
+        seed=get_grains_seed,
     script:
         "../scripts/train_grains.py"
 
@@ -102,18 +102,22 @@ rule detections:
         "logs/detections/{material}.log",
     benchmark:
         "benchmarks/detections/{material}.tsv"
-    params:
-        detector=config["recognition"]["detector"],
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        detector=config["recognition"]["detector"],
     script:
         "../scripts/detections.py"
 
 
 rule weights:
     input:
-        expand("results/weights/{kind}_{material}.pt", kind=["detector", "unet"], material=MATERIALS),
+        expand(
+            "results/weights/{kind}_{material}.pt",
+            kind=["detector", "unet"],
+            material=MATERIALS,
+        ),
         "results/weights/grains.pt",

@@ -15,13 +15,13 @@ rule scenes:
         "logs/scenes/{material}.log",
     benchmark:
         "benchmarks/scenes/{material}.tsv"
-    params:
-        material=get_material,
-        seed=get_scene_seed,
     priority: UPSTREAM_PRIORITY
     threads: 1
     resources:
         mem_mb=2000,
         runtime=10,
+    params:
+        material=get_material,
+        seed=get_scene_seed,
     script:
         "../scripts/scenes.py"
