@@ -14,16 +14,16 @@ import os
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS"):
     os.environ[_var] = "1"
 
-import argparse  # noqa: E402
-import json  # noqa: E402
-import platform  # noqa: E402
-import time  # noqa: E402
-from pathlib import Path  # noqa: E402
+import argparse
+import json
+import platform
+import time
+from pathlib import Path
 
-import numpy as np  # noqa: E402
+import numpy as np
 
-from gsmtools.analysis.frames import Frame  # noqa: E402
-from gsmtools.analysis.run import analyse_frame  # noqa: E402
+from gsmtools.analysis.frames import Frame
+from gsmtools.analysis.run import analyse_frame
 
 TARGET_S = 1.0
 

@@ -34,7 +34,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from bench_io import save
 
 from gsmtools.clumps.discs import fit_discs
 from gsmtools.clumps.fit import fit_clump
@@ -52,6 +51,8 @@ from gsmtools.dem.stages import SERVO_INTERVAL_STEPS, smallest_body_radius
 from gsmtools.dem.state import state_from_sample
 from gsmtools.dem.timestep import stable_timestep
 from gsmtools.library.store import read_library
+
+from bench_io import save
 
 OLD_DEMO_IOU = {"ballast": 0.90, "cobble": 0.90, "sand": 0.85}  # the demo's area-IoU tolerance before issue 12
 TRIPLES = ((0.05, 0.08, 0.85), (0.03, 0.05, 0.90), (0.02, 0.035, 0.93))

@@ -39,19 +39,20 @@ from pathlib import Path
 import cv2
 import h5py
 import numpy as np
-from bench_io import save
 from scipy.stats import spearmanr
 
 from gsmtools.clumps.discs import PolygonRaster, fit_discs, normalise, outer_outline, scanline_fill
 from gsmtools.clumps.fit import fit_clump
+from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.clumps.shape_error import ShapeTarget, ShapeTolerance
 from gsmtools.config import derived_seed, load_config
+from gsmtools.dem.params import dem_knobs
 from gsmtools.dem.sample import BodyTemplates, generate_sample
 from gsmtools.library.store import read_library
-from gsmtools.dem.params import dem_knobs
-from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.pipeline import sample_spec
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
+
+from bench_io import save
 
 TOLERANCES = ((0.05, 0.08, 0.85), (0.03, 0.05, 0.90), (0.02, 0.035, 0.93))
 OLD_IOU = (0.85, 0.90, 0.93)

@@ -38,15 +38,15 @@ import tempfile
 import time
 from pathlib import Path
 
-from bench_io import save
-
 from gsmtools.analysis.series import read_series
+from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.config import derived_seed, load_config
 from gsmtools.dem import lammps_env
-from gsmtools.dem.sample import read_sample
 from gsmtools.dem.params import dem_knobs, stage_params
-from gsmtools.clumps.knobs import clump_knobs
+from gsmtools.dem.sample import read_sample
 from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
+
+from bench_io import save
 
 #: Tolerance sets: name -> clumps knobs for both classes (None: the config's own).
 TOLERANCE_SETS = {

@@ -29,12 +29,13 @@ from pathlib import Path
 
 import h5py
 import numpy as np
-from bench_io import save
 
 from gsmtools.config import derived_seed, load_config
 from gsmtools.dem import lammps_env
 from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.pipeline import make_sample
+
+from bench_io import save
 
 RATES = (1.0, 2.0, 5.0, 10.0)
 

@@ -60,7 +60,6 @@ from pathlib import Path
 import cv2
 import numpy as np
 import torch
-from bench_io import save
 from scipy import ndimage
 
 from gsmtools.io.images import read_image
@@ -71,6 +70,8 @@ from gsmtools.recognition.gsd import grain_measures, percentiles
 from gsmtools.recognition.particles import particle_contour
 from gsmtools.recognition.recognise import NeuralRecogniser, within_sizes
 from gsmtools.recognition.scoring import score_grains, scored_labels
+
+from bench_io import save
 
 FH_MM_PER_PX = 0.39
 MIN_AREA_PX = 200

@@ -30,9 +30,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
-from numpy.random import SeedSequence
 from jsonschema import Draft202012Validator, validators
 from jsonschema.exceptions import ValidationError
+from numpy.random import SeedSequence
 
 MAX_CONFIG_BYTES = 1_000_000
 """Largest config file read, bytes (the demo's is 6 kB)."""

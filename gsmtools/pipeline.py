@@ -28,9 +28,9 @@ from gsmtools.analysis.table import write_table
 from gsmtools.clumps.build import draw_templates, make_clumps
 from gsmtools.clumps.shape_error import ShapeTolerance
 from gsmtools.clumps.templates import read_templates
-from gsmtools.dem.plot import write_preview_png
-from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, read_sample, write_sample
 from gsmtools.dem.params import stage_params
+from gsmtools.dem.plot import write_preview_png
+from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import StageParams
 from gsmtools.io.atomic import atomic_path
 from gsmtools.io.h5 import open_h5

@@ -5,8 +5,15 @@ import copy
 import pytest
 import yaml
 
-from gsmtools.config import (ConfigError, default_config_path, derived_seed, load_config, load_schema, sand_material,
-                             validate_config)
+from gsmtools.config import (
+    ConfigError,
+    default_config_path,
+    derived_seed,
+    load_config,
+    load_schema,
+    sand_material,
+    validate_config,
+)
 
 
 def _set(cfg, dotted, value):

@@ -20,9 +20,18 @@ from gsmtools.analysis.contacts import TYPES, Bodies, BodyContacts, WallContacts
 from gsmtools.analysis.frames import Frame, RunFileError, read_run
 from gsmtools.analysis.micro import coordination, force_statistics
 from gsmtools.analysis.quasistatic import quasi_static_evidence
-from gsmtools.analysis.stress import (binned_peak, contact_stress, dilatancy_angle_deg, friction_angle_deg, p_q,
-                                      peak_and_residual, principal_stresses, residual_mask, strains_from_walls,
-                                      wall_stress_tensor)
+from gsmtools.analysis.stress import (
+    binned_peak,
+    contact_stress,
+    dilatancy_angle_deg,
+    friction_angle_deg,
+    p_q,
+    peak_and_residual,
+    principal_stresses,
+    residual_mask,
+    strains_from_walls,
+    wall_stress_tensor,
+)
 
 PEAK_RESOLUTION = 0.001
 """Axial strain over which the wall-history friction angle is averaged before its peak is taken."""

@@ -196,7 +196,7 @@ class StageLock:
                 raise
             return (f"checkpoint folder {self.path.parent} is in use: {self.path} is locked by {holder}; two drivers "
                     f"on one stage would overwrite each other's checkpoints: wait for that one to finish, or stop it")
-        now = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+        now = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
         os.ftruncate(fd, 0)
         os.write(fd, f"pid {os.getpid()} on {socket.gethostname()} since {now}\n".encode())
         self._fd = fd

@@ -37,14 +37,27 @@ from pathlib import Path
 import numpy as np
 
 from gsmtools.dem import lammps_env
-from gsmtools.dem.checkpoint import (StageLock, identity, read_checkpoint, remove_checkpoint, restart_path,
-                                     write_checkpoint)
+from gsmtools.dem.checkpoint import (
+    StageLock,
+    identity,
+    read_checkpoint,
+    remove_checkpoint,
+    restart_path,
+    write_checkpoint,
+)
 from gsmtools.dem.guards import check_speed, contact_speed
 from gsmtools.dem.runfile import read_final_state, write_run
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Resume, Simulation, StageError
-from gsmtools.dem.stages import (Recorder, StageParams, frame_bodies, pack, servo_interval_steps, shear,
-                                 smallest_body_radius)
+from gsmtools.dem.stages import (
+    Recorder,
+    StageParams,
+    frame_bodies,
+    pack,
+    servo_interval_steps,
+    shear,
+    smallest_body_radius,
+)
 from gsmtools.dem.state import state_from_sample
 
 log = logging.getLogger("gsmtools")

@@ -63,7 +63,6 @@ import h5py
 import numpy as np
 
 from gsmtools.dem.placement import BoxFullError, Placement, place_bodies
-from gsmtools.io.atomic import atomic_path
 from gsmtools.io.h5 import atomic_h5
 
 DISC_POLAR_MOMENT = math.pi / 32

@@ -99,7 +99,7 @@ def write_provenance(f: h5py.File, provenance: Mapping[str, Any]) -> None:
     """Store version, config JSON and a time stamp as root attributes of ``f``."""
     f.attrs["gsmtools_version"] = __version__
     f.attrs["config"] = json.dumps(provenance, sort_keys=True, default=_json_default)
-    f.attrs["created_utc"] = _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
+    f.attrs["created_utc"] = _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")
 
 
 def read_provenance(f: h5py.File) -> dict[str, Any]:

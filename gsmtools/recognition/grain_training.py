@@ -53,7 +53,14 @@ from gsmtools.io.atomic import atomic_path
 from gsmtools.recognition.grains import split_grains
 from gsmtools.recognition.realdata import LabelledPhoto
 from gsmtools.recognition.scoring import labels_to_masks, score_grains
-from gsmtools.recognition.segmenter import GrainNet, SegmenterArch, predict_probs, resize_to_view, standardise, view_zoom
+from gsmtools.recognition.segmenter import (
+    GrainNet,
+    SegmenterArch,
+    predict_probs,
+    resize_to_view,
+    standardise,
+    view_zoom,
+)
 from gsmtools.recognition.training import WeightAverage
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes
 

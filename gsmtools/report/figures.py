@@ -27,7 +27,7 @@ from gsmtools.analysis.replicates import SampleReplicates, group_replicates
 from gsmtools.analysis.series import SampleSeries
 from gsmtools.dem.state import read_state
 from gsmtools.io.atomic import atomic_path
-from gsmtools.report.names import STUDY_FIGURES
+from gsmtools.report.names import STUDY_FIGURES  # noqa: F401  (re-exported: the stems study_figures draws)
 
 STYLE = {"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.4, "lines.markersize": 4,
          "legend.fontsize": 8, "legend.frameon": False, "axes.spines.top": False, "axes.spines.right": False}

@@ -19,8 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from gsmtools import __version__
-from gsmtools.analysis.replicates import group_replicates
 from gsmtools.analysis.quasistatic import GAP_MAX, GAP_MEDIAN, WALL_AGREEMENT, misses
+from gsmtools.analysis.replicates import group_replicates
 from gsmtools.analysis.series import SampleSeries, read_series
 from gsmtools.analysis.table import COLUMNS
 from gsmtools.clumps.templates import read_templates
@@ -205,7 +205,7 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
            f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
            f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left).",
         f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact"
-        + (f"; while shearing the sand bodies take the mass of the lightest coarse body (dem.shearing_fines_mass_scaling, "
+        + ("; while shearing the sand bodies take the mass of the lightest coarse body (dem.shearing_fines_mass_scaling, "
            "a simplification: the timestep grows about 5x; bench/results/quasi_static.md measures what it changes)."
            if dem["shearing_fines_mass_scaling"] else "; true masses while shearing."),
         _damping_line(dem),

@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from gsmtools.analysis.contacts import Bodies, WallContacts, merge_contacts
-from gsmtools.analysis.stress import (contact_stress, dilatancy_angle_deg, friction_angle_deg, p_q,
-                                      peak_and_residual, residual_mask, strains_from_walls)
+from gsmtools.analysis.stress import (
+    contact_stress,
+    dilatancy_angle_deg,
+    friction_angle_deg,
+    p_q,
+    peak_and_residual,
+    residual_mask,
+    strains_from_walls,
+)
 
 from analysis_factory import square_of_four
 

@@ -23,7 +23,7 @@ import pytest
 import yaml
 
 sys.path.insert(0, str(Path(__file__).parents[1] / "workflow"))
-from test_dag import tiny_config  # noqa: E402  (the same tiny study as tests/workflow)
+from test_dag import tiny_config  # the same tiny study as tests/workflow
 
 pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 

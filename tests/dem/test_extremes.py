@@ -13,10 +13,11 @@ import h5py
 import numpy as np
 import pytest
 import yaml
-from test_stages import ELONGATED, ROUND, driver
 
-from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
 from gsmtools.dem.params import dem_knobs, stage_params
+from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
+
+from test_stages import ELONGATED, ROUND, driver
 
 pytestmark = pytest.mark.slow
 

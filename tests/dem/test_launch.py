@@ -39,7 +39,7 @@ class World:
     def __init__(self, size):
         self.size = size
 
-    def Get_size(self):  # noqa: N802  (mpi4py's name)
+    def Get_size(self):  # mpi4py's name
         return self.size
 
 

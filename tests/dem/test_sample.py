@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from scipy.spatial import cKDTree
 
+from gsmtools.dem.plot import write_preview_png
 from gsmtools.dem.sample import (
     ATOM_FIELDS,
     BODY_FIELDS,
@@ -18,7 +19,6 @@ from gsmtools.dem.sample import (
     read_sample,
     write_sample,
 )
-from gsmtools.dem.plot import write_preview_png
 
 ELLIPSE_J = math.pi / 4 * (0.5 + 0.125) / 4  # ellipse of area pi/4 with axes ratio 2: A (a^2 + b^2) / 4
 

@@ -12,9 +12,9 @@ import numpy as np
 import pytest
 
 from gsmtools.dem.lammps_env import mpirun, subprocess_env
+from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import lateral_deviations
-from gsmtools.dem.params import dem_knobs, stage_params
 
 pytestmark = pytest.mark.slow
 

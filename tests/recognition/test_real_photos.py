@@ -29,13 +29,12 @@ import cv2
 import numpy as np
 import pytest
 
+from gsmtools.io.images import read_image
 from gsmtools.recognition import shipped_weights
+from gsmtools.recognition.recognise import within_sizes
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 from real_photos import FH_MM_PER_PX, FH_SIZE_MM, MIN_MM, OBJECT_SIZE_PX, recognisers, whole_hand_labels
-
-from gsmtools.io.images import read_image
-from gsmtools.recognition.recognise import within_sizes
 
 REAL = Path(__file__).resolve().parents[3] / "shared" / "data" / "real"
 if not REAL.is_dir():
@@ -86,10 +85,10 @@ def test_grain_segmenter_on_the_fh_photo_it_never_saw():
     bench/results/real_photos.md measured (fold 3) and far above the detector + U-Net's (F1 0.36)."""
     import torch
 
-    from real_photos import MIN_AREA_PX, grain_recogniser, hand_mask
-
     from gsmtools.config import load_config
     from gsmtools.recognition.scoring import score_grains
+
+    from real_photos import MIN_AREA_PX, grain_recogniser, hand_mask
 
     payload = torch.load(GRAINS, weights_only=True)
     assert HELD_OUT not in {Path(n).stem for n in payload["train_photos"]}

@@ -1,6 +1,5 @@
 """Whole-file recognition: D_m and U_m files, folders of photos, bad input, the shipped weights."""
 
-import h5py
 import numpy as np
 import pytest
 import torch
@@ -9,12 +8,11 @@ from gsmtools.cli import main
 from gsmtools.pipeline import make_contours, make_detections
 from gsmtools.recognition import WEIGHTS_DIR, shipped_weights
 from gsmtools.recognition.checkpoint import save_weights
-from gsmtools.recognition.contours import read_contours
+from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
+from gsmtools.recognition.contours import ContourSettings, read_contours
 from gsmtools.recognition.detector import DetectorArch, YoloDetector
 from gsmtools.recognition.particles import read_detections
 from gsmtools.recognition.recognise import NeuralRecogniser, _starts, recognise_folder
-from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
-from gsmtools.recognition.contours import ContourSettings
 from gsmtools.recognition.unet import UNet, UNetArch
 from gsmtools.scenes.shape_model import ShapeModel
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_scenes

@@ -9,8 +9,15 @@ from pathlib import Path
 import pytest
 import yaml
 
-from gsmtools.config import (MAX_BODIES, MAX_CONFIG_VALUES, ConfigError, estimated_bodies, load_config, read_yaml,
-                             validate_config)
+from gsmtools.config import (
+    MAX_BODIES,
+    MAX_CONFIG_VALUES,
+    ConfigError,
+    estimated_bodies,
+    load_config,
+    read_yaml,
+    validate_config,
+)
 from gsmtools.dem.sample import SampleSpec, body_counts
 
 from cli_run import files_in

@@ -2,9 +2,10 @@
 
 import pytest
 import yaml
-from cli_run import files_in
 
 from gsmtools.config import default_config_path
+
+from cli_run import files_in
 
 
 @pytest.fixture

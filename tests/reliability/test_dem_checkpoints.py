@@ -4,7 +4,6 @@ Each runs the DEM driver on the tiny sample of :mod:`dem_stage` and asserts its 
 message and what it leaves in the output and checkpoint folders.
 """
 
-import json
 import os
 import shutil
 import signal

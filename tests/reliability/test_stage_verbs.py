@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pytest
 import yaml
-from cli_run import files_in
-from dem_stage import history
 
 from gsmtools.dem.runfile import read_final_state
+
+from cli_run import files_in
+from dem_stage import history
 
 pytestmark = pytest.mark.slow
 
