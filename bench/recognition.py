@@ -35,6 +35,7 @@ import json
 import platform
 import tempfile
 import time
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -155,7 +156,7 @@ def trade(cfg: dict, test, contour_settings: ContourSettings, weights: Path, wor
         rec = neural(weights, material, cfg, settings.mm_per_px, unet=path)
         detections = iter([rec.detect(sc.image) for sc in test])  # timed below: the U-Net alone
 
-        def segment_next(image: np.ndarray, rec: NeuralRecogniser = rec) -> list:
+        def segment_next(image: np.ndarray, rec: NeuralRecogniser = rec, detections: Iterator = detections) -> list:
             return rec.segment(image, *next(detections))
 
         result = score(segment_next, test, contour_settings, cfg["recognition"]["detector"]["score_threshold"])

@@ -101,7 +101,7 @@ def find_board(image: np.ndarray, spacing_mm: float = SPACING_MM, bright: int = 
         raise ValueError(f"found {len(candidates)} reference squares and {'a' if red.any() else 'no'} red flag "
                          "on the board; need 4 squares and the flag (is the whole board in view?)")
     centres = []
-    for _, k, sl in sorted(candidates, reverse=True)[:4]:
+    for _, k, _sl in sorted(candidates, reverse=True)[:4]:
         # darkness-weighted centroid over the square grown by 2 px (its anti-aliased edge)
         grown = cv2.dilate((dark_comp == k).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         weight = np.where(grown & inner, np.clip(dark_level, 0, None), 0.0)

@@ -49,7 +49,9 @@ def test_row9_resource_forks_and_other_formats_are_skipped_with_a_warning(gsm, t
 
 def _png_header_only(path, width, height):
     """A 1 kB PNG that claims width x height pixels (its pixel data is garbage: decoding it would fail)."""
-    chunk = lambda kind, data: struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    def chunk(kind, data):
+        return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+
     ihdr = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)
     path.write_bytes(b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", ihdr) + chunk(b"IDAT", bytes(1000)) + chunk(b"IEND", b""))
 
@@ -98,7 +100,10 @@ def test_row11_16_bit_rgba_and_grey_images_are_converted_with_a_note(gsm, tmp_pa
     contours, records, _ = read_contours(tmp_path / "c.h5")
     per_image = Counter(records["scene"])  # images in name order: a, b, c, d
     assert per_image[0] > 0 and per_image[1] == per_image[2] == per_image[0]
-    of = lambda k: [c for c, s in zip(contours, records["scene"]) if s == k]
+
+    def of(k):
+        return [c for c, s in zip(contours, records["scene"]) if s == k]
+
     for k in (1, 2):
         for got, want in zip(of(k), of(0)):
             np.testing.assert_array_equal(got, want)
