@@ -33,8 +33,8 @@ def synthetic_frame(n_contacts: int, n_bodies: int, seed: int) -> Frame:
     rng = np.random.default_rng(seed)
     ids = np.arange(1, n_bodies + 1)
     bodies = {"id": ids, "class": np.where(rng.random(n_bodies) < 0.25, "sand", "coarse"),
-              "x": rng.uniform(0, 1, n_bodies), "y": rng.uniform(0, 2, n_bodies), "angle": rng.uniform(0, 6.3, n_bodies),
-              "mass": np.full(n_bodies, 0.1)}
+              "x": rng.uniform(0, 1, n_bodies), "y": rng.uniform(0, 2, n_bodies),
+              "angle": rng.uniform(0, 6.3, n_bodies), "mass": np.full(n_bodies, 0.1)}
     n_pairs = n_contacts  # more than needed: the repeated pairs are cut to n_contacts
     first = rng.integers(1, n_bodies + 1, n_pairs)
     second = (first + rng.integers(1, 200, n_pairs) - 1) % n_bodies + 1
@@ -53,7 +53,8 @@ def synthetic_frame(n_contacts: int, n_bodies: int, seed: int) -> Frame:
     wall = rng.integers(0, 4, n_wall)
     inward = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])[wall]
     wall_contacts = {"wall": wall, "atom": np.arange(n_wall), "body": rng.integers(1, n_bodies + 1, n_wall),
-                     "point": rng.uniform(0, 1, (n_wall, 2)), "force": inward * rng.exponential(2000.0, n_wall)[:, None]}
+                     "point": rng.uniform(0, 1, (n_wall, 2)),
+                     "force": inward * rng.exponential(2000.0, n_wall)[:, None]}
     return Frame(index=0, axial_strain=0.1, time=1.0, walls=np.array([0.0, 1.0, 0.0, 2.0]), bodies=bodies,
                  contacts=contacts, wall_contacts=wall_contacts)
 

@@ -157,7 +157,8 @@ def fidelity(paths: list[Path]) -> tuple[list[dict], dict]:
             t0 = time.process_time()
             fits = [fit_discs(c, iou, MAX_DISCS).xyr for c in lib.contours]
             seconds = time.process_time() - t0
-            rows.append(row(lib, "old", f"IoU {iou:.2f}", body_errors(lib.contours, fits, settings, ref), seconds, None))
+            rows.append(row(lib, "old", f"IoU {iou:.2f}", body_errors(lib.contours, fits, settings, ref), seconds,
+                            None))
             templates[(lib.material, "old", iou)] = fits
             print(rows[-1]["library"], "old", iou, f"{rows[-1]['mean_discs']:.2f} discs", flush=True)
         for triple in TOLERANCES:

@@ -101,8 +101,8 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
             start = run_dir / "sample.h5"
             sand = folder / "sand.h5" if s["sand_content_percent"] > 0 else None
             if not start.exists():
-                make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), folder / f"{s['coarse']}.h5",
-                            sand, start, run_dir / "sample.png")
+                make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample),
+                            folder / f"{s['coarse']}.h5", sand, start, run_dir / "sample.png")
             core_s = 0.0
             for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
                 if (run_dir / f"{stage}.h5").exists():
@@ -115,7 +115,8 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
                 spent = time.process_time() - t0
                 (run_dir / f"{stage}.core_s").write_text(json.dumps(spent))
                 core_s += spent
-            make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
+            make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"],
+                          run_dir / "analysis.h5")
             summary = read_series(run_dir / "analysis.h5").summary
             smp = read_sample(start)
             row = {"tolerance": name, "clumps": {k: v for k, v in clumps.items() if k != "max_discs"},

@@ -63,7 +63,8 @@ def markdown(result: dict) -> str:
     lines = ["# Shearing throughput and the paper-scale plan", "",
              f"Start: `{result['start']}` tiled k x k; {result['steps']} servo-loop steps per run; "
              f"load average {result['load_average']:.2f} on {result['cpus']} CPUs while measuring.", "",
-             "| tiles | discs | ranks | atom-steps/s (servo loop) | parallel efficiency |", "|---:|---:|---:|---:|---:|"]
+             "| tiles | discs | ranks | atom-steps/s (servo loop) | parallel efficiency |",
+             "|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         base = next(o for o in result["rows"] if o["atoms"] == r["atoms"] and o["ranks"] == 1)
         lines.append(f"| {r['tiles']} | {r['atoms']} | {r['ranks']} | {r['servo_atom_steps_per_s']:.3g} | "

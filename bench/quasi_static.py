@@ -73,7 +73,8 @@ def provenance(dem: dict, pack: Path) -> dict:
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=Path(__file__).parent).stdout.strip() or "unknown"
     config = hashlib.sha256(json.dumps(dem, sort_keys=True).encode()).hexdigest()[:12]
-    return {"commit": commit, "dem_config_digest": config, "pack_digest": hashlib.sha256(pack.read_bytes()).hexdigest()[:12]}
+    return {"commit": commit, "dem_config_digest": config,
+            "pack_digest": hashlib.sha256(pack.read_bytes()).hexdigest()[:12]}
 
 
 def run_case(name: str, change: dict, sample: str, runs: Path, work: Path, dem: dict, final_strain: float) -> dict:
@@ -87,8 +88,9 @@ def run_case(name: str, change: dict, sample: str, runs: Path, work: Path, dem: 
     (folder / "shear.json").write_text(json.dumps(params))
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    cmd = [str(mpirun()), "-np", "1", sys.executable, "-m", "gsmtools.dem.driver", "shear", str(runs / sample / "pack.h5"),
-           str(folder / "shear.h5"), "--params", str(folder / "shear.json"), "--checkpoint", str(folder / "ck")]
+    cmd = [str(mpirun()), "-np", "1", sys.executable, "-m", "gsmtools.dem.driver", "shear",
+           str(runs / sample / "pack.h5"), str(folder / "shear.h5"), "--params", str(folder / "shear.json"),
+           "--checkpoint", str(folder / "ck")]
     with open(folder / "shear.log", "w") as log:
         subprocess.run(cmd, env=subprocess_env(), stderr=log, check=True)
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -110,8 +112,9 @@ def table(rows: list[dict]) -> str:
              "Demo packings sheared on one rank (`python bench/quasi_static.py`); gaps and wall differences over the "
              "frames past 1 % strain, in % (gap: contact / wall stress - 1, larger axis; walls: worst 1 %-strain mean "
              "of top vs bottom or left vs right); QS: the quasi-static verdict of gsmtools.analysis.quasistatic.", "",
-             "| case | sample | I | gap median | gap max | walls | unbalanced median | QS | phi_p | phi_c | eps_v end (%) "
-             "| Z_cs | core-s |", "|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
+             "| case | sample | I | gap median | gap max | walls | unbalanced median | QS | phi_p | phi_c "
+             "| eps_v end (%) | Z_cs | core-s |",
+             "|---|---|---:|---:|---:|---:|---:|---|---:|---:|---:|---:|---:|"]
     origins = sorted({(r.get("commit", "?"), r.get("dem_config_digest", "?")) for r in rows})
     lines[2:2] = ["Rows from " + "; ".join(f"commit {c}, dem config digest {d}" for c, d in origins)
                   + " (`provenance` in quasi_static.json: also each packing's digest).", ""]
@@ -178,7 +181,8 @@ def main() -> None:
             if out.exists():
                 continue
             if not (args.runs / sample / "pack.h5").exists():
-                sys.exit(f"{args.runs / sample / 'pack.h5'} is missing: run `snakemake --cores 2 {args.runs / sample}/pack.h5`")
+                sys.exit(f"{args.runs / sample / 'pack.h5'} is missing: "
+                         f"run `snakemake --cores 2 {args.runs / sample}/pack.h5`")
             print(f"{name} {sample} ...", flush=True)
             row = run_case(name, change, sample, args.runs, args.work, cfg["dem"], args.final_strain)
             out.write_text(json.dumps(row, indent=2))

@@ -447,9 +447,10 @@ def markdown(result: dict) -> str:
     for photo, h in result["hand"].items():
         lines.append(f"| {photo} | {h['count']} | {' / '.join(f'{v:.1f}' for v in h['b_axis_mm'])} | "
                      f"{' / '.join(f'{v:.1f}' for v in h['d_equiv_mm'])} |")
-    lines += ["", "Threshold sweeps (detector score; segmenter interior threshold): F1, precision / recall, mean matched "
-              "IoU, b-axis D50 error.", "", "| photo | method | threshold | F1 | precision / recall | mean IoU | "
-              "b-axis D50 error |", "|---|---|---:|---:|---|---:|---:|"]
+    lines += ["", "Threshold sweeps (detector score; segmenter interior threshold): F1, precision / recall, "
+              "mean matched IoU, b-axis D50 error.", "",
+              "| photo | method | threshold | F1 | precision / recall | mean IoU | b-axis D50 error |",
+              "|---|---|---:|---:|---|---:|---:|"]
     for r in result["sweeps"]:
         lines.append(f"| {r['photo']} | {r['method']} | {r['threshold']} | {_f(r['f1'])} | {_f(r['precision'])} / "
                      f"{_f(r['recall'])} | {_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
@@ -466,19 +467,23 @@ def markdown(result: dict) -> str:
         lines.append(f"| {r['photo']} | {r['factor']:g} | {r['mm_per_px']:.3f} | {rng} | {r['passes']} | "
                      f"{r['zoom']:.2f} | {_f(r['f1'])} | {_f(r['precision'])} / {_f(r['recall'])} | "
                      f"{_f(r['mean_iou'])} | {_pct(r['b_axis_error'][1])} |")
-    lines += ["", "Zoom scan: grains the segmenter finds on each test photo seen at a zoom (of at least min_grain_px / 2 "
-              "view pixels across) and their median size in view pixels. It hardly follows the zoom: a gravel-sand "
-              "mixture offers grains of every size, so the size of the grains found does not tell the scale.", "",
+    lines += ["", "Zoom scan: grains the segmenter finds on each test photo seen at a zoom (of at least "
+              "min_grain_px / 2 view pixels across) and their median size in view pixels. It hardly follows the "
+              "zoom: a gravel-sand mixture offers grains of every size, so the size of the grains found does not "
+              "tell the scale.", "",
               "| photo | " + " | ".join(f"zoom {z:g}" for z in SCAN_ZOOMS) + " |",
               "|---|" + "---:|" * len(SCAN_ZOOMS)]
     for photo in dict.fromkeys(r["photo"] for r in result["zoom_scan"]):
-        cells = [f"{r['grains']}, {_f(r['median_view_px'], '.1f')} px" for r in result["zoom_scan"] if r["photo"] == photo]
+        cells = [f"{r['grains']}, {_f(r['median_view_px'], '.1f')} px" for r in result["zoom_scan"]
+                 if r["photo"] == photo]
         lines.append(f"| {photo} | " + " | ".join(cells) + " |")
-    lines += ["", f"Objects without a scale, read at a nominal 1 mm/px, size range {result['object_size_px'][0]:.0f}-"
-              f"{result['object_size_px'][1]:.0f} px (grain segmenter: the shipped weights, never trained on them):", "",
+    lines += ["", "Objects without a scale, read at a nominal 1 mm/px, size range "
+              f"{result['object_size_px'][0]:.0f}-{result['object_size_px'][1]:.0f} px "
+              "(grain segmenter: the shipped weights, never trained on them):", "",
               "| photo | method | count | true count | median px |", "|---|---|---:|---:|---:|"]
     for r in result["others"]:
-        lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['true_count']} | {_f(r['median_px'], '.1f')} |")
+        lines.append(f"| {r['photo']} | {r['method']} | {r['count']} | {r['true_count']} | "
+                     f"{_f(r['median_px'], '.1f')} |")
     return "\n".join(lines) + "\n"
 
 

@@ -130,8 +130,9 @@ def scale_checks(scene) -> dict:
     noisy = [np.clip(t + rng.normal(0, 2.5, t.shape), 0, 255).astype(np.uint8) for t in tiles]
     with_noise = stitch(noisy)
     return {"board_mm_per_px_true": mm_per_px, "board_mm_per_px_found": cal.mm_per_px,
-            "board_scale_rel_error": abs(cal.mm_per_px / mm_per_px - 1), "board_control_error_mm": cal.control_error_mm,
-            "mosaic_seam_error": exact.seam_error, "mosaic_positions_exact": bool(np.array_equal(exact.offsets_rc, offsets)),
+            "board_scale_rel_error": abs(cal.mm_per_px / mm_per_px - 1),
+            "board_control_error_mm": cal.control_error_mm, "mosaic_seam_error": exact.seam_error,
+            "mosaic_positions_exact": bool(np.array_equal(exact.offsets_rc, offsets)),
             "mosaic_seam_error_noisy_tiles": with_noise.seam_error,
             "mosaic_positions_exact_noisy_tiles": bool(np.array_equal(with_noise.offsets_rc, offsets))}
 
@@ -239,7 +240,8 @@ def markdown(result: dict) -> str:
              "mAP@0.5 >= 0.88 (paper), median mask IoU >= 0.9. Index errors: |recognised - ground truth| "
              "over the matched fully visible particles, median / 90th percentile.", "",
              "| material | method | scenes | visible | matched | mAP@0.5 | precision | recall | median IoU | "
-             "EI err | AI err | Rg err | particles/s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "EI err | AI err | Rg err | particles/s |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         errs = [f"{_fmt(r[f'{k}_err_median'], '.4f')} / {_fmt(r[f'{k}_err_p90'], '.4f')}" for k in INDEXES]
         lines.append(f"| {r['material']} | {r['method']} | {r['test_scenes']} | {r['visible_particles']} | "
