@@ -42,7 +42,8 @@ def test_query_exports_dxf_that_ezdxf_reads_back(small_study):
     tmp, _ = small_study
     lib = read_library(tmp / "lib.h5")
     lo, hi = np.quantile(lib.EI, [0.25, 0.75])
-    out = gsm("library", "query", tmp / "lib.h5", "--ei", f"{lo}:{hi}", "--size", "0:", "--out", tmp / "sel.dxf", "--png", tmp / "sel.png")
+    out = gsm("library", "query", tmp / "lib.h5", "--ei", f"{lo}:{hi}", "--size", "0:", "--out", tmp / "sel.dxf",
+              "--png", tmp / "sel.png")
     assert out.returncode == 0, out.stderr
     expected = np.flatnonzero((lib.EI >= lo) & (lib.EI <= hi))
     assert f"{len(expected)} of the library's records match" in out.stdout

@@ -56,8 +56,9 @@ def test_missing_file_names_the_file(tmp_path):
         read_run(tmp_path / "nowhere.h5")
 
 
-@pytest.mark.parametrize("remove, message", [("frames/0001/contacts", r"broken\.h5.*frame /frames/0001 has no contacts"),
-                                             ("frames", r"broken\.h5.*no frames")])
+@pytest.mark.parametrize("remove, message",
+                         [("frames/0001/contacts", r"broken\.h5.*frame /frames/0001 has no contacts"),
+                          ("frames", r"broken\.h5.*no frames")])
 def test_run_file_lacking_a_part_names_the_file(tiny_run, tmp_path, remove, message):
     broken = tmp_path / "broken.h5"
     shutil.copy(tiny_run, broken)

@@ -25,7 +25,8 @@ def test_hand_built_assembly_gives_the_stress_exactly():
     r, fx, fy = 0.01, 3000.0, 5000.0
     table, contacts, walls, box = square_of_four(r, fx, fy)
     bodies = Bodies.from_table(table)
-    sigma = contact_stress(bodies, merge_contacts(bodies, contacts, 0.5, 0.9999), WallContacts.from_table(walls, bodies), box)
+    sigma = contact_stress(bodies, merge_contacts(bodies, contacts, 0.5, 0.9999),
+                           WallContacts.from_table(walls, bodies), box)
     assert np.allclose(sigma, np.diag([fx / (2 * r), fy / (2 * r)]), rtol=1e-12, atol=1e-9)
     p, q = p_q(sigma)
     assert p == pytest.approx((fx + fy) / (4 * r)) and q == pytest.approx((fy - fx) / (4 * r))

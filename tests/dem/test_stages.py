@@ -77,7 +77,8 @@ def sheared(tiny):
             runs[ranks] = {k: f[f"history/{k}"][...] for k in ("axial_strain", "wall_stress")}
             runs[ranks]["summary"] = json.loads(f.attrs["summary"])
             runs[ranks]["frames"] = len(f["frames"])
-            runs[ranks]["contacts"] = {k: f[f"frames/{sorted(f['frames'])[-1]}/contacts/{k}"][...] for k in ("fn", "ft")}
+            runs[ranks]["contacts"] = {k: f[f"frames/{sorted(f['frames'])[-1]}/contacts/{k}"][...]
+                                       for k in ("fn", "ft")}
     return runs
 
 

@@ -29,8 +29,8 @@ def test_a_fast_disc_far_from_a_wall_bounces_off_it(tmp_path):
     from mpi4py import MPI
 
     dt = 0.1 * 2.0 * np.sqrt(MASS / 1e9)
-    physics = Physics(kn_particle=1e8, kn_wall=1e9, kn_ks_ratio=1.25, friction=0.0, wall_friction=0.0, local_damping=0.0,
-                      contact_damping_ratio=0.0, timestep=dt, skin=R, servo_steps=10)
+    physics = Physics(kn_particle=1e8, kn_wall=1e9, kn_ks_ratio=1.25, friction=0.0, wall_friction=0.0,
+                      local_damping=0.0, contact_damping_ratio=0.0, timestep=dt, skin=R, servo_steps=10)
     with Simulation(MPI.COMM_SELF, _two_discs(20.0), physics, tmp_path / "w") as sim:
         steps = int(np.ceil(2 * 40 * R / (20.0 * dt)))  # there and back
         sim.run(steps)

@@ -31,7 +31,8 @@ def test_box_iou_by_hand():
 
 def test_nms_on_hand_made_boxes():
     """Two clusters of overlapping boxes and a loner: one box per cluster, highest score first."""
-    boxes = np.array([[0, 0, 10, 10], [1, 1, 11, 11], [0, 1, 10, 11], [50, 50, 60, 60], [52, 50, 62, 60], [30, 0, 40, 8]])
+    boxes = np.array([[0, 0, 10, 10], [1, 1, 11, 11], [0, 1, 10, 11], [50, 50, 60, 60], [52, 50, 62, 60],
+                      [30, 0, 40, 8]])
     scores = np.array([0.6, 0.9, 0.5, 0.7, 0.8, 0.3])
     assert list(nms(boxes, scores, 0.5)) == [1, 4, 5]
     # a high threshold keeps boxes whose IoU is below it: (1, 1, 11, 11) vs (0, 1, 10, 11) is 0.82

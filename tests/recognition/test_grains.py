@@ -294,7 +294,8 @@ def test_passes_keep_each_grain_once(tmp_path, monkeypatch):
     assert len(rec.passes) == 2
     parts = rec.recognise(image)
     sizes = sorted(np.sqrt(4 * p.area_px / np.pi) for p in parts)
-    assert len(parts) == 4 and sizes[:3] == pytest.approx([21, 21, 21], rel=0.1) and sizes[3] == pytest.approx(151, rel=0.03)
+    assert (len(parts) == 4 and sizes[:3] == pytest.approx([21, 21, 21], rel=0.1)
+            and sizes[3] == pytest.approx(151, rel=0.03))
 
 
 @pytest.mark.slow

@@ -79,11 +79,13 @@ def test_row3_keys_repeated_in_other_mappings_or_by_a_merge_are_fine(tmp_path):
 
 def test_row4_a_box_of_too_many_bodies_is_refused_with_the_count_and_the_limit(gsm, tmp_path, repo_root):
     """A box given in mm instead of m (170 x 340 m): about 1e12 bodies, refused before the sample verb allocates."""
-    config = _bad_config(tmp_path, repo_root, "demo: {width_m: 0.17, height_m: 0.34}", "demo: {width_m: 100, height_m: 100}")
+    config = _bad_config(tmp_path, repo_root, "demo: {width_m: 0.17, height_m: 0.34}",
+                         "demo: {width_m: 100, height_m: 100}")
     cfg_text = config.read_text().replace("fine_size_m: 1.5e-3", "fine_size_m: 1.5e-5")
     config.write_text(cfg_text)
     before = files_in(tmp_path)
-    status, err = gsm("sample", "SC30B", "--coarse", tmp_path / "none.h5", "--out", tmp_path / "s.h5", "--config", config)
+    status, err = gsm("sample", "SC30B", "--coarse", tmp_path / "none.h5", "--out", tmp_path / "s.h5",
+                      "--config", config)
     assert status == 2 and files_in(tmp_path) == before
     # 0.8 x 100 m x 100 m of solid, 30 % of it in sand grains of 1.5e-5 m: 0.3 x 8000 / (pi/4 x 2.25e-10) = 1.36e13
     expected = 0.3 * 0.8 * 1e4 / (math.pi / 4 * 1.5e-5**2) + 0.7 * 0.8 * 1e4 / (math.pi / 4 * 7.5e-3**2)
@@ -93,7 +95,8 @@ def test_row4_a_box_of_too_many_bodies_is_refused_with_the_count_and_the_limit(g
 
 
 def test_row4_the_estimate_is_the_count_a_sample_gets(demo_config):
-    """The validation's estimate agrees with the counts gsmtools.dem.sample.body_counts rounds (demo: 1,047 to 8,587)."""
+    """The validation's estimate agrees with the counts gsmtools.dem.sample.body_counts rounds
+    (demo: 1,047 to 8,587)."""
     dem = demo_config["dem"]
     box = dem["boxes"][dem["scale"]]
     for name, sample in demo_config["samples"].items():

@@ -109,7 +109,8 @@ def test_row17_a_checkpoint_of_another_start_parameters_or_code_is_not_resumed(t
     """The packing changed (a knob of packing: its run file holds another assembly): the old shearing
     checkpoint is reported and removed, and the stage starts afresh; other parameters or another code
     version are refused alike."""
-    folder, start, out = copy_of(killed, "ck-other-start"), tiny_stage.folder / "repacked.h5", tiny_stage.folder / "o.h5"
+    folder, start, out = (copy_of(killed, "ck-other-start"), tiny_stage.folder / "repacked.h5",
+                          tiny_stage.folder / "o.h5")
     shutil.copy(tiny_stage.pack, start)
     with h5py.File(start, "r+") as f:
         f["final_state/atoms/x"][0] += 1e-7  # a packing that ended elsewhere

@@ -35,7 +35,8 @@ def test_row12_a_bow_tie_is_refused_naming_the_contour(gsm, tmp_path):
     (tmp_path / "outlines.csv").write_text("contour_id,x,y\n" + "\n".join(rows) + "\n")
     status, err = measure(gsm, tmp_path, "outlines.csv")
     assert status == 2
-    assert "outlines.csv: contour 'bow': outline crosses itself (edge 0 from vertex 0 at x=0, y=0 crosses edge 2)" in err
+    assert ("outlines.csv: contour 'bow': outline crosses itself (edge 0 from vertex 0 at x=0, y=0 crosses edge 2)"
+            in err)
 
 
 def test_row12_a_bow_tie_in_a_dxf_names_its_handle(gsm, tmp_path):
