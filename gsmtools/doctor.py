@@ -58,7 +58,8 @@ def check_lammps() -> Check:
     except Exception as exc:
         return Check("lammps", False, f"cannot start LAMMPS: {exc}", 'python -m pip install "lammps[mpi]"')
     if missing:
-        return Check("lammps", False, f"{version} lacks {', '.join(missing)}", 'python -m pip install "lammps[mpi]>=2025.7.22"')
+        return Check("lammps", False, f"{version} lacks {', '.join(missing)}",
+                     'python -m pip install "lammps[mpi]>=2025.7.22"')
     return Check("lammps", True, f"{version} with GRANULAR, RIGID, fix damping/cundall")
 
 

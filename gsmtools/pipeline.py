@@ -66,7 +66,8 @@ def scene_settings(material_cfg: Mapping[str, Any]) -> SceneSettings:
     return SceneSettings(**material_cfg["scenes"], shape=ShapeModel(**material_cfg["shape"]))
 
 
-def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_scenes: PathLike, out_preview: PathLike) -> None:
+def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_scenes: PathLike,
+                out_preview: PathLike) -> None:
     """Rule ``scenes``: seeded synthetic scenes of one material, and a preview picture.
 
     Parameters
@@ -200,8 +201,8 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
         return NeuralRecogniser(*weights, threshold, det["nms_iou"], scale, size_range_mm, det["flip_tta"])
 
     contour_cfg = {k: v for k, v in cfg["contours"].items() if k != "source"}
-    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px, ContourSettings(**contour_cfg),
-                            size_range_mm, gsd_png)
+    return recognise_folder(folder, out_path, recogniser_for, method, material, mm_per_px,
+                            ContourSettings(**contour_cfg), size_range_mm, gsd_png)
 
 
 def grain_recogniser(weights: PathLike, grains_cfg: Mapping[str, Any], mm_per_px: float | None,
@@ -326,7 +327,8 @@ def make_library(contours_path: PathLike, shapes_cfg: Mapping[str, Any], library
     settings = ShapeIndexSettings(**shapes_cfg)
     lib = build_library(contours_path, out_path, settings, library_name,
                         {"shapes": dict(shapes_cfg), "library": library_name})
-    log.info("%s: %d records, mean EI %.3f, AI %.3f, Rg %.4f", library_name, len(lib), lib.EI.mean(), lib.AI.mean(), lib.Rg.mean())
+    log.info("%s: %d records, mean EI %.3f, AI %.3f, Rg %.4f", library_name, len(lib), lib.EI.mean(), lib.AI.mean(),
+             lib.Rg.mean())
 
 
 def material_config(cfg: Mapping[str, Any], path: PathLike) -> Mapping[str, Any]:

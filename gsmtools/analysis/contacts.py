@@ -155,7 +155,8 @@ def _group_sum(inverse: np.ndarray, weights: np.ndarray, m: int) -> np.ndarray:
     return np.bincount(inverse, weights=weights, minlength=m)
 
 
-def merge_contacts(bodies: Bodies, contacts: dict[str, np.ndarray], mu: float, sliding_threshold: float) -> BodyContacts:
+def merge_contacts(bodies: Bodies, contacts: dict[str, np.ndarray], mu: float,
+                   sliding_threshold: float) -> BodyContacts:
     """Merge a frame's disc-disc contacts into body-level contacts (see the module docstring).
 
     Parameters

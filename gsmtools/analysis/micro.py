@@ -26,7 +26,8 @@ def _ratio(a: float, b: float) -> float:
     return float(a) / b if b > 0 else float("nan")
 
 
-def coordination(bodies: Bodies, contacts: BodyContacts, keep: np.ndarray | None = None, suffix: str = "") -> dict[str, float]:
+def coordination(bodies: Bodies, contacts: BodyContacts, keep: np.ndarray | None = None,
+                 suffix: str = "") -> dict[str, float]:
     """Z, Z_GG, Z_GS, Z_SS and their strong and weak parts (dimensionless), over the bodies ``keep``.
 
     Parameters

@@ -107,7 +107,8 @@ def unbalanced_force_ratio(bodies: Bodies, contacts: BodyContacts, walls: WallCo
     n = len(bodies.id)
     net = np.zeros((n, 2))
     for k in range(2):
-        net[:, k] = (np.bincount(contacts.i1, contacts.force[:, k], n) - np.bincount(contacts.i2, contacts.force[:, k], n)
+        net[:, k] = (np.bincount(contacts.i1, contacts.force[:, k], n)
+                     - np.bincount(contacts.i2, contacts.force[:, k], n)
                      + np.bincount(walls.body, walls.force[:, k], n))
     touching = np.zeros(n, dtype=bool)
     touching[contacts.i1] = touching[contacts.i2] = True
@@ -282,14 +283,16 @@ def _history(h: dict[str, np.ndarray], reference: np.ndarray, frames: dict[str, 
             "friction_angle": friction_angle_deg(0.5 * (s1 + s2), 0.5 * (s1 - s2))}
 
 
-def _summary(frames: dict[str, np.ndarray], history: dict[str, np.ndarray], settings: AnalysisSettings) -> dict[str, float]:
+def _summary(frames: dict[str, np.ndarray], history: dict[str, np.ndarray],
+             settings: AnalysisSettings) -> dict[str, float]:
     axial = frames["axial_strain"]
     phi_p_frames, phi_c = peak_and_residual(axial, frames["friction_angle"], settings.residual_window)
     phi_p, phi_p_strain = binned_peak(history["axial_strain"], history["friction_angle"], PEAK_RESOLUTION)
     s_peak, s_res = peak_and_residual(axial, frames["S_CP"], settings.residual_window)
     critical = residual_mask(axial, settings.residual_window)
     difference = np.maximum(np.abs(frames["stress_difference_xx"]), np.abs(frames["stress_difference_yy"]))
-    out = {"phi_p": phi_p, "phi_p_strain": phi_p_strain, "phi_p_frames": phi_p_frames, "phi_c": phi_c, "psi_max": float(np.nanmax(history["dilatancy_angle"])),
+    out = {"phi_p": phi_p, "phi_p_strain": phi_p_strain, "phi_p_frames": phi_p_frames, "phi_c": phi_c,
+           "psi_max": float(np.nanmax(history["dilatancy_angle"])),
            "volumetric_strain_end": float(history["volumetric_strain"][-1]), "S_CP_peak": s_peak,
            "S_CP_residual": s_res, "final_axial_strain": float(axial[-1]),
            "critical_state_from": float(axial[critical][0]), "critical_state_frames": float(critical.sum()),

@@ -151,14 +151,16 @@ def read_checkpoint(path: Path, ident: dict[str, str], body_class: np.ndarray) -
             extra, carried, loop = (json.loads(f.attrs[k]) for k in ("extra", "carried", "loop"))
     except (OSError, KeyError, ValueError, TypeError) as exc:  # h5py: OSError; a missing member: KeyError
         return None, f"checkpoint {path} is unreadable ({type(exc).__name__}: {exc})"
-    for name, digest in ((restart["file"], restart["sha256"]), (restart.get("rigid_file"), restart.get("rigid_sha256"))):
+    for name, digest in ((restart["file"], restart["sha256"]),
+                         (restart.get("rigid_file"), restart.get("rigid_sha256"))):
         if name is None:
             continue
         file = path.parent / name
         if not file.exists():
             return None, f"checkpoint {path}: its restart file {file} is missing"
         if file_digest(file) != digest:
-            return None, f"checkpoint {path}: its restart file {file} is damaged (its SHA-256 differs from the one recorded)"
+            return None, (f"checkpoint {path}: its restart file {file} is damaged "
+                          "(its SHA-256 differs from the one recorded)")
     recorder = Recorder(body_class, history, frames, len(frames))
     return Checkpoint(state, recorder, extra, carried, loop, path.parent / restart["file"]), ""
 

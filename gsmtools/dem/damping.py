@@ -74,7 +74,8 @@ def cundall_damping(force: np.ndarray, velocity: np.ndarray, alpha: float) -> np
     return -alpha * np.abs(force) * np.sign(velocity)
 
 
-def affine_velocity(x: np.ndarray, y: np.ndarray, walls: np.ndarray, speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def affine_velocity(x: np.ndarray, y: np.ndarray, walls: np.ndarray,
+                    speeds: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Velocity (m/s) of the homogeneous deformation of the walls at points (x, y) (m).
 
     ``walls`` (4,) positions xlo, xhi, ylo, yhi (m); ``speeds`` (4,) their velocities (m/s).
@@ -131,7 +132,8 @@ class BodyDamping:
 
     def restore_wall_state(self, state: dict) -> None:
         """Continue from :meth:`wall_state` of a checkpoint."""
-        self._walls, self._speeds = np.array(state["walls"], dtype=np.float64), np.array(state["speeds"], dtype=np.float64)
+        self._walls, self._speeds = (np.array(state["walls"], dtype=np.float64),
+                                     np.array(state["speeds"], dtype=np.float64))
         self._step = int(state["step"])
 
     def attach(self, fix_id: str) -> None:

@@ -43,7 +43,8 @@ def safe_path(path: str | Path) -> str:
     """``path`` as text, refused unless it has only letters, digits and ``/._-``."""
     text = str(path)
     if not _SAFE_PATH.match(text):
-        raise ValueError(f"path {text!r} has characters that may not go into a LAMMPS deck; use letters, digits, / . _ -")
+        raise ValueError(f"path {text!r} has characters that may not go into a LAMMPS deck; "
+                         "use letters, digits, / . _ -")
     return text
 
 

@@ -50,7 +50,7 @@ def check_speed(max_speed: float, speed_scale: float, step: int) -> None:
     if max_speed > SPEED_LIMIT * speed_scale:
         raise StageError(
             f"discs shake at step {step}: the fastest moves at {max_speed:.3g} m/s, {max_speed / speed_scale:.0f} "
-            f"times the {speed_scale:.2g} m/s of a contact's vibration or the walls (at most {SPEED_LIMIT:.0f} times is expected "
-            f"in quasi-static shearing): the integration is unstable; lower dem.timestep_factor"
+            f"times the {speed_scale:.2g} m/s of a contact's vibration or the walls (at most {SPEED_LIMIT:.0f} times "
+            f"is expected in quasi-static shearing): the integration is unstable; lower dem.timestep_factor"
         )
 

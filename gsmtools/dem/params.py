@@ -86,7 +86,8 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.Pat
                                        "contact_damping_ratio", "confining_stress_Pa")}}
     if stage == "pack":
         params.update(friction=knobs["friction_packing"], wall_friction=knobs["friction_packing"],
-                      stress_tolerance=knobs["stress_tolerance"], unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
+                      stress_tolerance=knobs["stress_tolerance"],
+                      unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
                       axial_strain_rate_per_s=0.0, final_axial_strain=0.0, output_strain_interval=0.0,
                       checkpoint_strain_interval=0.0, solid_area_m2=float(sample.body_area.sum()),
                       fast_approach_solid_fraction=max(0.0, knobs["packed_solid_fraction"] - FAST_APPROACH_MARGIN))
@@ -102,5 +103,6 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.Pat
     params.update(friction=knobs["friction_shearing"], wall_friction=knobs["wall_friction_shearing"],
                   stress_tolerance=0.0, unbalanced_force_ratio=0.0, axial_strain_rate_per_s=rate,
                   inertial_number=inertial,
-                  **{k: knobs[k] for k in ("final_axial_strain", "output_strain_interval", "checkpoint_strain_interval")})
+                  **{k: knobs[k]
+                     for k in ("final_axial_strain", "output_strain_interval", "checkpoint_strain_interval")})
     return params, inertial

@@ -17,9 +17,10 @@ of two bounds: the wall's ``n`` contacts as springs of the wall stiffness,
 are softer than the wall's), and the sample as a block of modulus ``E`` and size ``D``
 across the wall, ``E / D`` (too soft: the loop then oscillates from one interval to the
 next). Measured on a packing of rigid clumps: 3.7e11 and 9e8 Pa/m for the two bounds,
-1.75e10 for the response, 1.8e10 for their geometric mean. The two walls of an axis move symmetrically on the mean stress
-of the pair: servoing each on its own lets the sample drift as a whole. Below half the
-target stress (a loose sample, sparse transient contacts) the walls close in at ``v_max``.
+1.75e10 for the response, 1.8e10 for their geometric mean. The two walls of an axis move
+symmetrically on the mean stress of the pair: servoing each on its own lets the sample drift
+as a whole. Below half the target stress (a loose sample, sparse transient contacts) the
+walls close in at ``v_max``.
 """
 
 from __future__ import annotations
@@ -41,7 +42,8 @@ def wall_stresses(forces: np.ndarray, walls: np.ndarray) -> np.ndarray:
     return np.asarray(forces, dtype=np.float64) / wall_lengths(walls)
 
 
-def axis_stiffness(contacts: np.ndarray, walls: np.ndarray, k_wall: float, modulus_Pa: float) -> tuple[np.ndarray, np.ndarray]:
+def axis_stiffness(contacts: np.ndarray, walls: np.ndarray, k_wall: float,
+                   modulus_Pa: float) -> tuple[np.ndarray, np.ndarray]:
     """Geometric-mean stiffness estimate and its upper bound ``k_wall n / L`` per axis (x, y), Pa/m."""
     lengths = wall_lengths(walls)
     n = np.array([np.mean(contacts[:2]), np.mean(contacts[2:])], dtype=np.float64)

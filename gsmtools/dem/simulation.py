@@ -150,7 +150,8 @@ def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict
     ``restart_file`` when it names one (a resumed stage), else from its ``data_file``.
     """
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
-    damping = ("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",) if physics.local_damping > 0 else ()
+    damping = (("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",)
+               if physics.local_damping > 0 else ())
     templates = read_templates() if templates is None else templates
     atoms = "atoms_restart.lmp" if "restart_file" in values else "atoms.lmp"
     decks = [fill(name, values, templates) for name in ("settings.lmp", atoms, "system.lmp", pair, "contacts.lmp",
@@ -218,9 +219,11 @@ class Simulation:
         self._started = False
         self._locals_current = False  # may the contact computes be read now (:meth:`_current_locals`)
         self._before_next_run: list[str] = []  # decks that change the set-up: applied just before a run
-        self._wall_rows: tuple[int, np.ndarray | None] = (-1, None)  # the last step's wall contacts (:meth:`wall_contacts`)
+        # the last step's wall contacts (:meth:`wall_contacts`)
+        self._wall_rows: tuple[int, np.ndarray | None] = (-1, None)
         self._wall_speeds = np.array(carried.get("wall_speeds", np.zeros(4)))  # what the driver set, m/s
-        self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))  # how fast each wall moved in the last run, m/s
+        # how fast each wall moved in the last run, m/s
+        self._measured_speeds = np.array(carried.get("measured_speeds", np.zeros(4)))
         self._lateral_sums = list(carried.get("lateral_sums", (0.0, 0.0)))  # the lateral servo's integrals, m
         self._pending_forces = None if resume is None else np.array(carried["wall_forces"])  # until the first run
         self._servo = False
@@ -247,9 +250,11 @@ class Simulation:
         if plugin is not None:
             values["plugin_file"] = plugin
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
-        self.commands(stage_deck(values, physics, forces, self._templates) + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
+        self.commands(stage_deck(values, physics, forces, self._templates)
+                      + "\nvariable speed atom sqrt(vx*vx+vy*vy)\ncompute vmax all reduce max v_speed\n")
         self.local_damping, self.contact_damping_ratio = physics.local_damping, physics.contact_damping_ratio
-        """The damping now: local damping coefficient, contact dashpots as a fraction of critical (:meth:`set_damping`)."""
+        """The damping now: local damping coefficient, contact dashpots as a fraction of critical
+        (:meth:`set_damping`)."""
         self._plugin = plugin
         self.body_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
         """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
@@ -518,7 +523,8 @@ class Simulation:
         dist = pairs[:, 0]
         overlap = self.radius[i1] + self.radius[i2] - dist
         keep = overlap > 0
-        a1, a2, i1, i2, dist, overlap, pairs = a1[keep], a2[keep], i1[keep], i2[keep], dist[keep], overlap[keep], pairs[keep]
+        a1, a2, i1, i2, dist, overlap, pairs = (a1[keep], a2[keep], i1[keep], i2[keep], dist[keep], overlap[keep],
+                                                pairs[keep])
         normal = (x[i1] - x[i2]) / dist[:, None]
         point = x[i2] + normal * (self.radius[i2] - 0.5 * overlap)[:, None]
         return {

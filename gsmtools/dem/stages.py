@@ -211,7 +211,8 @@ def servo_interval_steps(params: StageParams) -> int:
     if params.stage == "pack" or params.axial_strain_rate_per_s == 0:
         return SERVO_INTERVAL_STEPS
     steps = STRAIN_PER_INTERVAL / (params.axial_strain_rate_per_s * params.timestep_s)
-    tens = np.floor(steps / MIN_SERVO_INTERVAL_STEPS) * MIN_SERVO_INTERVAL_STEPS  # the wall-force mean samples every tenth
+    # the wall-force mean samples every tenth
+    tens = np.floor(steps / MIN_SERVO_INTERVAL_STEPS) * MIN_SERVO_INTERVAL_STEPS
     return int(np.clip(tens, MIN_SERVO_INTERVAL_STEPS, SERVO_INTERVAL_STEPS))
 
 
@@ -220,7 +221,8 @@ def _max_wall_speed(state: AssemblyState, params: StageParams) -> float:
     return WALL_TRAVEL_PER_INTERVAL * 2.0 * smallest_body_radius(state) / tau
 
 
-def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, started: float, extra: str = "") -> None:
+def _progress(stage: str, sim: Simulation, strain: float, stresses: np.ndarray, started: float,
+              extra: str = "") -> None:
     if sim.rank == 0:
         s = " ".join(f"{v / 1e3:7.1f}" for v in stresses)
         log.info("%s step %8d strain %.4f wall stress kPa [%s] %s(%.0f s)", stage, sim.step, strain, s, extra,
@@ -322,7 +324,8 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
     _progress("pack", sim, 0.0, stresses, started, f"done, unbalanced {ratio:.2e} ")
     return {"unbalanced_force_ratio": ratio, "worst_wall_deviation": float(np.abs(stresses / target - 1).max()),
             "axis_stress_Pa": [float(stresses[:2].mean()), float(stresses[2:].mean())], "steps": sim.step,
-            "equilibrium_damping": {"local_damping": sim.local_damping, "contact_damping_ratio": sim.contact_damping_ratio},
+            "equilibrium_damping": {"local_damping": sim.local_damping,
+                                    "contact_damping_ratio": sim.contact_damping_ratio},
             "steps_with_own_damping": sim.step - own_from}
 
 
@@ -376,8 +379,9 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
         if sim.step > params.max_steps:
             raise StageError(f"shearing exceeded {params.max_steps} steps at strain {strain:.3f}; raise "
                              f"dem.max_stage_steps or dem.axial_strain_rate_per_s")
-    summary = {**lateral_deviations(np.array(recorder.history["wall_stress"]), np.array(recorder.history["axial_strain"]),
-                                    target, params.final_axial_strain), "servo_interval_steps": interval, "steps": sim.step}
+    summary = {**lateral_deviations(np.array(recorder.history["wall_stress"]),
+                                    np.array(recorder.history["axial_strain"]), target, params.final_axial_strain),
+               "servo_interval_steps": interval, "steps": sim.step}
     if sim.rank == 0:
         summary["quasi_static"] = quasi_static_summary(recorder, params)
         log.info("shear: quasi-static evidence %s", summary["quasi_static"])

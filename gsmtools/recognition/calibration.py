@@ -7,8 +7,8 @@ a white square with four black reference squares whose centres are
 1. takes the largest bright region (grey level above ``bright``) with its holes filled
    as the board;
 2. finds the dark components inside it, keeps the four largest that are square-ish
-   (filling over 75 % of their smallest rotated box, sides within a ratio of 0.6), and takes their darkness-weighted centroids
-   (sub-pixel);
+   (filling over 75 % of their smallest rotated box, sides within a ratio of 0.6), and takes
+   their darkness-weighted centroids (sub-pixel);
 3. names them: point 1 (origin) is the one nearest the centroid of the red pixels, point
    3 (control) the one farthest from point 1, and of the other two, point 2 (+X) is the
    one from which point 4 (+Y) lies counter-clockwise about point 1 in the physical

@@ -184,7 +184,8 @@ def _giou(a: torch.Tensor, b: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]
     return iou, iou - (hull - union) / hull
 
 
-def assign(targets: list[np.ndarray], classes: list[np.ndarray], grid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def assign(targets: list[np.ndarray], classes: list[np.ndarray],
+           grid: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Cells responsible for each target box (centre cell and its two nearest neighbours).
 
     Parameters

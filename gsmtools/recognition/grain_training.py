@@ -151,8 +151,10 @@ class View:
         zoom = view_zoom(photo.mm_per_px, photo.size_mm[0], min_grain_px)
         image = resize_to_view(photo.image, zoom)
         h, w = image.shape[:2]
-        rows = np.minimum(((np.arange(h) + 0.5) * photo.labels.shape[0] / h).astype(np.int64), photo.labels.shape[0] - 1)
-        cols = np.minimum(((np.arange(w) + 0.5) * photo.labels.shape[1] / w).astype(np.int64), photo.labels.shape[1] - 1)
+        rows = np.minimum(((np.arange(h) + 0.5) * photo.labels.shape[0] / h).astype(np.int64),
+                          photo.labels.shape[0] - 1)
+        cols = np.minimum(((np.arange(w) + 0.5) * photo.labels.shape[1] / w).astype(np.int64),
+                          photo.labels.shape[1] - 1)
         return cls(name=photo.name, image=image, labels=photo.labels[np.ix_(rows, cols)],
                    known=photo.known[np.ix_(rows, cols)], partial=partial, zoom=zoom)
 

@@ -76,7 +76,8 @@ class GrainSizes:
 
     @classmethod
     def of(cls, contours: Sequence[np.ndarray], image_of: Sequence[str], images: Sequence[str]) -> GrainSizes:
-        """From the contours (mm), the photo of each (N,), and the photos in order (M,) (photos without grains included)."""
+        """From the contours (mm), the photo of each (N,), and the photos in order (M,) (photos without
+        grains included)."""
         b, d = grain_measures(contours)
         which = np.asarray(image_of, dtype=str)
         rows = [which == im for im in images]

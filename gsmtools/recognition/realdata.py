@@ -12,10 +12,11 @@ A *labelled set* is a folder of photographs with instance labels in one of two f
     ``file_name`` in the set's folder (exports often carry a path of their own, such as
     ``../images/x.png``). Images the file lists without any grain annotation are left
     out (logged), whether or not they are in the folder; photos of the folder the file
-    does not list are not read (one folder may serve a training and a validation file). Annotations of ``grain_categories`` become grains;
-    ``background_categories`` (e.g. the belt under the rocks) become known background;
-    other categories are left unknown. Pixels covered by two grain polygons (coarse
-    polygons overlap) are unknown: the true boundary lies somewhere inside them.
+    does not list are not read (one folder may serve a training and a validation file).
+    Annotations of ``grain_categories`` become grains; ``background_categories`` (e.g. the
+    belt under the rocks) become known background; other categories are left unknown.
+    Pixels covered by two grain polygons (coarse polygons overlap) are unknown: the true
+    boundary lies somewhere inside them.
 
 Every photo carries a scale (``mm_per_px``: one value for the set, or a CSV file with a
 ``name`` column of photo stems and a ``mm_per_px`` or ``resolution`` column) and the
@@ -166,8 +167,8 @@ class LabelledSet:
         """Every photo of the set with its labels (module docstring); raises ValueError naming a bad file."""
         folder = Path(self.folder)
         if not folder.is_dir():
-            raise ValueError(f"labelled set {self.name}: {os.fspath(folder)} is not a folder (see docs/recognition.md: the "
-                             "real photos are not in the repository)")
+            raise ValueError(f"labelled set {self.name}: {os.fspath(folder)} is not a folder "
+                             "(see docs/recognition.md: the real photos are not in the repository)")
         photos = _read_coco(self, folder) if self.format == "coco" else _read_label_images(self, folder)
         if self.photos is not None:
             missing = set(self.photos) - {Path(p[0]).stem for p in photos}

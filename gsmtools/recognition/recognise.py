@@ -131,7 +131,8 @@ class NeuralRecogniser:
         keep = nms(b, s, self.nms_iou) if len(b) else np.zeros(0, dtype=np.int64)
         return b[keep] / self.zoom, s[keep], np.array([CLASSES[i] for i in k[keep]], dtype=str)
 
-    def segment(self, image: np.ndarray, boxes: np.ndarray, scores: np.ndarray, classes: Sequence[str]) -> list[Particle]:
+    def segment(self, image: np.ndarray, boxes: np.ndarray, scores: np.ndarray,
+                classes: Sequence[str]) -> list[Particle]:
         """Particles of given boxes (K, 4) in image pixels: the U-Net's map over each box's window."""
         if self.unet is None:
             raise ValueError("this recogniser was made without U-Net weights; it can only detect")
@@ -265,8 +266,8 @@ def _write(material: str, source: str, per_image: list[list[Particle]], mm_per_p
     contours, records = contours_of(per_image, [mm_per_px] * n_img, [height] * n_img, settings,
                                     [os.fspath(scenes_path)] * n_img)
     if not contours:
-        raise ValueError(f"no particle of at least {settings.min_area_px} px was recognised in {os.fspath(scenes_path)}; "
-                         "check the images, or lower contours.min_area_px")
+        raise ValueError(f"no particle of at least {settings.min_area_px} px was recognised in "
+                         f"{os.fspath(scenes_path)}; check the images, or lower contours.min_area_px")
     write_contours(out_path, material, source, contours, records, provenance)
     return len(contours)
 
@@ -325,7 +326,8 @@ def recognise_folder(folder: str | os.PathLike, out_path: str | os.PathLike, rec
             parts = [p for p in parts if np.max(np.abs(0.5 * (np.array(p.bbox[:2]) + p.bbox[2:]) - centre)) > half]
         if size_range_mm is not None:
             parts = within_sizes(parts, scale, size_range_mm)
-        log.info("%s (%d/%d): %d particles in %.2f s", path.name, i + 1, len(paths), len(parts), time.perf_counter() - t0)
+        log.info("%s (%d/%d): %d particles in %.2f s", path.name, i + 1, len(paths), len(parts),
+                 time.perf_counter() - t0)
         per_image.append(parts)
         scales.append(scale)
         heights.append(img.shape[0])

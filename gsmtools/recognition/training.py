@@ -137,7 +137,8 @@ def median_particle_px(scenes: Sequence[Scene]) -> float:
     return float(np.median(np.sqrt(4 * areas / np.pi)))
 
 
-def _augment(rng: np.random.Generator, x: torch.Tensor, boxes: list[np.ndarray]) -> tuple[torch.Tensor, list[np.ndarray]]:
+def _augment(rng: np.random.Generator, x: torch.Tensor,
+             boxes: list[np.ndarray]) -> tuple[torch.Tensor, list[np.ndarray]]:
     """One random flip/quarter turn of a square batch (B, C, S, S) and its boxes (input pixels)."""
     s = x.shape[-1]
     k, flip = int(rng.integers(4)), bool(rng.integers(2))

@@ -82,7 +82,8 @@ def draw_board(image: np.ndarray, centre_rc: tuple[float, float], angle_rad: flo
 
     def square(cx: float, cy: float, side: float) -> np.ndarray:
         half = side / 2
-        return np.array([[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half], [cx - half, cy + half]])
+        return np.array([[cx - half, cy - half], [cx + half, cy - half], [cx + half, cy + half],
+                         [cx - half, cy + half]])
 
     t = 2 * np.pi * np.arange(64) / 64
     half = SPACING_MM / 2
