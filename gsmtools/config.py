@@ -242,7 +242,8 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
                         "every sample), so give the others class coarse")
     for name, sample in cfg["samples"].items():
         if sample["coarse"] not in materials:
-            problems.append(f"config key 'samples.{name}.coarse': {sample['coarse']!r} is not among materials {sorted(materials)}")
+            problems.append(f"config key 'samples.{name}.coarse': {sample['coarse']!r} is not among materials "
+                            f"{sorted(materials)}")
         elif materials[sample["coarse"]]["class"] != "coarse":
             problems.append(f"config key 'samples.{name}.coarse': material {sample['coarse']!r} is of class sand; "
                             "name a material of class coarse")
@@ -269,20 +270,23 @@ def _cross_checks(cfg: Mapping[str, Any]) -> list[str]:
     dem = cfg["dem"]
     if dem["fine_size_m"] >= dem["coarse_size_m"]:
         problems.append(
-            f"config key 'dem.fine_size_m': {dem['fine_size_m']} must be smaller than dem.coarse_size_m ({dem['coarse_size_m']})"
+            f"config key 'dem.fine_size_m': {dem['fine_size_m']} must be smaller than dem.coarse_size_m "
+            f"({dem['coarse_size_m']})"
         )
     for knob in ("output_strain_interval", "checkpoint_strain_interval"):
         if dem[knob] > dem["final_axial_strain"]:
             problems.append(
                 f"config key 'dem.{knob}': {dem[knob]} exceeds dem.final_axial_strain ({dem['final_axial_strain']})"
             )
-    inertial = dem["axial_strain_rate_per_s"] * dem["coarse_size_m"] * math.sqrt(dem["density_kg_m3"] / dem["confining_stress_Pa"])
+    inertial = (dem["axial_strain_rate_per_s"] * dem["coarse_size_m"]
+                * math.sqrt(dem["density_kg_m3"] / dem["confining_stress_Pa"]))
     if inertial > dem["max_inertial_number"]:
         problems.append(
             f"config key 'dem.axial_strain_rate_per_s': {dem['axial_strain_rate_per_s']} /s gives the inertial number "
-            f"I = rate d sqrt(rho / p) = {inertial:.2e}, above dem.max_inertial_number = {dem['max_inertial_number']:.1e} "
-            f"(quasi-static: 1e-3); lower the rate to at most "
-            f"{dem['max_inertial_number'] / inertial * dem['axial_strain_rate_per_s']:.3g} /s, or raise the limit knowingly"
+            f"I = rate d sqrt(rho / p) = {inertial:.2e}, above dem.max_inertial_number = "
+            f"{dem['max_inertial_number']:.1e} (quasi-static: 1e-3); lower the rate to at most "
+            f"{dem['max_inertial_number'] / inertial * dem['axial_strain_rate_per_s']:.3g} /s, "
+            f"or raise the limit knowingly"
         )
     for name, box in dem["boxes"].items():
         if box["width_m"] < 4 * dem["coarse_size_m"] or box["height_m"] < 4 * dem["coarse_size_m"]:
@@ -304,7 +308,8 @@ def estimated_bodies(cfg: Mapping[str, Any], sample: str) -> tuple[float, float]
     box = dem["boxes"][dem["scale"]]
     area = dem["packed_solid_fraction"] * box["width_m"] * box["height_m"]
     sc = cfg["samples"][sample]["sand_content_percent"] / 100
-    return (1 - sc) * area / (math.pi / 4 * dem["coarse_size_m"] ** 2), sc * area / (math.pi / 4 * dem["fine_size_m"] ** 2)
+    return ((1 - sc) * area / (math.pi / 4 * dem["coarse_size_m"] ** 2),
+            sc * area / (math.pi / 4 * dem["fine_size_m"] ** 2))
 
 
 def _body_count_checks(cfg: Mapping[str, Any]) -> list[str]:
@@ -334,12 +339,15 @@ def _grain_checks(grains: Mapping[str, Any], materials: Mapping[str, Any]) -> li
         if grains[knob] % unit:
             problems.append(f"{key}.{knob}': {grains[knob]} must be a multiple of 2**arch.depth = {unit}")
     if grains["recipe"]["crop_px"] % unit:
-        problems.append(f"{key}.recipe.crop_px': {grains['recipe']['crop_px']} must be a multiple of 2**arch.depth = {unit}")
+        problems.append(f"{key}.recipe.crop_px': {grains['recipe']['crop_px']} must be a multiple of "
+                        f"2**arch.depth = {unit}")
     if 2 * grains["overlap_px"] >= grains["tile_px"]:
-        problems.append(f"{key}.overlap_px': {grains['overlap_px']} must be below tile_px / 2 ({grains['tile_px'] / 2:g})")
+        problems.append(f"{key}.overlap_px': {grains['overlap_px']} must be below tile_px / 2 "
+                        f"({grains['tile_px'] / 2:g})")
     synthetic = grains["synthetic"]
     if synthetic["train_scenes"] + synthetic["val_scenes"] and synthetic["material"] not in materials:
-        problems.append(f"{key}.synthetic.material': {synthetic['material']!r} is not among materials {sorted(materials)}")
+        problems.append(f"{key}.synthetic.material': {synthetic['material']!r} is not among materials "
+                        f"{sorted(materials)}")
     ranges = [("synthetic", synthetic["size_mm"])] + [(f"sets.{i}", s["size_mm"]) for i, s in enumerate(grains["sets"])]
     for where, (lo, hi) in ranges:
         if not lo < hi:
