@@ -34,8 +34,9 @@ EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at 
 QUASI_STATIC_INERTIAL_NUMBER = 1e-3
 
 CAPTIONS = {
-    "fig13_friction_angle": "Mobilised friction angle sin(phi) = q/p of the wall stresses at every servo interval against "
-                            "axial strain (what a laboratory reads; on a quasi-static run Eq. 13 agrees, section 4).",
+    "fig13_friction_angle": "Mobilised friction angle sin(phi) = q/p of the wall stresses at every servo interval "
+                            "against axial strain (what a laboratory reads; on a quasi-static run Eq. 13 agrees, "
+                            "section 4).",
     "fig14_peak_residual": "Peak and residual friction angle against sand content, per coarse material.",
     "fig15_volumetric_strain": "Volumetric strain from the wall positions (compression positive) against axial strain.",
     "fig16_normal_force": "Mean normal contact force of GG, GS and SS contacts at the critical state.",
@@ -43,7 +44,8 @@ CAPTIONS = {
     "fig18_coordination_parts": "Z_GG, Z_GS, Z_SS (Eq. 21) and their strong / weak parts at the critical state.",
     "fig19_sliding": "Percentage of sliding contacts (Eq. 22) against axial strain.",
     "fig20_eq28": "q/p against (a_c + a_n + a_t + a_dn + a_dt) / 2 (Eq. 28, Eq. 25's signs), the same with each "
-                  "tensor's direction against the stress's (|a_k| cos 2(theta_k - theta_sigma) / 2), and the three main terms.",
+                  "tensor's direction against the stress's (|a_k| cos 2(theta_k - theta_sigma) / 2), and the three "
+                  "main terms.",
     "fig21_anisotropy": "Anisotropy of contact normals, normal force and tangential force against axial strain.",
     "fig22_anisotropy_sc": "a_c, a_n, a_t at the critical state against sand content.",
 }
@@ -87,13 +89,15 @@ class _Page:
             self.p(f"(figure {stem} was not made)")
             return
         src = os.path.relpath(path, self.out_dir)
-        self.parts.append(f'<figure><img src="{_e(src)}" alt="{_e(stem)}"><figcaption>{_e(caption)}</figcaption></figure>')
+        self.parts.append(f'<figure><img src="{_e(src)}" alt="{_e(stem)}">'
+                          f'<figcaption>{_e(caption)}</figcaption></figure>')
 
 
-STYLE_CSS = """body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45;color:#222}
-table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}
-th{background:#f2f2f2}img{max-width:100%}figure{margin:1em 0}figcaption{font-size:0.9em;color:#555}
-.fail{color:#a00}.ok{color:#070}"""
+STYLE_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-height:1.45;color:#222}\n"
+             "table{border-collapse:collapse;font-size:0.85em;margin:0.5em 0}"
+             "td,th{border:1px solid #ccc;padding:2px 6px;text-align:right}\n"
+             "th{background:#f2f2f2}img{max-width:100%}figure{margin:1em 0}figcaption{font-size:0.9em;color:#555}\n"
+             ".fail{color:#a00}.ok{color:#070}")
 
 
 def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathLike],
@@ -144,8 +148,10 @@ def _study(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries])
                       "contact_damping_ratio", "local_damping", "friction_packing", "friction_shearing",
                       "wall_friction_shearing", "confining_stress_Pa", "axial_strain_rate_per_s", "final_axial_strain",
                       "timestep_factor", "output_strain_interval")]
-    rows.insert(0, ("dem.scale / box", f"{dem['scale']}: {box['width_m']} m x {box['height_m']} m", "W x H of the sample box"))
-    rows += [(f"analysis.{k}", v, schema["analysis"]["properties"][k]["description"]) for k, v in cfg["analysis"].items()]
+    rows.insert(0, ("dem.scale / box", f"{dem['scale']}: {box['width_m']} m x {box['height_m']} m",
+                    "W x H of the sample box"))
+    rows += [(f"analysis.{k}", v, schema["analysis"]["properties"][k]["description"])
+             for k, v in cfg["analysis"].items()]
     page.raw(_table(["setting", "value", "meaning"], rows))
 
 
@@ -174,8 +180,10 @@ def _clumps(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.
         r = clump_error_rows(t)
         rows.append((r["material"], r["library"], r["bodies"], _num(r["discs_mean"], ".2f"), r["discs_max"],
                      _num(r["single_disc_pct"], ".0f"), r["missed"],
-                     f"{r['dEI_median']:.3f} / {r['dEI_p90']:.3f}", f"{r['hausdorff_median']:.3f} / {r['hausdorff_p90']:.3f}",
-                     f"{r['area_iou_median']:.3f} / {r['area_iou_p10']:.3f}", f"{r['dAI_median']:.2f} / {r['dAI_p90']:.2f}"))
+                     f"{r['dEI_median']:.3f} / {r['dEI_p90']:.3f}",
+                     f"{r['hausdorff_median']:.3f} / {r['hausdorff_p90']:.3f}",
+                     f"{r['area_iou_median']:.3f} / {r['area_iou_p10']:.3f}",
+                     f"{r['dAI_median']:.2f} / {r['dAI_p90']:.2f}"))
     page.raw(_table(["material", "library", "bodies", "discs per body (mean)", "max discs", "single discs (%)",
                      "missing a tolerance", "|dEI| median / p90", "Hausdorff (d_eq) median / p90",
                      "area IoU median / p10", "|dAI| median / p90"], rows))
@@ -192,21 +200,24 @@ def _clumps(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.
 
 def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
     dem = cfg["dem"]
-    rate, d, rho, p0 = dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"], dem["confining_stress_Pa"]
+    rate, d, rho, p0 = (dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"],
+                        dem["confining_stress_Pa"])
     inertial = inertial_number(rate, d, rho, p0)
     box = dem["boxes"][dem["scale"]]
     page.h(2, "3. Speed bought with accuracy")
     page.items([
         f"Clump tolerance: coarse bodies within |dEI| {cfg['clumps']['max_ei_error_coarse']}, Hausdorff "
-        f"{cfg['clumps']['max_hausdorff_coarse']} d_eq and area IoU {cfg['clumps']['min_area_iou_coarse']} with at most "
-        f"{cfg['clumps']['max_discs']} discs; sand "
+        f"{cfg['clumps']['max_hausdorff_coarse']} d_eq and area IoU {cfg['clumps']['min_area_iou_coarse']} with "
+        f"at most {cfg['clumps']['max_discs']} discs; sand "
         + ("one disc per grain whatever its shape (a simplification: clumps.sand_as_discs)"
            if cfg["clumps"]["sand_as_discs"] else
            f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
            f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left).",
-        f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body on the stiffest contact"
-        + ("; while shearing the sand bodies take the mass of the lightest coarse body (dem.shearing_fines_mass_scaling, "
-           "a simplification: the timestep grows about 5x; bench/results/quasi_static.md measures what it changes)."
+        f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body "
+        "on the stiffest contact"
+        + ("; while shearing the sand bodies take the mass of the lightest coarse body "
+           "(dem.shearing_fines_mass_scaling, a simplification: the timestep grows about 5x; "
+           "bench/results/quasi_static.md measures what it changes)."
            if dem["shearing_fines_mass_scaling"] else "; true masses while shearing."),
         _damping_line(dem),
         f"Loading rate: {rate} /s, inertial number I = rate d sqrt(rho/p) = {inertial:.2e} "
@@ -242,10 +253,11 @@ def _damping_line(dem: Mapping[str, Any]) -> str:
         net = ("; its net force on the sample taken back as a uniform acceleration, so that it pushes no sample "
                "against its walls" if dem["local_damping_conserves_momentum"] else "")
         parts.append(f"local (Cundall) damping {local} of every body's net force and moment, rigid clump or lone disc "
-                     "(the paper's PFC damping, 0.7; acting on the body, never disc by disc, which would lock a clump), "
-                     f"opposing velocities {frame}{net}")
+                     "(the paper's PFC damping, 0.7; acting on the body, never disc by disc, which would lock a "
+                     f"clump), opposing velocities {frame}{net}")
     if ratio > 0:
-        parts.append(f"viscous dashpots of {ratio} of critical on every contact, normal and tangential, whatever the masses")
+        parts.append(f"viscous dashpots of {ratio} of critical on every contact, normal and tangential, "
+                     "whatever the masses")
     if not parts:
         parts.append("none (no local damping, no dashpots)")
     return ("Damping: " + " and ".join(parts) + ". Packing damps with dashpots of 0.3 of critical until the walls "
@@ -296,7 +308,8 @@ def _results(page: _Page, samples: Sequence[SampleSeries], table_csv: Path, out_
     page.h(2, "5. Results")
     link = os.path.relpath(table_csv, out_dir)
     page.raw(f"<p>The study table (<a href='{_e(link)}'>CSV</a>, <a href='{_e(link[:-4])}.md'>Markdown</a>); "
-             "<code>_cs</code> = mean over the critical state (the last analysis.residual_window of the strain range).</p>")
+             "<code>_cs</code> = mean over the critical state (the last analysis.residual_window of the strain "
+             "range).</p>")
     rows = []
     for g in group_replicates(samples):
         cells = []
@@ -332,7 +345,8 @@ def _eq28(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) 
         if not holds:
             notes.append(_why_eq28_fails(s, inertial))
     page.raw(_table(["run", "q/p", "Eq. 28 half sum", "with directions", "Eq. 27 (subsets weighted)",
-                     "theta_c - theta_sigma (deg)", "theta_n - theta_sigma (deg)", "residual (% of q/p)", "verdict"], rows))
+                     "theta_c - theta_sigma (deg)", "theta_n - theta_sigma (deg)", "residual (% of q/p)", "verdict"],
+                    rows))
     page.p("'With directions' projects each tensor on the stress's principal axes, |a_k| cos 2(theta_k - theta_sigma) "
            "/ 2, where Eq. 25 keeps only the sign; it equals Eq. 28 when the fabric is coaxial with the stress. Eq. 27 "
            "weights each contact type by its share of the mean stress, N_m f_m d_m (its mean branch length included).")
@@ -357,7 +371,8 @@ def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
     if inertial > QUASI_STATIC_INERTIAL_NUMBER or s.summary.get("qs_quasi_static", 0.0) != 1.0:
         reasons.append(f"the loading is not quasi-static (I = {inertial:.1e}; section 4)")
     return (f"{s.sample}: residual {100 * m['eq28_relative_residual_cs']:+.1f} % over "
-            f"{int(m['critical_state_frames'])} frames from {100 * m['critical_state_from']:.1f} % strain; likely causes: "
+            f"{int(m['critical_state_frames'])} frames from {100 * m['critical_state_from']:.1f} % strain; "
+            "likely causes: "
             + "; ".join(reasons) + ".")
 
 
@@ -365,5 +380,7 @@ def _per_sample(page: _Page, samples: Sequence[SampleSeries]) -> None:
     page.h(2, "7. Fabric and force chains of each sample")
     for s in (s for s in samples if s.replicate == 1):
         page.h(3, s.sample)
-        page.figure(f"rose_{s.sample}", "Contact normals and mean normal force by direction, start and end of shearing.")
-        page.figure(f"force_chains_{s.sample}", "Bodies and force chains (lines between body centres, width by normal force).")
+        page.figure(f"rose_{s.sample}",
+                    "Contact normals and mean normal force by direction, start and end of shearing.")
+        page.figure(f"force_chains_{s.sample}",
+                    "Bodies and force chains (lines between body centres, width by normal force).")
