@@ -39,19 +39,20 @@ from pathlib import Path
 import cv2
 import h5py
 import numpy as np
-from bench_io import save
 from scipy.stats import spearmanr
 
 from gsmtools.clumps.discs import PolygonRaster, fit_discs, normalise, outer_outline, scanline_fill
 from gsmtools.clumps.fit import fit_clump
+from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.clumps.shape_error import ShapeTarget, ShapeTolerance
 from gsmtools.config import derived_seed, load_config
+from gsmtools.dem.params import dem_knobs
 from gsmtools.dem.sample import BodyTemplates, generate_sample
 from gsmtools.library.store import read_library
-from gsmtools.dem.params import dem_knobs
-from gsmtools.clumps.knobs import clump_knobs
 from gsmtools.pipeline import sample_spec
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
+
+from bench_io import save
 
 TOLERANCES = ((0.05, 0.08, 0.85), (0.03, 0.05, 0.90), (0.02, 0.035, 0.93))
 OLD_IOU = (0.85, 0.90, 0.93)
@@ -156,7 +157,8 @@ def fidelity(paths: list[Path]) -> tuple[list[dict], dict]:
             t0 = time.process_time()
             fits = [fit_discs(c, iou, MAX_DISCS).xyr for c in lib.contours]
             seconds = time.process_time() - t0
-            rows.append(row(lib, "old", f"IoU {iou:.2f}", body_errors(lib.contours, fits, settings, ref), seconds, None))
+            rows.append(row(lib, "old", f"IoU {iou:.2f}", body_errors(lib.contours, fits, settings, ref), seconds,
+                            None))
             templates[(lib.material, "old", iou)] = fits
             print(rows[-1]["library"], "old", iou, f"{rows[-1]['mean_discs']:.2f} discs", flush=True)
         for triple in TOLERANCES:

@@ -7,8 +7,8 @@ a white square with four black reference squares whose centres are
 1. takes the largest bright region (grey level above ``bright``) with its holes filled
    as the board;
 2. finds the dark components inside it, keeps the four largest that are square-ish
-   (filling over 75 % of their smallest rotated box, sides within a ratio of 0.6), and takes their darkness-weighted centroids
-   (sub-pixel);
+   (filling over 75 % of their smallest rotated box, sides within a ratio of 0.6), and takes
+   their darkness-weighted centroids (sub-pixel);
 3. names them: point 1 (origin) is the one nearest the centroid of the red pixels, point
    3 (control) the one farthest from point 1, and of the other two, point 2 (+X) is the
    one from which point 4 (+Y) lies counter-clockwise about point 1 in the physical
@@ -101,7 +101,7 @@ def find_board(image: np.ndarray, spacing_mm: float = SPACING_MM, bright: int = 
         raise ValueError(f"found {len(candidates)} reference squares and {'a' if red.any() else 'no'} red flag "
                          "on the board; need 4 squares and the flag (is the whole board in view?)")
     centres = []
-    for _, k, sl in sorted(candidates, reverse=True)[:4]:
+    for _, k, _sl in sorted(candidates, reverse=True)[:4]:
         # darkness-weighted centroid over the square grown by 2 px (its anti-aliased edge)
         grown = cv2.dilate((dark_comp == k).astype(np.uint8), np.ones((5, 5), np.uint8)).astype(bool)
         weight = np.where(grown & inner, np.clip(dark_level, 0, None), 0.0)

@@ -53,7 +53,14 @@ from gsmtools.io.atomic import atomic_path
 from gsmtools.recognition.grains import split_grains
 from gsmtools.recognition.realdata import LabelledPhoto
 from gsmtools.recognition.scoring import labels_to_masks, score_grains
-from gsmtools.recognition.segmenter import GrainNet, SegmenterArch, predict_probs, resize_to_view, standardise, view_zoom
+from gsmtools.recognition.segmenter import (
+    GrainNet,
+    SegmenterArch,
+    predict_probs,
+    resize_to_view,
+    standardise,
+    view_zoom,
+)
 from gsmtools.recognition.training import WeightAverage
 from gsmtools.scenes.synthetic import SceneSettings, generate_scenes
 
@@ -144,8 +151,10 @@ class View:
         zoom = view_zoom(photo.mm_per_px, photo.size_mm[0], min_grain_px)
         image = resize_to_view(photo.image, zoom)
         h, w = image.shape[:2]
-        rows = np.minimum(((np.arange(h) + 0.5) * photo.labels.shape[0] / h).astype(np.int64), photo.labels.shape[0] - 1)
-        cols = np.minimum(((np.arange(w) + 0.5) * photo.labels.shape[1] / w).astype(np.int64), photo.labels.shape[1] - 1)
+        rows = np.minimum(((np.arange(h) + 0.5) * photo.labels.shape[0] / h).astype(np.int64),
+                          photo.labels.shape[0] - 1)
+        cols = np.minimum(((np.arange(w) + 0.5) * photo.labels.shape[1] / w).astype(np.int64),
+                          photo.labels.shape[1] - 1)
         return cls(name=photo.name, image=image, labels=photo.labels[np.ix_(rows, cols)],
                    known=photo.known[np.ix_(rows, cols)], partial=partial, zoom=zoom)
 

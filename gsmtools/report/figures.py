@@ -27,7 +27,7 @@ from gsmtools.analysis.replicates import SampleReplicates, group_replicates
 from gsmtools.analysis.series import SampleSeries
 from gsmtools.dem.state import read_state
 from gsmtools.io.atomic import atomic_path
-from gsmtools.report.names import STUDY_FIGURES
+from gsmtools.report.names import STUDY_FIGURES  # noqa: F401  (re-exported: the stems study_figures draws)
 
 STYLE = {"font.size": 9, "axes.grid": True, "grid.alpha": 0.3, "lines.linewidth": 1.4, "lines.markersize": 4,
          "legend.fontsize": 8, "legend.frameon": False, "axes.spines.top": False, "axes.spines.right": False}
@@ -162,25 +162,32 @@ def study_figures(samples: Sequence[SampleSeries], out_paths: dict[str, str | os
             "fig13_friction_angle": _curves(samples, "friction_angle", "mobilised friction angle $\\varphi$ (deg)",
                                             "Fig. 13: friction angle (Eq. 16, walls, every servo interval)",
                                             source="history"),
-            "fig14_peak_residual": _against_sc(samples, [("phi_p", "peak $\\varphi_p$"), ("phi_c", "residual $\\varphi_c$")],
+            "fig14_peak_residual": _against_sc(samples,
+                                               [("phi_p", "peak $\\varphi_p$"), ("phi_c", "residual $\\varphi_c$")],
                                                "friction angle (deg)", "Fig. 14: peak and residual friction angle",
                                                per_material=False),
-            "fig15_volumetric_strain": _curves(samples, "volumetric_strain", "volumetric strain $\\varepsilon_v$ (%, compression +)",
+            "fig15_volumetric_strain": _curves(samples, "volumetric_strain",
+                                               "volumetric strain $\\varepsilon_v$ (%, compression +)",
                                                "Fig. 15: volumetric strain (walls, Eq. 18)", 100.0, "history"),
             "fig16_normal_force": _against_sc(samples, [(f"fn_{t}_cs", f"{t} contacts") for t in TYPES],
                                               "mean normal force $\\bar f^n$ (kN/m)",
                                               "Fig. 16: mean normal force by contact type, critical state", 1e-3),
-            "fig17_coordination": _curves(samples, "Z", "coordination number Z (1)", "Fig. 17: coordination number (Eq. 20)"),
+            "fig17_coordination": _curves(samples, "Z", "coordination number Z (1)",
+                                          "Fig. 17: coordination number (Eq. 20)"),
             "fig18_coordination_parts": _against_sc(
                 samples, [("Z_GG_cs", "GG $Z_{GG}$"), ("Z_GS_cs", "GS $Z_{GS}$"), ("Z_SS_cs", "SS $Z_{SS}$"),
                           ("Z_GG_strong_cs", "GG strong"), ("Z_GG_weak_cs", "GG weak"),
                           ("Z_SS_strong_cs", "SS strong"), ("Z_SS_weak_cs", "SS weak")],
-                "coordination number (1)", "Fig. 18: Z_GG, Z_GS, Z_SS (Eq. 21) and strong / weak parts, critical state"),
-            "fig19_sliding": _curves(samples, "S_CP", "sliding contacts $S_{CP}$ (%)", "Fig. 19: sliding-contact percentage (Eq. 22)"),
+                "coordination number (1)",
+                "Fig. 18: Z_GG, Z_GS, Z_SS (Eq. 21) and strong / weak parts, critical state"),
+            "fig19_sliding": _curves(samples, "S_CP", "sliding contacts $S_{CP}$ (%)",
+                                     "Fig. 19: sliding-contact percentage (Eq. 22)"),
             "fig20_eq28": _eq28(samples),
             "fig21_anisotropy": _anisotropy_curves(samples),
-            "fig22_anisotropy_sc": _against_sc(samples, [("a_c_cs", "$a_c$"), ("a_n_cs", "$a_n$"), ("a_t_cs", "$a_t$")],
-                                               "anisotropy coefficient (1)", "Fig. 22: anisotropy at the critical state"),
+            "fig22_anisotropy_sc": _against_sc(samples,
+                                               [("a_c_cs", "$a_c$"), ("a_n_cs", "$a_n$"), ("a_t_cs", "$a_t$")],
+                                               "anisotropy coefficient (1)",
+                                               "Fig. 22: anisotropy at the critical state"),
         }
         for stem, fig in figures.items():
             _save(fig, out_paths[stem])

@@ -4,8 +4,15 @@ import numpy as np
 import pytest
 
 from gsmtools.analysis.contacts import Bodies, WallContacts, merge_contacts
-from gsmtools.analysis.stress import (contact_stress, dilatancy_angle_deg, friction_angle_deg, p_q,
-                                      peak_and_residual, residual_mask, strains_from_walls)
+from gsmtools.analysis.stress import (
+    contact_stress,
+    dilatancy_angle_deg,
+    friction_angle_deg,
+    p_q,
+    peak_and_residual,
+    residual_mask,
+    strains_from_walls,
+)
 
 from analysis_factory import square_of_four
 
@@ -18,7 +25,8 @@ def test_hand_built_assembly_gives_the_stress_exactly():
     r, fx, fy = 0.01, 3000.0, 5000.0
     table, contacts, walls, box = square_of_four(r, fx, fy)
     bodies = Bodies.from_table(table)
-    sigma = contact_stress(bodies, merge_contacts(bodies, contacts, 0.5, 0.9999), WallContacts.from_table(walls, bodies), box)
+    sigma = contact_stress(bodies, merge_contacts(bodies, contacts, 0.5, 0.9999),
+                           WallContacts.from_table(walls, bodies), box)
     assert np.allclose(sigma, np.diag([fx / (2 * r), fy / (2 * r)]), rtol=1e-12, atol=1e-9)
     p, q = p_q(sigma)
     assert p == pytest.approx((fx + fy) / (4 * r)) and q == pytest.approx((fy - fx) / (4 * r))

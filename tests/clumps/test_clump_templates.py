@@ -5,7 +5,6 @@ from __future__ import annotations
 import h5py
 import numpy as np
 import pytest
-from png_checks import colour_mask, pixels
 
 import gsmtools.clumps.templates as templates_mod
 from gsmtools.clumps.build import draw_templates, make_clumps
@@ -14,6 +13,8 @@ from gsmtools.clumps.templates import RECORD_FIELDS, ClumpTemplates, build_templ
 from gsmtools.io.h5 import write_ragged
 from gsmtools.report.clump_errors import LIBRARY_COLOURS, clump_error_figure
 from gsmtools.shapes.indexes import ShapeIndexSettings, measure
+
+from png_checks import colour_mask, pixels
 
 
 def _shapes() -> list[np.ndarray]:
@@ -129,7 +130,8 @@ def test_make_clumps_and_draw(tmp_path):
     assert read_templates(tmp_path / "clumps.h5").n_discs.tolist() == out.n_discs.tolist()
     draw_templates(tmp_path / "c.png", out)
     image = pixels(tmp_path / "c.png")
-    assert colour_mask(image, "0.9").sum() > 500 and colour_mask(image, "tab:blue", tol=0.1).sum() >= 20  # bodies, discs
+    assert colour_mask(image, "0.9").sum() > 500  # the bodies' outlines, filled
+    assert colour_mask(image, "tab:blue", tol=0.1).sum() >= 20  # their discs
     discs = make_clumps(lib, tmp_path / "discs.h5", TOL, 20, {}, discs_only=True)
     assert discs.n_discs.tolist() == [1, 1, 1] and read_templates(tmp_path / "discs.h5").discs_only
     assert discs.hausdorff[1] > 0.05  # the ellipse as a disc: its error is measured and stored

@@ -21,8 +21,8 @@ import h5py
 import numpy as np
 import pytest
 import yaml
-from tiny_study import tiny_config  # the same tiny study as tests/workflow
 
+from tiny_study import tiny_config  # the same tiny study as tests/workflow
 
 pytestmark = [pytest.mark.cluster, pytest.mark.slow]
 

@@ -6,10 +6,10 @@ import time
 import h5py
 import numpy as np
 import pytest
-from png_checks import nearest_colour_shares
 from scipy.spatial import cKDTree
 
 from gsmtools.clumps.arcs import union_area
+from gsmtools.dem.plot import write_preview_png
 from gsmtools.dem.sample import (
     ATOM_FIELDS,
     BODY_FIELDS,
@@ -20,7 +20,8 @@ from gsmtools.dem.sample import (
     read_sample,
     write_sample,
 )
-from gsmtools.dem.plot import write_preview_png
+
+from png_checks import nearest_colour_shares
 
 ELLIPSE_J = math.pi / 4 * (0.5 + 0.125) / 4  # ellipse of area pi/4 with axes ratio 2: A (a^2 + b^2) / 4
 

@@ -10,12 +10,13 @@ import time
 import h5py
 import numpy as np
 import pytest
-from dem_runs import ELONGATED, ROUND, driver
 
 from gsmtools.dem.lammps_env import mpirun, subprocess_env
+from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import lateral_deviations
-from gsmtools.dem.params import dem_knobs, stage_params
+
+from dem_runs import ELONGATED, ROUND, driver
 
 pytestmark = pytest.mark.slow
 
@@ -66,7 +67,8 @@ def sheared(tiny):
             runs[ranks] = {k: f[f"history/{k}"][...] for k in ("axial_strain", "wall_stress")}
             runs[ranks]["summary"] = json.loads(f.attrs["summary"])
             runs[ranks]["frames"] = len(f["frames"])
-            runs[ranks]["contacts"] = {k: f[f"frames/{sorted(f['frames'])[-1]}/contacts/{k}"][...] for k in ("fn", "ft")}
+            runs[ranks]["contacts"] = {k: f[f"frames/{sorted(f['frames'])[-1]}/contacts/{k}"][...]
+                                       for k in ("fn", "ft")}
     return runs
 
 

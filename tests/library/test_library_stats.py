@@ -7,10 +7,11 @@ import json
 import numpy as np
 import pytest
 from matplotlib.image import imread
-from png_checks import cells_with
 
 from gsmtools.library.stats import fit_index, library_stats, plot_fig11, stats_figure, write_stats
 from gsmtools.library.store import write_library
+
+from png_checks import cells_with
 
 
 def test_normal_fit_recovers_mean_and_sd():

@@ -5,11 +5,12 @@ from pathlib import Path
 import pytest
 from matplotlib import colormaps
 from matplotlib.colors import to_hex
-from png_checks import colour_mask, pixels
 
 from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.report.figures import STUDY_FIGURES, TYPE_COLOURS, study_figures
+
+from png_checks import colour_mask, pixels
 
 RUN = Path(__file__).resolve().parents[1] / "data" / "analysis" / "T10C_shear.h5"
 BY_SC = (to_hex(colormaps["viridis"](0.0)), to_hex(colormaps["viridis"](0.85)))  # SC 0 and SC 10 (the top)

@@ -11,6 +11,7 @@ from pathlib import Path
 import h5py
 import pytest
 import yaml
+
 from tiny_study import tiny_config
 
 pytestmark = [pytest.mark.workflow, pytest.mark.slow]
