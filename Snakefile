@@ -25,6 +25,13 @@ report: "workflow/report/workflow.rst"  # the description of `snakemake --report
 
 
 include: "workflow/rules/common.smk"
+
+
+wildcard_constraints:
+    material="|".join(MATERIALS),
+    sample="|".join(RUNS),
+
+
 include: "workflow/rules/scenes.smk"
 include: "workflow/rules/recognition.smk"
 include: "workflow/rules/contours.smk"

@@ -24,7 +24,7 @@ def _loaded_by(imports: list[str]) -> list[str]:
 
 def test_parsing_the_snakefile_loads_no_heavy_library():
     text = (ROOT / "workflow/rules/common.smk").read_text()
-    imports = re.findall(r"(?m)^from gsmtools[\w.]* import .+$", text)
+    imports = re.findall(r"(?m)^from gsmtools[\w.]* import (?:\([^)]*\)|.+$)", text)  # one line, or (...) over several
     assert len(imports) >= 5  # the test follows the file: it must find its gsmtools imports
     assert _loaded_by(imports) == []
 

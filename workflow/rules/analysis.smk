@@ -13,6 +13,8 @@ rule analysis:
         "logs/analysis/{sample}.log",
     benchmark:
         "benchmarks/analysis/{sample}.tsv"
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -44,6 +46,8 @@ rule analysis_table:
         ),
     log:
         "logs/analysis_table.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,
@@ -58,6 +62,8 @@ rule study_figures:
         **get_study_figure_outputs(),
     log:
         "logs/study_figures.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -86,6 +92,8 @@ rule sample_figures:
         ),
     log:
         "logs/sample_figures/{sample}.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,
@@ -110,6 +118,8 @@ rule report:
         ),
     log:
         "logs/report.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,

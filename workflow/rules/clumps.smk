@@ -18,6 +18,8 @@ rule clumps:
     benchmark:
         "benchmarks/clumps/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -41,6 +43,8 @@ rule clump_errors:
         ),
     log:
         "logs/clump_errors.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,

@@ -1,6 +1,7 @@
 # Config validation and the input functions of every rule.
 
 from snakemake.exceptions import WorkflowError
+from snakemake.settings.types import DeploymentMethod
 
 import sys
 
@@ -13,8 +14,9 @@ from gsmtools.config import (
     replicate_runs,
     run_sample,
     sand_material,
+    typed_overrides,
+    validate_config,
 )
-from gsmtools.config import typed_overrides, validate_config
 from gsmtools.dem.lammps_env import mpirun
 from gsmtools.dem.params import dem_knobs
 from gsmtools.clumps.knobs import clump_knobs
@@ -39,20 +41,14 @@ except ConfigError as exc:
 
 MATERIALS = list(config["materials"])
 SAMPLES = list(config["samples"])
-RUNS = replicate_runs(
-    config
-)  # every sample, then its replicates {sample}_r2 ... (study.replicates)
-PYTHON = (
-    sys.executable
-)  # the environment's Python: the one that has gsmtools and the MPI wheel
-MPIRUN = str(
-    mpirun()
-)  # the mpich wheel's launcher; profiles/slurm sets resources mpi="srun --mpi=pmi2"
-
-
-wildcard_constraints:
-    material="|".join(MATERIALS),
-    sample="|".join(RUNS),
+# every sample, then its replicates {sample}_r2 ... (study.replicates)
+RUNS = replicate_runs(config)
+# The Python and mpirun of the environment the rules run in, which has gsmtools and the MPI
+# wheel: snakemake's own, or with --use-conda the one of workflow/envs/gsmtools.yaml (on PATH
+# there). profiles/slurm sets resources mpi="srun --mpi=pmi2" instead of mpirun.
+IN_CONDA = DeploymentMethod.CONDA in workflow.deployment_settings.deployment_method
+PYTHON = "python" if IN_CONDA else sys.executable
+MPIRUN = "mpirun" if IN_CONDA else str(mpirun())
 
 
 def get_material(wildcards):
@@ -81,12 +77,12 @@ def _training(network):
 
 
 def get_detector_training(wildcards):
-    """What rule train_detector reads: recipe and detector knobs."""
+    """What train_detector reads: recipe and detector knobs."""
     return _training("detector")
 
 
 def get_unet_training(wildcards):
-    """What rule train_unet reads: recipe and U-Net knobs."""
+    """What train_unet reads: recipe and U-Net knobs."""
     return _training("unet")
 
 

@@ -12,6 +12,8 @@ rule contours:
     benchmark:
         "benchmarks/contours/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -19,6 +21,6 @@ rule contours:
     params:
         contours=config["contours"],
         recognition=get_contour_recognition,
-        body_class=lambda wildcards: get_material(wildcards)["class"],
+        body_class=get_body_class,
     script:
         "../scripts/contours.py"

@@ -19,6 +19,8 @@ rule sample:
     log:
         "logs/sample/{sample}.log",
     priority: get_dem_priority
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -39,6 +41,8 @@ rule pack_params:
     log:
         "logs/pack_params/{sample}.log",
     priority: get_dem_priority
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,
@@ -56,6 +60,8 @@ rule shear_params:
     log:
         "logs/shear_params/{sample}.log",
     priority: get_dem_priority
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,
@@ -76,6 +82,8 @@ rule pack:
     benchmark:
         "benchmarks/pack/{sample}.tsv"
     priority: get_dem_priority
+    conda:
+        "../envs/gsmtools.yaml"
     threads: config["dem"]["mpi_tasks"]
     resources:
         tasks=config["dem"]["mpi_tasks"],
@@ -101,6 +109,8 @@ rule shear:
     benchmark:
         "benchmarks/shear/{sample}.tsv"
     priority: get_dem_priority
+    conda:
+        "../envs/gsmtools.yaml"
     threads: config["dem"]["mpi_tasks"]
     resources:
         tasks=config["dem"]["mpi_tasks"],
@@ -128,6 +138,8 @@ rule run_figure:
         ),
     log:
         "logs/run_figure/{sample}.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         runtime=5,

@@ -10,6 +10,8 @@ rule export_run:
         directory("results/export/{sample}"),
     log:
         "logs/export/{sample}.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,

@@ -11,6 +11,8 @@ rule library:
     benchmark:
         "benchmarks/library/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -35,6 +37,8 @@ rule library_sheet:
         ),
     log:
         "logs/library_sheet/{material}.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
@@ -63,6 +67,8 @@ rule library_stats:
         ),
     log:
         "logs/library_stats.log",
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,

@@ -27,6 +27,8 @@ rule train_detector:
     benchmark:
         "benchmarks/train_detector/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=4000,
@@ -54,6 +56,8 @@ rule train_unet:
     benchmark:
         "benchmarks/train_unet/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=4000,
@@ -80,6 +84,8 @@ rule train_grains:
         "logs/train_grains.log",
     benchmark:
         "benchmarks/train_grains.tsv"
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=6000,
@@ -103,6 +109,8 @@ rule detections:
     benchmark:
         "benchmarks/detections/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,

@@ -16,6 +16,8 @@ rule scenes:
     benchmark:
         "benchmarks/scenes/{material}.tsv"
     priority: UPSTREAM_PRIORITY
+    conda:
+        "../envs/gsmtools.yaml"
     threads: 1
     resources:
         mem_mb=2000,
