@@ -71,13 +71,13 @@ class RunFile:
     def frames(self) -> Iterator[Frame]:
         """Every frame in order."""
         with _open(self.path) as f:
-            for k, name in enumerate(sorted(f["frames"])):
+            for k, name in enumerate(sorted(f["frames"], key=int)):
                 yield _read_frame(self.path, f["frames"][name], k)
 
     def frame(self, k: int) -> Frame:
         """Frame ``k`` (negative counts from the end)."""
         with _open(self.path) as f:
-            names = sorted(f["frames"])
+            names = sorted(f["frames"], key=int)  # by number: "10000" follows "9999"
             return _read_frame(self.path, f["frames"][names[k]], k % len(names))
 
 

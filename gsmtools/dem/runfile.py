@@ -75,7 +75,7 @@ def write_run(path: str | os.PathLike, stage: str, params_json: str, recorder: R
 
 def read_frames(f: h5py.File) -> list[dict[str, Any]]:
     """The frames of a run file or checkpoint, as :class:`~gsmtools.dem.stages.Recorder` holds them."""
-    return [_read_frame(f[f"frames/{k}"]) for k in sorted(f["frames"])] if "frames" in f else []
+    return [_read_frame(f[f"frames/{k}"]) for k in sorted(f["frames"], key=int)] if "frames" in f else []
 
 
 def _read_frame(g: h5py.Group) -> dict[str, Any]:

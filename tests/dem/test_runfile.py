@@ -13,6 +13,7 @@ import h5py
 import numpy as np
 import pytest
 
+from gsmtools.analysis.frames import read_run
 from gsmtools.dem import runfile
 from gsmtools.dem.runfile import read_final_state, read_frames, write_run
 from gsmtools.dem.stages import FRAME_TABLES, HISTORY_FIELDS, Recorder
@@ -126,6 +127,19 @@ def test_a_stage_without_frames_reads_as_no_frames(tmp_path):
     _write(path, recorder)
     with h5py.File(path, "r") as f:
         assert read_frames(f) == [] and len(f["history/time"]) == 3
+
+
+def test_frames_past_9999_stay_in_order(tmp_path):
+    """write_frames names frame k f"{k:04d}": frames 9999 and 10000 are "9999" and "10000", which
+    sort the other way round as text; both readers of run files must keep strain order."""
+    path = tmp_path / "shear.h5"
+    _write(path)
+    with h5py.File(path, "r+") as f:
+        f.move("frames/0000", "frames/9999")
+        f.move("frames/0001", "frames/10000")
+        assert [fr["strain"] for fr in read_frames(f)] == [0.0, 0.01]
+    run = read_run(path)
+    assert [fr.axial_strain for fr in run.frames()] == [0.0, 0.01] and run.frame(-1).axial_strain == 0.01
 
 
 def test_a_failed_write_leaves_no_file_and_keeps_an_old_one(tmp_path, monkeypatch):
