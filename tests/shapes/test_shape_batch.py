@@ -10,9 +10,10 @@ both fall short of the circle's 2 pi r and pi r^2 by at most a fraction x^2/6, x
 
 import numpy as np
 import pytest
-from shape_factory import ellipse, star
 
 from gsmtools.shapes.batch import ContourBatch, pack_contours, resample_packed
+
+from shape_factory import ellipse, star
 
 
 def regular(m: int, r: float = 1.0, centre=(0.0, 0.0), turn: float = 0.0) -> np.ndarray:
