@@ -422,7 +422,7 @@ def make_stage_params(stage: str, knobs: Mapping[str, Any], sample_path: PathLik
     """Rules ``pack_params`` / ``shear_params``: the JSON the MPI driver reads."""
     _progress()
     params, inertial = stage_params(stage, knobs, sample_path)
-    StageParams(**params)  # validated before any run
+    StageParams.from_dict(params)  # validated before any run
     with atomic_path(out_json) as tmp:
         tmp.write_text(json.dumps(params, indent=2, sort_keys=True))
     log.info("%s: timestep %.3e s, inertial number of the loading rate %.2e", stage, params["timestep_s"], inertial)

@@ -51,6 +51,7 @@ from gsmtools.dem.sample import read_sample
 from gsmtools.dem.simulation import Physics, Resume, Simulation, StageError
 from gsmtools.dem.stages import (
     Recorder,
+    ShearParams,
     StageParams,
     frame_bodies,
     pack,
@@ -103,7 +104,8 @@ def speed_scale(state, body_class: np.ndarray, params: StageParams, height0: flo
     mass = bodies["mass"] * np.where(bodies["class"] == "sand", params.fines_mass_scale, 1.0)
     v_c = contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, float(mass.min()),
                         2.0 * smallest_body_radius(state))
-    return max(v_c, 0.5 * params.axial_strain_rate_per_s * height0)
+    rate = params.axial_strain_rate_per_s if isinstance(params, ShearParams) else 0.0
+    return max(v_c, 0.5 * rate * height0)
 
 
 def run_stage(comm, stage: str, start: Path, out: Path, params_path: Path, checkpoint_dir: Path,

@@ -65,7 +65,8 @@ def fines_mass_scale(sample) -> float:
 def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.PathLike) -> tuple[dict[str, Any], float]:
     """Parameters of a DEM stage from its knobs (:func:`dem_knobs`): timestep and quasi-static check.
 
-    Returns the parameters (the fields of :class:`gsmtools.dem.stages.StageParams`) and the
+    Returns the parameters (the fields of :class:`gsmtools.dem.stages.PackParams` or
+    :class:`~gsmtools.dem.stages.ShearParams`) and the
     inertial number of the loading rate (0 for packing).
 
     Raises
@@ -88,8 +89,7 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.Pat
         params.update(friction=knobs["friction_packing"], wall_friction=knobs["friction_packing"],
                       stress_tolerance=knobs["stress_tolerance"],
                       unbalanced_force_ratio=knobs["unbalanced_force_ratio"],
-                      axial_strain_rate_per_s=0.0, final_axial_strain=0.0, output_strain_interval=0.0,
-                      checkpoint_strain_interval=0.0, solid_area_m2=float(sample.body_area.sum()),
+                      solid_area_m2=float(sample.body_area.sum()),
                       fast_approach_solid_fraction=max(0.0, knobs["packed_solid_fraction"] - FAST_APPROACH_MARGIN))
         return params, 0.0
     rate = knobs["axial_strain_rate_per_s"]
@@ -101,8 +101,7 @@ def stage_params(stage: str, knobs: Mapping[str, Any], sample_path: str | os.Pat
             f"knowingly (bench/quasi_static.py measures what a faster rate changes)"
         )
     params.update(friction=knobs["friction_shearing"], wall_friction=knobs["wall_friction_shearing"],
-                  stress_tolerance=0.0, unbalanced_force_ratio=0.0, axial_strain_rate_per_s=rate,
-                  inertial_number=inertial,
-                  **{k: knobs[k]
-                     for k in ("final_axial_strain", "output_strain_interval", "checkpoint_strain_interval")})
+                  axial_strain_rate_per_s=rate, inertial_number=inertial,
+                  **{k: knobs[k] for k in ("final_axial_strain", "output_strain_interval",
+                                           "checkpoint_strain_interval")})
     return params, inertial

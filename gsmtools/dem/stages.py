@@ -33,7 +33,7 @@ import math
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -66,9 +66,11 @@ FRAME_TABLES = ("bodies", "contacts", "wall_contacts")
 HISTORY_FIELDS = ("time", "step", "axial_strain", "walls", "wall_force", "wall_stress", "wall_contacts", "max_speed")
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class StageParams:
-    """Everything a stage needs, in SI units (written by the workflow as JSON)."""
+    """What both stages need, in SI units (written by the workflow as JSON): the contact law, the
+    damping, the confining stress and the integration. :class:`PackParams` and
+    :class:`ShearParams` add each stage's own; :meth:`from_json` reads either."""
 
     stage: str
     kn_particle_N_m: float
@@ -79,24 +81,17 @@ class StageParams:
     local_damping: float
     contact_damping_ratio: float
     confining_stress_Pa: float
-    stress_tolerance: float
-    unbalanced_force_ratio: float
-    axial_strain_rate_per_s: float
-    final_axial_strain: float
-    output_strain_interval: float
-    checkpoint_strain_interval: float
     timestep_s: float
     max_steps: int
     fines_mass_scale: float = 1.0  # factor on the mass and inertia of sand bodies (dem.*_fines_mass_scaling)
-    solid_area_m2: float = 0.0  # packing: total solid area of the bodies, m^2
-    fast_approach_solid_fraction: float = 0.0  # packing: walls close in fast until this solid fraction
-    inertial_number: float = 0.0  # shearing: I of the loading rate for the coarse size (0 in packing)
     local_damping_affine: float = 0.0  # 1: local damping relative to the walls' affine field (dem.local_damping_frame)
     local_damping_conserves_momentum: float = 0.0  # 1: its net force taken back (dem.local_damping_conserves_momentum)
 
+    STAGE: ClassVar[str] = ""
+
     def __post_init__(self) -> None:
-        if self.stage not in ("pack", "shear"):
-            raise ValueError(f"stage must be 'pack' or 'shear', got {self.stage!r}")
+        if self.stage != self.STAGE:
+            raise ValueError(f"{type(self).__name__} is for stage {self.STAGE!r}, got {self.stage!r}")
         for name, value in asdict(self).items():
             if name == "stage":
                 continue
@@ -105,17 +100,50 @@ class StageParams:
             if value < 0:
                 raise ValueError(f"stage parameter {name} must not be negative, got {value!r}")
 
-    @classmethod
-    def from_json(cls, text: str) -> StageParams:
-        data = json.loads(text)
-        unknown = set(data) - set(cls.__dataclass_fields__)
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> PackParams | ShearParams:
+        """The parameters of the stage ``data["stage"]`` names ("pack" or "shear"), checked."""
+        kinds = {k.STAGE: k for k in (PackParams, ShearParams)}
+        kind = kinds.get(data.get("stage"))
+        if kind is None:
+            raise ValueError(f"stage must be 'pack' or 'shear', got {data.get('stage')!r}")
+        unknown = set(data) - set(kind.__dataclass_fields__)
         if unknown:
-            raise ValueError(f"unknown stage parameters {sorted(unknown)}")
-        return cls(**data)
+            raise ValueError(f"unknown {kind.STAGE} parameters {sorted(unknown)}")
+        return kind(**data)
+
+    @staticmethod
+    def from_json(text: str) -> PackParams | ShearParams:
+        return StageParams.from_dict(json.loads(text))
 
     def digest(self) -> str:
         """Hash of the parameters: a checkpoint made with other parameters is not resumed."""
         return hashlib.sha256(json.dumps(asdict(self), sort_keys=True).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True, kw_only=True)
+class PackParams(StageParams):
+    """Packing: every wall servo-controlled to the confining stress until equilibrium."""
+
+    stress_tolerance: float  # every wall within this fraction of the target
+    unbalanced_force_ratio: float  # ... and the sample's unbalanced-force ratio below this
+    solid_area_m2: float  # total solid area of the bodies, m^2
+    fast_approach_solid_fraction: float  # the walls close in fast until this solid fraction
+
+    STAGE: ClassVar[str] = "pack"
+
+
+@dataclass(frozen=True, kw_only=True)
+class ShearParams(StageParams):
+    """Shearing: the axial walls approach at a constant strain rate, the lateral walls hold the stress."""
+
+    axial_strain_rate_per_s: float
+    final_axial_strain: float
+    output_strain_interval: float  # a frame every this much axial strain
+    checkpoint_strain_interval: float  # a checkpoint every this much axial strain
+    inertial_number: float  # I of the loading rate for the coarse size
+
+    STAGE: ClassVar[str] = "shear"
 
 
 class Recorder:
@@ -234,7 +262,7 @@ AfterInterval = Callable[[Recorder, dict, bool], None]
 loop's state to resume from (JSON-able), ``due`` whether the stage's schedule asks for a checkpoint."""
 
 
-def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
+def pack(sim: Simulation, state: AssemblyState, params: PackParams, recorder: Recorder,
          after_interval: AfterInterval, resumed: Mapping | None = None) -> dict[str, float]:
     """Servo all walls to the confining stress until equilibrium; return the final figures.
 
@@ -329,7 +357,7 @@ def pack(sim: Simulation, state: AssemblyState, params: StageParams, recorder: R
             "steps_with_own_damping": sim.step - own_from}
 
 
-def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: Recorder,
+def shear(sim: Simulation, state: AssemblyState, params: ShearParams, recorder: Recorder,
           after_interval: AfterInterval, height0: float) -> dict[str, float]:
     """Compress axially at a constant rate with servo-controlled lateral walls to the final strain.
 
@@ -388,7 +416,7 @@ def shear(sim: Simulation, state: AssemblyState, params: StageParams, recorder: 
     return summary
 
 
-def quasi_static_summary(recorder: Recorder, params: StageParams) -> dict[str, float]:
+def quasi_static_summary(recorder: Recorder, params: ShearParams) -> dict[str, float]:
     """The quasi-static evidence of a finished shearing stage (rank 0):
     :func:`gsmtools.analysis.quasistatic.quasi_static_evidence` over its frames and wall history."""
     rows = [frame_balance_of(recorder, frame, params.friction) for frame in recorder.frames]
