@@ -16,7 +16,7 @@ import sys
 import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import h5py
 import numpy as np
@@ -25,27 +25,19 @@ from gsmtools.analysis.frames import read_run
 from gsmtools.analysis.run import AnalysisSettings, analyse_run
 from gsmtools.analysis.series import read_series, write_series
 from gsmtools.analysis.table import write_table
-from gsmtools.clumps.build import draw_templates, make_clumps
-from gsmtools.clumps.shape_error import ShapeTolerance
-from gsmtools.clumps.templates import read_templates
 from gsmtools.dem.params import stage_params
-from gsmtools.dem.plot import write_preview_png
 from gsmtools.dem.sample import BodyTemplates, SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import StageParams
 from gsmtools.io.atomic import atomic_path
 from gsmtools.io.h5 import open_h5
-from gsmtools.library.draw import draw_selection
 from gsmtools.library.measure_file import measure_outlines
-from gsmtools.library.stats import stats_figure
 from gsmtools.library.store import build_library, read_library
 from gsmtools.recognition import shipped_weights
-from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
-from gsmtools.report.clump_errors import clump_error_figure
-from gsmtools.report.figures import sample_figures, study_figures
-from gsmtools.report.page import write_report
 from gsmtools.scenes.shape_model import ShapeModel
-from gsmtools.scenes.synthetic import SceneSettings, generate_scenes, write_preview, write_scenes
 from gsmtools.shapes.indexes import ShapeIndexSettings
+
+if TYPE_CHECKING:  # drawing and image modules load matplotlib / OpenCV: each rule's function imports its own
+    from gsmtools.scenes.synthetic import SceneSettings
 
 log = logging.getLogger("gsmtools")
 
@@ -63,6 +55,8 @@ def _progress() -> None:
 
 def scene_settings(material_cfg: Mapping[str, Any]) -> SceneSettings:
     """Scene settings of ``materials.<material>`` (its ``scenes`` and ``shape``)."""
+    from gsmtools.scenes.synthetic import SceneSettings
+
     return SceneSettings(**material_cfg["scenes"], shape=ShapeModel(**material_cfg["shape"]))
 
 
@@ -79,6 +73,8 @@ def make_scenes(material: str, material_cfg: Mapping[str, Any], seed: int, out_s
     seed : int
         Seed of this material's scenes (see :func:`gsmtools.config.derived_seed`).
     """
+    from gsmtools.scenes.synthetic import generate_scenes, write_preview, write_scenes
+
     _progress()
     settings = scene_settings(material_cfg)
     log.info("generating %d %s scenes of %d px (seed %d)", settings.count, material, settings.image_size_px, seed)
@@ -104,6 +100,8 @@ def make_contours(scenes_path: PathLike, contours_cfg: Mapping[str, Any], out_pa
     config's ``materials.<material>.class``) is the class the classical and grain
     recognisers give their contours.
     """
+    from gsmtools.recognition.contours import ContourSettings, extract_ground_truth
+
     _progress()
     cfg = dict(contours_cfg)
     source = cfg.pop("source")
@@ -170,6 +168,8 @@ def recognise_photos(folder: PathLike, out_path: PathLike, method: str, material
     (gsmtools.recognition.recognise.within_sizes); without it the grain segmenter finds
     the zoom from each photo. ``gsd_png``: where to draw the grain-size distributions.
     """
+    from gsmtools.recognition.contours import ContourSettings
+
     _progress()
     from gsmtools.recognition.classical import ClassicalRecogniser, ClassicalSettings
     from gsmtools.recognition.recognise import NeuralRecogniser, recognise_folder
@@ -342,12 +342,16 @@ def material_config(cfg: Mapping[str, Any], path: PathLike) -> Mapping[str, Any]
 
 def make_library_sheet(library_path: PathLike, out_png: PathLike) -> None:
     """Rule ``library_sheet``: a picture of the library's contours with their indexes."""
+    from gsmtools.library.draw import draw_selection
+
     lib = read_library(library_path)
     draw_selection(out_png, lib, np.arange(len(lib)))
 
 
 def make_library_stats(library_paths: Sequence[PathLike], bins: int, out_png: PathLike, out_json: PathLike) -> None:
     """Rule ``library_stats``: paper Fig. 11 and the fitted normal and Lorentz parameters."""
+    from gsmtools.library.stats import stats_figure
+
     _progress()
     stats_figure([Path(p) for p in library_paths], out_png, out_json, bins=bins)
     log.info("wrote %s and %s", out_png, out_json)
@@ -369,6 +373,9 @@ def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h
 
     ``knobs`` is :func:`gsmtools.clumps.knobs.clump_knobs` of the material's body class.
     """
+    from gsmtools.clumps.build import draw_templates, make_clumps
+    from gsmtools.clumps.shape_error import ShapeTolerance
+
     _progress()
     tolerance = ShapeTolerance(knobs["max_ei_error"], knobs["max_hausdorff"], knobs["min_area_iou"])
     log.info("%s: fitting clumps to %s%s", library_path, tolerance,
@@ -385,12 +392,17 @@ def make_clump_templates(library_path: PathLike, knobs: Mapping[str, Any], out_h
 
 def make_clump_error_figure(clump_paths: Sequence[PathLike], out_png: PathLike) -> None:
     """Rule ``clump_errors``: per-body shape errors of every clump file, one figure (beside Fig. 11)."""
+    from gsmtools.clumps.templates import read_templates
+    from gsmtools.report.clump_errors import clump_error_figure
+
     _progress()
     clump_error_figure([read_templates(p) for p in clump_paths], out_png)
     log.info("wrote %s", out_png)
 
 
 def _body_templates(path: PathLike) -> BodyTemplates:
+    from gsmtools.clumps.templates import read_templates
+
     t = read_templates(path)
     return BodyTemplates(xyr=list(t.discs), polar_moment=t.polar_moment, number=t.number)
 
@@ -407,6 +419,8 @@ def sample_spec(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: i
 def make_sample(sample_cfg: Mapping[str, Any], knobs: Mapping[str, Any], seed: int, coarse_clumps: PathLike,
                 sand_clumps: PathLike | None, out_h5: PathLike, out_png: PathLike) -> None:
     """Rule ``sample``: bodies drawn from the templates, placed loose in the generation box."""
+    from gsmtools.dem.plot import write_preview_png
+
     _progress()
     spec = sample_spec(sample_cfg, knobs, seed)
     coarse = _body_templates(coarse_clumps) if spec.sand_content < 1 else None
@@ -458,6 +472,8 @@ def make_analysis_table(analysis_paths: Sequence[PathLike], out_csv: PathLike, o
 
 def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[str, PathLike]) -> None:
     """Rule ``study_figures``: the analogues of paper Figs. 13-22 (stems in ``report.figures.STUDY_FIGURES``)."""
+    from gsmtools.report.figures import study_figures
+
     _progress()
     study_figures([read_series(p) for p in analysis_paths], dict(out_paths))
     log.info("wrote %d figures", len(out_paths))
@@ -465,6 +481,8 @@ def make_study_figures(analysis_paths: Sequence[PathLike], out_paths: Mapping[st
 
 def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, out_chains: PathLike) -> None:
     """Rule ``sample_figures``: rose diagrams and force chains of one sample, start and end of shearing."""
+    from gsmtools.report.figures import sample_figures
+
     _progress()
     sample_figures(shear_path, sample, out_rose, out_chains)
     log.info("wrote %s and %s", out_rose, out_chains)
@@ -473,6 +491,8 @@ def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, o
 def make_report(cfg: Mapping[str, Any], analysis_paths: Sequence[PathLike], clump_paths: Sequence[PathLike],
                 figure_paths: Sequence[PathLike], table_csv: PathLike, out_html: PathLike) -> None:
     """Rule ``report``: ``results/report/index.html``, the study read top to bottom."""
+    from gsmtools.report.page import write_report
+
     _progress()
     write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html)
     log.info("wrote %s", out_html)

@@ -31,3 +31,17 @@ def test_parsing_the_snakefile_loads_no_heavy_library():
 
 def test_the_mpi_driver_loads_no_heavy_library():
     assert _loaded_by(["import gsmtools.dem.driver"]) == []
+
+
+def test_importing_the_rules_glue_loads_no_heavy_library():
+    """gsmtools.pipeline (one function per rule) imports each drawing or image module in the function
+    that uses it, so a rule, or the CLI, loads matplotlib or OpenCV only when it draws or reads images."""
+    assert _loaded_by(["import gsmtools.pipeline"]) == []
+
+
+def test_the_mpi_driver_help_loads_no_heavy_library():
+    code = ("import runpy, sys\nsys.argv = ['driver', '--help']\ntry:\n    runpy.run_module('gsmtools.dem.driver', "
+            "run_name='__main__')\nexcept SystemExit:\n    pass\nprint(' '.join(m for m in ('cv2', 'matplotlib', "
+            "'torch') if m in sys.modules), file=sys.stderr)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=ROOT)
+    assert "usage" in out.stdout and out.stderr.split() == []
