@@ -5,11 +5,12 @@ import json
 
 import pytest
 import yaml
-from dem_runs import ELONGATED, ROUND
 
 from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import SampleSpec, generate_sample, write_sample
 from gsmtools.dem.stages import PackParams, ShearParams, StageParams
+
+from dem_runs import ELONGATED, ROUND
 
 PACK_ONLY = {"stress_tolerance", "unbalanced_force_ratio", "solid_area_m2", "fast_approach_solid_fraction"}
 SHEAR_ONLY = {"axial_strain_rate_per_s", "final_axial_strain", "output_strain_interval", "checkpoint_strain_interval",
