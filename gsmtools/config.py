@@ -41,6 +41,14 @@ MAX_CONFIG_VALUES = 100_000
 """Most values (mappings, lists and scalars, aliases counted as often as they are used) a
 config may expand to; the demo's holds about 300."""
 
+SAMPLE_KNOBS = ("scale", "boxes", "coarse_size_m", "fine_size_m", "density_kg_m3", "packed_solid_fraction",
+                "loose_factor")
+"""The ``dem`` knobs that make a sample (box, body sizes, density, placement): shared by every
+sample of a study, so a sample's own ``dem`` (or a sweep) may not change them."""
+
+MAX_SWEEP_POINTS = 1000
+"""Most samples one sweep may expand into."""
+
 MAX_BODIES = 10_000_000
 """Most bodies one sample may hold (estimate: :func:`estimated_bodies`). The
 paper's largest samples (0.60 m x 1.20 m, SC = 30 %) hold about 1.1e5; a box or size that
@@ -381,10 +389,86 @@ def validate_config(cfg: Mapping[str, Any]) -> dict[str, Any]:
     errors = sorted(validator.iter_errors(cfg), key=lambda e: list(map(str, e.absolute_path)))
     problems = [_format(e) for e in errors]
     if not problems:
-        problems = _cross_checks(cfg)
+        problems = _expand_sweeps(cfg) or _sample_dem_problems(cfg, validator) or _cross_checks(cfg)
     if problems:
         raise ConfigError("invalid config:\n  " + "\n  ".join(problems))
     return cfg
+
+
+def sample_dem(cfg: Mapping[str, Any], sample: str) -> dict[str, Any]:
+    """The ``dem`` section as sample ``sample`` sees it: the study's, with the sample's own values over it."""
+    return {**cfg["dem"], **cfg["samples"][sample].get("dem", {})}
+
+
+def _sweep_values(spec: Any) -> list[Any]:
+    """A sweep's values: the list given, or ``from, from + step, ...`` up to ``to`` of a range."""
+    if isinstance(spec, list):
+        return spec
+    n = math.floor((spec["to"] - spec["from"]) / spec["step"] + 1e-9)
+    return [float(f"{spec['from'] + k * spec['step']:.12g}") for k in range(max(n, -1) + 1)]
+
+
+def _token(value: Any) -> str:
+    """A value as a piece of a sample name: 0.3 -> 0p3, 2e5 -> 200000, True -> true."""
+    text = str(value).lower() if isinstance(value, bool) else f"{value:g}"
+    return text.replace(".", "p").replace("+", "").replace("-", "m")
+
+
+def sweep_sample_name(coarse: str, sand_content: float, dem: Mapping[str, Any]) -> str:
+    """Name of a sweep's sample as the paper names its samples: ``SC25B`` (25 % sand in ballast),
+    ``SC20C-friction_shearing-0p3`` (20 % in cobble, shearing friction 0.3)."""
+    return f"SC{_token(sand_content)}{coarse[0].upper()}" + "".join(f"-{k}-{_token(v)}" for k, v in sorted(dem.items()))
+
+
+def _expand_sweeps(cfg: dict[str, Any]) -> list[str]:
+    """Add the samples of every sweep to ``cfg["samples"]``; the problems found (a sweep too large or
+    empty, a name a sample already holds with other values)."""
+    problems = []
+    for sweep, spec in cfg.get("sweeps", {}).items():
+        contents = _sweep_values(spec["sand_content_percent"])
+        knobs = {k: _sweep_values(v) for k, v in spec.get("dem", {}).items()}
+        points = [{}]
+        for knob, values in sorted(knobs.items()):
+            points = [{**p, knob: v} for p in points for v in values]
+        total = len(spec["coarse"]) * len(contents) * len(points)
+        if total == 0 or total > MAX_SWEEP_POINTS:
+            problems.append(f"config key 'sweeps.{sweep}': {total} samples; a sweep gives 1 to {MAX_SWEEP_POINTS} "
+                            "(check each range's from, to and step)")
+            continue
+        bad = [c for c in contents if not 0 <= c <= 100]
+        if bad:
+            problems.append(f"config key 'sweeps.{sweep}.sand_content_percent': {bad} outside 0-100 %")
+            continue
+        for coarse in spec["coarse"]:
+            for sc in contents:
+                for dem in points:
+                    name = sweep_sample_name(coarse, sc, dem)
+                    entry = {"coarse": coarse, "sand_content_percent": sc, **({"dem": dem} if dem else {})}
+                    if cfg["samples"].setdefault(name, entry) != entry:
+                        problems.append(f"config key 'sweeps.{sweep}': it makes sample {name}, which samples "
+                                        f"holds with other values ({cfg['samples'][name]}); rename that sample")
+    return problems
+
+
+def _sample_dem_problems(cfg: Mapping[str, Any], validator: Any) -> list[str]:
+    """A sample's own ``dem`` values: dem keys other than those that make a sample, valid as the dem section."""
+    problems = []
+    for name, sample in cfg["samples"].items():
+        own = sample.get("dem", {})
+        key = f"samples.{name}.dem"
+        fixed = sorted(set(own) & set(SAMPLE_KNOBS))
+        if fixed:
+            problems.append(f"config key '{key}': {fixed} make the sample and are the same for every sample; set "
+                            "them in the dem section")
+            continue
+        alone = {k: v for k, v in sample.items() if k != "dem"}
+        probe = {**cfg, "dem": sample_dem(cfg, name), "samples": {name: alone}}
+        probe.pop("sweeps", None)
+        for error in validator.iter_errors(probe):
+            if error.absolute_path and error.absolute_path[0] == "dem":
+                text = _format(error).replace("config key 'dem", f"config key '{key}", 1)
+                problems.append(text.replace(" under dem;", f" under {key};", 1))
+    return problems
 
 
 def typed_overrides(values: Mapping[str, Any]) -> dict[str, Any]:

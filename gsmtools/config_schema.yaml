@@ -8,6 +8,15 @@ additionalProperties: false
 required: [study, materials, contours, recognition, shapes, library, clumps, dem, samples, analysis]
 
 $defs:
+  sweep_range:
+    type: object
+    description: "values from, from + step, ... up to to (included)"
+    additionalProperties: false
+    required: [from, to, step]
+    properties:
+      from: {type: number, minimum: -1.0e+12, maximum: 1.0e+12, description: "first value, in the unit of the swept key"}
+      to: {type: number, minimum: -1.0e+12, maximum: 1.0e+12, description: "last value (included), in the unit of the swept key"}
+      step: {type: number, exclusiveMinimum: 0, maximum: 1.0e+12, description: "spacing, in the unit of the swept key"}
   shape_model:
     type: object
     description: Random outline model of the synthetic scenes (elongation, angularity, roughness).
@@ -303,6 +312,33 @@ properties:
       properties:
         coarse: {type: string, description: "material of the coarse bodies: a key of materials whose class is coarse"}
         sand_content_percent: {type: number, minimum: 0, maximum: 100, description: "sand content SC by solid area, percent"}
+        dem:
+          type: object
+          description: "this sample's own values of dem knobs (e.g. friction_shearing: 0.3), over the dem section; not the knobs that make a sample (scale, boxes, sizes, density, packed_solid_fraction, loose_factor)"
+          minProperties: 1
+
+  sweeps:
+    type: object
+    description: "Sweeps: each expands into samples, one per combination of its values, named as the paper names its samples (SC25B; SC20C-friction_shearing-0p3 with a dem value). A grown sweep runs only its new samples (and what summarises the study)."
+    propertyNames: {pattern: "^[A-Za-z0-9_-]{1,32}$"}
+    additionalProperties:
+      type: object
+      additionalProperties: false
+      required: [coarse, sand_content_percent]
+      properties:
+        coarse: {type: array, minItems: 1, uniqueItems: true, items: {type: string}, description: "coarse materials (keys of materials of class coarse)"}
+        sand_content_percent:
+          description: "sand contents, percent: a list, or a range {from, to, step} (both ends included)"
+          oneOf:
+            - {type: array, minItems: 1, uniqueItems: true, items: {type: number, minimum: 0, maximum: 100, description: "sand content, percent"}}
+            - $ref: "#/$defs/sweep_range"
+        dem:
+          type: object
+          description: "dem knobs swept too: knob -> a list of values, or a range {from, to, step}"
+          additionalProperties:
+            oneOf:
+              - {type: array, minItems: 1, uniqueItems: true}
+              - $ref: "#/$defs/sweep_range"
 
   analysis:
     type: object

@@ -11,6 +11,7 @@ from gsmtools.config import (
     derived_seed,
     load_config,
     load_schema,
+    sample_dem,
     sand_material,
     validate_config,
 )
@@ -175,3 +176,45 @@ def test_grain_training_sets_are_checked(demo_config):
 def test_study_config_in_config_folder_is_the_packaged_default(repo_root):
     """config/config.yaml links to the package's copy, so `gsm` outside the repository reads the same demo study."""
     assert (repo_root / "config" / "config.yaml").resolve() == default_config_path().resolve()
+
+
+def test_sweeps_expand_into_samples_named_as_the_paper_names_them(demo_config):
+    demo_config["sweeps"] = {
+        "sand": {"coarse": ["ballast", "cobble"], "sand_content_percent": {"from": 0, "to": 40, "step": 5}},
+        "mu": {"coarse": ["cobble"], "sand_content_percent": [20], "dem": {"friction_shearing": [0.3, 0.7]}},
+    }
+    cfg = validate_config(demo_config)
+    new = [name for name in cfg["samples"] if name not in demo_config["samples"]]
+    assert new == [f"SC{sc}{m}" for m in "BC" for sc in (5, 15, 25, 35, 40)] + [
+        "SC20C-friction_shearing-0p3", "SC20C-friction_shearing-0p7"]  # 0-40 % by 5: 0, 10, 20, 30 exist
+    assert cfg["samples"]["SC25B"] == {"coarse": "ballast", "sand_content_percent": 25.0}
+    assert sample_dem(cfg, "SC20C-friction_shearing-0p7")["friction_shearing"] == 0.7
+    assert sample_dem(cfg, "SC20C")["friction_shearing"] == demo_config["dem"]["friction_shearing"]
+    assert validate_config(cfg)["samples"] == cfg["samples"]  # validating the expanded config again changes nothing
+
+
+@pytest.mark.parametrize(("change", "needle"), [
+    ({"sweeps": {"s": {"coarse": ["cobble"], "sand_content_percent": {"from": 10, "to": 0, "step": 5}}}},
+     "'sweeps.s': 0 samples"),
+    ({"sweeps": {"s": {"coarse": ["cobble"], "sand_content_percent": {"from": 0, "to": 100, "step": 0.01}}}},
+     "'sweeps.s': 10001 samples"),
+    ({"sweeps": {"s": {"coarse": ["cobble"], "sand_content_percent": [10], "dem": {"friction_shearing": [-1]}}}},
+     "samples.SC10C-friction_shearing-m1.dem.friction_shearing"),
+    ({"samples": {"X": {"coarse": "cobble", "sand_content_percent": 10, "dem": {"boxes": {}}}}},
+     "'samples.X.dem': ['boxes'] make the sample"),
+    ({"samples": {"X": {"coarse": "cobble", "sand_content_percent": 10, "dem": {"frction_shearing": 0.3}}}},
+     "under samples.X.dem"),
+])
+def test_bad_sweeps_and_sample_values_name_their_key(demo_config, change, needle):
+    for section, value in change.items():
+        demo_config[section] = {**demo_config.get(section, {}), **value}
+    with pytest.raises(ConfigError) as info:
+        validate_config(demo_config)
+    assert needle in str(info.value)
+
+
+def test_a_sweep_may_not_redefine_a_sample(demo_config):
+    demo_config["samples"]["SC5C"] = {"coarse": "ballast", "sand_content_percent": 5}
+    demo_config["sweeps"] = {"s": {"coarse": ["cobble"], "sand_content_percent": [5]}}
+    with pytest.raises(ConfigError, match="it makes sample SC5C, which samples holds with other values"):
+        validate_config(demo_config)

@@ -15,11 +15,10 @@ from typing import Any
 
 import numpy as np
 
+from gsmtools.config import SAMPLE_KNOBS
 from gsmtools.dem.sample import read_sample
 from gsmtools.dem.timestep import inertial_number, stable_timestep
 
-SAMPLE_KNOBS = ("scale", "boxes", "coarse_size_m", "fine_size_m", "density_kg_m3", "packed_solid_fraction",
-                "loose_factor")
 _COMMON_KNOBS = ("kn_particle_N_m", "kn_wall_N_m", "kn_ks_ratio", "local_damping", "local_damping_frame",
                  "local_damping_conserves_momentum",
                  "contact_damping_ratio",

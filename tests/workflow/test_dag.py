@@ -165,6 +165,37 @@ def test_more_replicates_run_only_the_new_replicates_and_their_summaries(study, 
     assert jobs.get("analysis_table") == 1 and jobs.get("report") == 1
 
 
+PER_SAMPLE = ("sample", "pack_params", "pack", "shear_params", "shear", "analysis", "run_figure")
+
+
+def test_a_sweep_of_three_sand_contents_runs_only_its_new_samples(study, repo_root):
+    """Issue 13 part 5: the sweep's three samples are new; the tiny study's T10C, the scenes, libraries and
+    clumps are reused, and only the study's summaries rerun."""
+    def grow(cfg):
+        cfg["sweeps"] = {"sand": {"coarse": ["cobble"], "sand_content_percent": {"from": 0, "to": 30, "step": 15}}}
+
+    jobs = plan_after_change(study, repo_root, "sweep", grow)
+    for rule in PER_SAMPLE:
+        assert jobs.get(rule) == 3, (rule, jobs)  # SC0C, SC15C, SC30C
+    assert {"scenes", "contours", "library", "clumps"}.isdisjoint(jobs)
+    assert jobs.get("analysis_table") == 1 and jobs.get("report") == 1
+
+
+def test_a_swept_shearing_knob_shears_its_samples_only(study, repo_root):
+    """A sweep over a dem knob: each point is a sample whose stages see the swept value."""
+    def grow(cfg):
+        cfg["sweeps"] = {"mu": {"coarse": ["cobble"], "sand_content_percent": [10],
+                                "dem": {"friction_shearing": [0.3, 0.7]}}}
+
+    jobs = plan_after_change(study, repo_root, "sweep_mu", grow)
+    assert all(jobs.get(rule) == 2 for rule in PER_SAMPLE), jobs
+    params = study / "sweep_mu" / "results" / "runs"
+    out = snakemake(study / "sweep_mu", repo_root, "--allowed-rules", "shear_params", "sample",
+                    "--", str(params / "SC10C-friction_shearing-0p3" / "shear.json"))
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert json.loads((params / "SC10C-friction_shearing-0p3" / "shear.json").read_text())["friction"] == 0.3
+
+
 @pytest.mark.parametrize(("section", "key", "value"),
                          [("dem", "kn_particle_N_m", -1.0), ("clumps", "max_hausdorff_coarse", 0.0)])
 def test_bad_config_stops_before_any_work(tmp_path, repo_root, section, key, value):

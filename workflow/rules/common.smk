@@ -13,6 +13,7 @@ from gsmtools.config import (
     read_yaml,
     replicate_runs,
     run_sample,
+    sample_dem,
     sand_material,
     typed_overrides,
     validate_config,
@@ -24,16 +25,13 @@ from gsmtools.report.names import STUDY_FIGURES
 from gsmtools.recognition import shipped_weights
 
 try:
-    for (
-        path
-    ) in (
-        workflow.configfiles
-    ):  # what Snakemake's own reading lets through: a key given twice, alias bombs
+    # what Snakemake's own reading lets through: a key given twice, alias bombs
+    for path in workflow.configfiles:
         read_yaml(path)
-    update_config(
-        config, typed_overrides(workflow.config_settings.config)
-    )  # --config 'dem={mpi_tasks: 2}': 2, not '2'
-    validate_config(config)
+    # --config 'dem={mpi_tasks: 2}': 2, not '2'
+    update_config(config, typed_overrides(workflow.config_settings.config))
+    # validated, with the samples of every sweep added (gsmtools.config.validate_config)
+    config.update(validate_config(config))
 except ConfigError as exc:
     raise WorkflowError(
         f"{exc}\nFix the value in config/config.yaml (or in the --configfile or --config you gave)."
@@ -212,13 +210,13 @@ def get_sample_knobs(wildcards):
 
 
 def get_pack_knobs(wildcards):
-    """The dem knobs of packing only."""
-    return dem_knobs(config["dem"], "pack")
+    """The dem knobs of packing only, with the sample's own values (samples.<name>.dem, sweeps)."""
+    return dem_knobs(sample_dem(config, run_sample(wildcards.sample)[0]), "pack")
 
 
 def get_shear_knobs(wildcards):
-    """The dem knobs of shearing only."""
-    return dem_knobs(config["dem"], "shear")
+    """The dem knobs of shearing only, with the sample's own values (samples.<name>.dem, sweeps)."""
+    return dem_knobs(sample_dem(config, run_sample(wildcards.sample)[0]), "shear")
 
 
 def get_libraries(wildcards):
