@@ -189,11 +189,10 @@ def test_a_swept_shearing_knob_shears_its_samples_only(study, repo_root):
 
     jobs = plan_after_change(study, repo_root, "sweep_mu", grow)
     assert all(jobs.get(rule) == 2 for rule in PER_SAMPLE), jobs
-    params = study / "sweep_mu" / "results" / "runs"
-    out = snakemake(study / "sweep_mu", repo_root, "--allowed-rules", "shear_params", "sample",
-                    "--", str(params / "SC10C-friction_shearing-0p3" / "shear.json"))
+    target = "results/runs/SC10C-friction_shearing-0p3/shear.json"  # relative to the study's folder
+    out = snakemake(study / "sweep_mu", repo_root, "--allowed-rules", "shear_params", "sample", "--", target)
     assert out.returncode == 0, out.stderr[-3000:]
-    assert json.loads((params / "SC10C-friction_shearing-0p3" / "shear.json").read_text())["friction"] == 0.3
+    assert json.loads((study / "sweep_mu" / target).read_text())["friction"] == 0.3
 
 
 @pytest.mark.parametrize(("section", "key", "value"),
