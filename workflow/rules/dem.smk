@@ -143,5 +143,7 @@ rule run_figure:
     threads: 1
     resources:
         runtime=5,
+    params:
+        knobs=get_shear_knobs,  # what the caption states: the sample's own shearing values
     script:
         "../scripts/run_figure.py"
