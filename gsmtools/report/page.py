@@ -306,8 +306,9 @@ def _stress_check(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleS
 
 def _results(page: _Page, samples: Sequence[SampleSeries], table_csv: Path, out_dir: Path) -> None:
     page.h(2, "5. Results")
-    link = os.path.relpath(table_csv, out_dir)
-    page.raw(f"<p>The study table (<a href='{_e(link)}'>CSV</a>, <a href='{_e(link[:-4])}.md'>Markdown</a>); "
+    link = Path(os.path.relpath(table_csv, out_dir))
+    markdown = link.with_suffix(".md")
+    page.raw(f"<p>The study table (<a href='{_e(link)}'>CSV</a>, <a href='{_e(markdown)}'>Markdown</a>); "
              "<code>_cs</code> = mean over the critical state (the last analysis.residual_window of the strain "
              "range).</p>")
     rows = []

@@ -83,8 +83,10 @@ def resample_packed(points: np.ndarray, lengths: np.ndarray, n: int) -> np.ndarr
     Raises
     ------
     ValueError
-        If a contour has zero perimeter; the message names its index.
+        If ``n`` < 1, or a contour has zero perimeter (the message names its index).
     """
+    if int(n) != n or n < 1:
+        raise ValueError(f"n must be a whole number >= 1 (points per contour), got {n!r}")
     n_contours = len(lengths)
     if not n_contours:
         return np.empty((0, n, 2))

@@ -122,3 +122,10 @@ def test_zero_perimeter_cannot_be_resampled():
     points = np.vstack([SQUARE, np.full((3, 2), 5.0)])
     with pytest.raises(ValueError, match="contour 1: zero perimeter"):
         resample_packed(points, np.array([4, 3]), 16)
+
+
+@pytest.mark.parametrize("n", [0, -3, 2.5])
+def test_resample_packed_refuses_a_point_count_below_one(n):
+    points, lengths = pack_contours([np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])])
+    with pytest.raises(ValueError, match="n must be a whole number >= 1"):
+        resample_packed(points, lengths, n)
