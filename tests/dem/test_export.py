@@ -21,6 +21,9 @@ from gsmtools.dem.runfile import write_run
 from gsmtools.dem.stages import HISTORY_FIELDS, Recorder, frame_bodies
 from gsmtools.dem.state import AssemblyState
 
+# ASE warns, when it reads a file, if mpi4py was imported before it (the DEM tests do): a serial read either way.
+pytestmark = pytest.mark.filterwarnings("ignore:MPI was initialized in ase.parallel:FutureWarning")
+
 DATA = Path(__file__).resolve().parents[1] / "data" / "analysis"
 R = 1e-3  # disc radius scale, m
 # Body b's discs as (dx, dy, r) about its centre at orientation 0: two coarse clumps, two lone sand discs.
