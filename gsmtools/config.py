@@ -405,7 +405,7 @@ def _sweep_values(spec: Any) -> list[Any]:
     if isinstance(spec, list):
         return spec
     n = math.floor((spec["to"] - spec["from"]) / spec["step"] + 1e-9)
-    return [float(f"{spec['from'] + k * spec['step']:.12g}") for k in range(max(n, -1) + 1)]
+    return [float(f"{spec['from'] + k * spec['step']:.12g}") for k in range(max(n + 1, 0))]
 
 
 def _token(value: Any) -> str:
@@ -454,7 +454,9 @@ def _sample_dem_problems(cfg: Mapping[str, Any], validator: Any) -> list[str]:
     """A sample's own ``dem`` values: dem keys other than those that make a sample, valid as the dem section."""
     problems = []
     for name, sample in cfg["samples"].items():
-        own = sample.get("dem", {})
+        own = sample.get("dem")
+        if not own:  # the study's dem section, validated already
+            continue
         key = f"samples.{name}.dem"
         fixed = sorted(set(own) & set(SAMPLE_KNOBS))
         if fixed:
