@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import subprocess
 from pathlib import Path
 
 
@@ -13,3 +15,15 @@ def save(out: Path, name: str, result: dict, markdown: str) -> None:
     (out / f"{name}.md").write_text(markdown)
     print(markdown)
 
+
+def provenance(cfg: dict) -> dict:
+    """Where a result came from: the repository's commit (with ``+dirty`` for uncommitted changes)
+    and the SHA-256 of the config as canonical JSON, so a table can be traced to its inputs."""
+    repo = Path(__file__).resolve().parent.parent
+    def git(*args: str) -> str:
+        return subprocess.run(["git", *args], cwd=repo, capture_output=True, text=True, check=False).stdout.strip()
+    commit = git("rev-parse", "HEAD") or "unknown"
+    if git("status", "--porcelain", "--untracked-files=no"):
+        commit += "+dirty"
+    digest = hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
+    return {"commit": commit, "config_sha256": digest}

@@ -46,27 +46,31 @@ from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import read_sample
 from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
 
-from bench_io import save
+from bench_io import provenance, save
 
-#: Tolerance sets: name -> clumps knobs for both classes (None: the config's own).
+#: Tolerance sets: name -> clumps knobs that replace the config's, for both classes (empty: the
+#: config's own). "all discs" allows one disc per body; "demo + sand clumps" is the demo's
+#: tolerances with the sand made clumps too, so it runs only for samples that have sand.
 TOLERANCE_SETS = {
-    "all discs": {"max_ei_error": 0.5, "max_hausdorff": 0.5, "min_area_iou": 0.5, "sand_as_discs": True},
+    "all discs": {"max_ei_error": 0.5, "max_hausdorff": 0.5, "min_area_iou": 0.5, "sand_as_discs": True,
+                  "max_discs": 1},
     "loose": {"max_ei_error": 0.05, "max_hausdorff": 0.08, "min_area_iou": 0.85, "sand_as_discs": False},
-    "demo": None,
+    "demo": {},
+    "demo + sand clumps": {"sand_as_discs": False},
     "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
 }
+SAND_ONLY_SETS = ("demo + sand clumps",)
 SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "volumetric_strain_end"), ("Z_cs", "Z_cs"))
 
 
-def clumps_config(cfg: dict, tolerance: dict | None) -> dict:
-    """The study's clumps section with one tolerance set for both classes."""
+def clumps_config(cfg: dict, tolerance: dict) -> dict:
+    """The study's clumps section with one tolerance set's values for both classes."""
     clumps = copy.deepcopy(cfg["clumps"])
-    if tolerance is None:
-        return clumps
-    for body_class in ("coarse", "sand"):
-        for key in ("max_ei_error", "max_hausdorff", "min_area_iou"):
-            clumps[f"{key}_{body_class}"] = tolerance[key]
-    clumps["sand_as_discs"] = tolerance["sand_as_discs"]
+    for key, value in tolerance.items():
+        if key in ("sand_as_discs", "max_discs"):
+            clumps[key] = value
+        else:
+            clumps[f"{key}_coarse"] = clumps[f"{key}_sand"] = value
     return clumps
 
 
@@ -81,7 +85,7 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
     rows = []
     for name in sets:
         tolerance = TOLERANCE_SETS[name]
-        folder = work / name.replace(" ", "_")
+        folder = work / name.replace(" + ", "_plus_").replace(" ", "_")
         folder.mkdir(parents=True, exist_ok=True)
         clumps = clumps_config(cfg, tolerance)
         for material in materials:
@@ -92,6 +96,8 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
                                  folder / f"{material}.png")
         for sample in samples:
             s = cfg["samples"][sample]
+            if name in SAND_ONLY_SETS and s["sand_content_percent"] == 0:
+                continue
             run_dir = folder / sample
             run_dir.mkdir(exist_ok=True)
             done = run_dir / "row.json"
@@ -119,7 +125,7 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
                           run_dir / "analysis.h5")
             summary = read_series(run_dir / "analysis.h5").summary
             smp = read_sample(start)
-            row = {"tolerance": name, "clumps": {k: v for k, v in clumps.items() if k != "max_discs"},
+            row = {"tolerance": name, "clumps": clumps,
                    "sample": sample, "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
                    **{key: float(summary[src]) for key, src in SUMMARY},
                    "inertial_number": float(summary["qs_inertial_number"]),
@@ -132,7 +138,7 @@ def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: P
         for key, _ in SUMMARY:
             row[f"d_{key}"] = row[key] - base[key] if base is not None else float("nan")
     return {"box_m": dem["boxes"][dem["scale"]], "final_axial_strain": dem["final_axial_strain"],
-            "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "rows": rows}
+            "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "provenance": provenance(cfg), "rows": rows}
 
 
 def markdown(result: dict) -> str:
@@ -140,8 +146,10 @@ def markdown(result: dict) -> str:
     lines = ["# What the clump tolerance costs in degrees (one core, one rank)", "",
              f"Box {box['width_m']} m x {box['height_m']} m, sheared at {result['axial_strain_rate_per_s']:g} /s to "
              f"{result['final_axial_strain']:.0%}; friction angles from the contact stress (Eq. 13). Tolerance "
-             "sets: all discs = one disc per body; loose 0.05 / 0.08 / 0.85, tight 0.02 / 0.035 / 0.93 "
-             "(|dEI| / Hausdorff d_eq / area IoU, both classes); demo = the config's. d: change against demo.", "",
+             "sets: all discs = one disc per body; demo = the config's (sand grains one disc each); demo + sand "
+             "clumps = the same tolerances with the sand made clumps (sand-bearing samples only); loose 0.05 / "
+             "0.08 / 0.85 and tight 0.02 / 0.035 / 0.93 (|dEI| / Hausdorff d_eq / area IoU, both classes, sand "
+             "clumps too). d: change against demo. QS: the run's quasi-static verdict.", "",
              "| sample | tolerance | bodies | discs | phi_p deg | d | phi_c deg | d | eps_v end | d | Z_cs | d "
              "| QS | core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
     for r in sorted(result["rows"], key=lambda r: (r["sample"], list(TOLERANCE_SETS).index(r["tolerance"]))):
@@ -149,7 +157,8 @@ def markdown(result: dict) -> str:
                      f"| {r['d_phi_p_deg']:+.1f} | {r['phi_c_deg']:.1f} | {r['d_phi_c_deg']:+.1f} "
                      f"| {r['eps_v_end']:+.4f} | {r['d_eps_v_end']:+.4f} | {r['Z_cs']:.2f} | {r['d_Z_cs']:+.2f} "
                      f"| {'yes' if r.get('quasi_static') else 'no'} | {r['core_s']:.0f} |")
-    return "\n".join(lines + [""])
+    prov = result["provenance"]
+    return "\n".join(lines + ["", f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""])
 
 
 def main() -> None:
