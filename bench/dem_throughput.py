@@ -7,14 +7,23 @@ law, and times, side by side in one run of this script, on 1 and 2 MPI ranks:
 
 * ``plain``: N timesteps in one ``run`` command, walls at rest;
 * ``lammps``: the same N steps in one ``run`` with the lateral walls' servo inside LAMMPS
-  (``templates/lateral_servo.lmp``: fix controller and its variables, every step);
+  (``templates/lateral_servo.lmp``, every step);
 * ``servo``: the same N steps as shearing runs them: the LAMMPS servo, and between servo
   intervals the driver reading the wall forces, setting the servo's gains and the wall
   velocities, and reading what it records.
 
+Each mode twice: with the project's compiled plugin summing the wall forces and running the
+servo (``compute gsm/wall/forces``, ``fix gsm/lateral/servo``: what shearing uses when the
+plugin builds), and with the laws it replaced, swapped in on the same assembly (``compute
+reduce`` for the wall forces, ``fix controller`` for the servo: the fallback without a
+compiler, and what shearing ran before). The body damping is the plugin's in both. Times are
+wall-clock and, per rank, CPU time of the process (on a machine shared with other jobs the CPU
+time is the steadier); each mode and law is timed ``REPEATS`` times, alternating, and the
+fastest by CPU time kept.
+
 Writes ``dem_throughput.json`` and ``.md``: atom-steps/s, the servo overheads (time / plain
-time - 1: the whole servo, and the part of it the Python driver adds) and the 2-rank speed-up
-of each mode.
+time - 1: the whole servo, and the part of it the Python driver adds), the fallback-to-plugin
+time ratio of each mode, and the 2-rank speed-up.
 """
 
 from __future__ import annotations
@@ -26,6 +35,7 @@ import time
 from pathlib import Path
 
 STEPS = 6000
+REPEATS = 2  # each mode and law timed twice, alternating, the faster kept (CPU time)
 
 
 def worker(start: Path, steps: int, tiles: int = 1) -> None:
@@ -38,6 +48,7 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
     from mpi4py import MPI
     from packed_start import shearing_start
 
+    from gsmtools.dem.deck import fill
     from gsmtools.dem.servo import LATERAL_INTEGRAL, lateral_gains
     from gsmtools.dem.simulation import Simulation
     from gsmtools.dem.stages import StageParams, servo_interval_steps
@@ -49,11 +60,11 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
     v_max = params.axial_strain_rate_per_s * (state.walls[3] - state.walls[2])  # as shearing: twice an axial wall's
     workdir = Path(f"/tmp/gsm-bench-{comm.Get_size()}-{tiles}")
 
-    def timed(action) -> float:
+    def timed(action) -> tuple[float, float]:  # wall-clock and CPU seconds of rank 0
         comm.Barrier()
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         action()
-        return time.perf_counter() - t0
+        return time.perf_counter() - t0, time.process_time() - c0
 
     def set_gains() -> None:
         _, contacts = sim.wall_forces()
@@ -68,18 +79,56 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
             sim.run(interval)
             sim.walls(), sim.wall_forces(), sim.max_speed()
 
+    refs = {"plugin": "c_walls[1] c_walls[2] c_walls[3] c_walls[4]",
+            "fallback": "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]"}
+    every = max(1, physics.servo_steps // 10)  # as Simulation defines wallmean
+
+    def wall_sums(impl: str) -> None:  # wall forces' interval mean from the plugin's compute or the reductions
+        sim.commands(f"unfix wallmean\nfix wallmean all ave/time {every} {physics.servo_steps // every} "
+                     f"{physics.servo_steps} {refs[impl]}")
+        sim.run(interval)  # set-up and one full mean outside the timing
+
+    def servo_law(impl: str) -> None:  # swap the servo's law in place (its variables stay)
+        if impl == "fallback":
+            sim.commands("unfix servo\n" + fill("lateral_servo_law.lmp", {"integral_rate": rate}))
+        else:
+            sim.commands("\n".join(f"unfix {f}" for f in ("sum_xlo", "sum_xhi", "servo_xlo", "servo_xhi"))
+                         + "\n" + fill("lateral_servo_law_plugin.lmp", {"integral_rate": rate}))
+
+    def keep(times: dict, key: str, measured: tuple[float, float]) -> None:  # the fastest of the repeats
+        times[key] = min(times.get(key, measured), measured, key=lambda t: t[1])
+
+    rate = LATERAL_INTEGRAL / physics.timestep
+    times = {}
     with Simulation(comm, state, physics, workdir) as sim:
-        sim.run(interval)  # set-up outside the timing
-        plain = timed(lambda: sim.run(steps))
-        sim.servo_lateral_walls(LATERAL_INTEGRAL / physics.timestep)
+        if not sim.uses_plugin:
+            raise SystemExit("the gsmtools LAMMPS plugin did not build (see the log): nothing to compare")
+        sim.commands(fill("wall_forces.lmp", {}))  # the reductions, beside the plugin's compute
+        for _ in range(REPEATS):
+            for impl in ("plugin", "fallback"):
+                wall_sums(impl)
+                keep(times, f"plain_{impl}", timed(lambda: sim.run(steps)))
+        sim.servo_lateral_walls(rate)  # the plugin's law
         set_gains()
-        sim.run(interval)  # set-up of the servo's fixes outside the timing
-        in_lammps = timed(lambda: sim.run(steps))
-        servo = timed(shearing_loop)
+        law = "plugin"
+        for _ in range(REPEATS):
+            for impl in ("plugin", "fallback"):
+                if impl != law:
+                    servo_law(impl)
+                    law = impl
+                wall_sums(impl)
+                keep(times, f"lammps_{impl}", timed(lambda: sim.run(steps)))
+                keep(times, f"servo_{impl}", timed(shearing_loop))
     if comm.Get_rank() == 0:
-        print(json.dumps({"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps,
-                          "servo_interval_steps": interval, "plain_s": plain, "lammps_s": in_lammps,
-                          "servo_s": servo}))
+        row = {"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps, "servo_interval_steps": interval}
+        for key, (wall, cpu) in times.items():
+            mode, impl = key.split("_")
+            suffix = "" if impl == "plugin" else "_fallback"
+            row[f"{mode}{suffix}_s"], row[f"{mode}{suffix}_cpu_s"] = wall, cpu
+        print(json.dumps(row))
+
+
+MODES = ("plain", "lammps", "servo")
 
 
 def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
@@ -87,11 +136,42 @@ def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
     from packed_start import worker_row
 
     row = worker_row(__file__, ranks, ["--start", str(start), "--steps", str(steps), "--tiles", str(tiles)])
-    for mode in ("plain", "lammps", "servo"):
-        row[f"{mode}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}_s"]
-    row["servo_overhead"] = row["servo_s"] / row["plain_s"] - 1.0
-    row["python_overhead"] = row["servo_s"] / row["lammps_s"] - 1.0
+    for mode in MODES:
+        for suffix in ("", "_fallback"):
+            row[f"{mode}{suffix}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}{suffix}_s"]
+        row[f"{mode}_fallback_over_plugin_cpu"] = row[f"{mode}_fallback_cpu_s"] / row[f"{mode}_cpu_s"]
+    for suffix in ("", "_fallback"):
+        row[f"servo_overhead{suffix}"] = row[f"servo{suffix}_cpu_s"] / row[f"plain{suffix}_cpu_s"] - 1.0
+        row[f"python_overhead{suffix}"] = row[f"servo{suffix}_cpu_s"] / row[f"lammps{suffix}_cpu_s"] - 1.0
     return row
+
+
+def markdown(result: dict) -> str:
+    rows = result["rows"]
+    lines = ["# DEM throughput", "", f"Start: `{result['start']}` ({rows[0]['atoms']} discs), "
+             f"{rows[0]['steps']} steps per mode.", "",
+             "plugin: wall forces by `compute gsm/wall/forces`, servo by `fix gsm/lateral/servo` (the compiled "
+             "plugin; what shearing runs); fallback: `compute reduce` and `fix controller` (without a compiler, and "
+             "before). Rates from wall-clock time; overheads and ratios from CPU time (rank 0).", "",
+             "| ranks | law | plain atom-steps/s | LAMMPS servo atom-steps/s | shearing loop atom-steps/s "
+             "| servo overhead | of it, the Python driver's |", "|---:|---|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        for law, suffix in (("plugin", ""), ("fallback", "_fallback")):
+            rates = " | ".join(f"{r[f'{mode}{suffix}_atom_steps_per_s']:.3g}" for mode in MODES)
+            lines.append(f"| {r['ranks']} | {law} | {rates} | {100 * r[f'servo_overhead{suffix}']:.1f} % "
+                         f"| {100 * r[f'python_overhead{suffix}']:.1f} % |")
+    lines += ["", "CPU time of the fallback over the plugin, per mode (the same assembly, side by side):", "",
+              "| ranks | plain | LAMMPS servo | shearing loop |", "|---:|---:|---:|---:|"]
+    lines += ["| {} | {} |".format(r["ranks"], " | ".join(f"{r[f'{mode}_fallback_over_plugin_cpu']:.2f}"
+                                                        for mode in MODES)) for r in rows]
+    lines += ["", f"Servo interval {rows[0]['servo_interval_steps']} steps. Targets: servo overhead < 10 %"]
+    if "speedup_2_ranks_servo" in result:
+        lines[-1] += (f", 2-rank speed-up >= 1.7: {result['speedup_2_ranks_plain']:.2f} (plain), "
+                      f"{result['speedup_2_ranks_servo']:.2f} (shearing loop), wall-clock")
+    lines[-1] += "."
+    if result.get("note"):
+        lines += ["", result["note"]]
+    return "\n".join(lines + [""])
 
 
 def main() -> None:
@@ -99,6 +179,8 @@ def main() -> None:
     parser.add_argument("--start", type=Path, default=Path("results/runs/SC20B/pack.h5"))
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--steps", type=int, default=STEPS)
+    parser.add_argument("--ranks", type=int, nargs="+", default=[1, 2])
+    parser.add_argument("--note", default="", help="a line for the Markdown (e.g. what else ran on the machine)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--tiles", type=int, default=1, help=argparse.SUPPRESS)  # bench/cluster_scaling.py
     args = parser.parse_args()
@@ -107,23 +189,16 @@ def main() -> None:
         return
     if not args.start.exists():
         sys.exit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
-    rows = [measure(args.start, ranks, args.steps) for ranks in (1, 2)]
-    result = {"start": str(args.start), "rows": rows,
-              "speedup_2_ranks_plain": rows[0]["plain_s"] / rows[1]["plain_s"],
-              "speedup_2_ranks_servo": rows[0]["servo_s"] / rows[1]["servo_s"]}
-    lines = ["# DEM throughput", "", f"Start: `{args.start}` ({rows[0]['atoms']} discs), {args.steps} steps.", "",
-             "| ranks | plain atom-steps/s | LAMMPS servo atom-steps/s | shearing loop atom-steps/s "
-             "| servo overhead | of it, the Python driver's |", "|---:|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['plain_atom_steps_per_s']:.3g} | {r['lammps_atom_steps_per_s']:.3g} | "
-              f"{r['servo_atom_steps_per_s']:.3g} | {100 * r['servo_overhead']:.1f} % | "
-              f"{100 * r['python_overhead']:.1f} % |" for r in rows]
-    lines += ["", f"Servo interval {rows[0]['servo_interval_steps']} steps. 2-rank speed-up: "
-              f"{result['speedup_2_ranks_plain']:.2f} (plain), {result['speedup_2_ranks_servo']:.2f} (shearing loop); "
-              "targets: overhead < 10 %, speed-up >= 1.7.", ""]
+    rows = [measure(args.start, ranks, args.steps) for ranks in args.ranks]
+    result = {"start": str(args.start), "note": args.note, "rows": rows}
+    if [r["ranks"] for r in rows[:2]] == [1, 2]:
+        result["speedup_2_ranks_plain"] = rows[0]["plain_s"] / rows[1]["plain_s"]
+        result["speedup_2_ranks_servo"] = rows[0]["servo_s"] / rows[1]["servo_s"]
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "dem_throughput.json").write_text(json.dumps(result, indent=2))
-    (args.out / "dem_throughput.md").write_text("\n".join(lines))
-    print("\n".join(lines))
+    text = markdown(result)
+    (args.out / "dem_throughput.md").write_text(text)
+    print(text)
 
 
 if __name__ == "__main__":

@@ -1,17 +1,26 @@
 """The project's compiled LAMMPS plugin: built once per LAMMPS wheel and compiler, then cached.
 
-``gsmtools/dem/cxx/fix_damping_body.cpp`` defines ``fix gsm/damping/body``, the local
-damping of every body, rigid clumps as bodies (:mod:`gsmtools.dem.damping` gives the law). The wheel
-ships LAMMPS' public headers and ``liblammps.so`` but no compiled plugin, so
-:func:`damping_plugin` compiles it with the machine's C++ compiler against exactly the
+The sources in ``gsmtools/dem/cxx/`` define three styles (``plugin.cpp`` registers them):
+
+* ``fix gsm/damping/body``: the local damping of every body, rigid clumps as bodies
+  (:mod:`gsmtools.dem.damping` gives the law);
+* ``compute gsm/wall/forces``: the four walls' forces and contact counts in one pass over the
+  discs (``templates/wall_forces_plugin.lmp``);
+* ``fix gsm/lateral/servo``: the lateral walls' servo of shearing
+  (``templates/lateral_servo_law_plugin.lmp``).
+
+The wheel ships LAMMPS' public headers and ``liblammps.so`` but no compiled plugin, so
+:func:`gsm_plugin` compiles it with the machine's C++ compiler against exactly the
 LAMMPS and MPI of this environment, into a cache folder keyed by a hash of the source, the
 LAMMPS library and the compiler, and returns the path of the shared object. The build takes
 a few seconds, once; concurrent builds (two DEM jobs) write to temporary files and rename,
 so a half-written library is never loaded.
 
 Without a compiler (or when the build fails) it returns ``None`` with the reason, and the
-driver falls back to the same law in Python (:class:`gsmtools.dem.damping.BodyDamping`,
-a ``fix external`` callback), which costs far more per step (``bench/results/damping_cost.md``).
+driver falls back to the same laws without it: the damping in Python
+(:class:`gsmtools.dem.damping.BodyDamping`, a ``fix external`` callback), which costs far more
+per step (``bench/results/damping_cost.md``), the wall forces by ``compute reduce`` and the
+servo by ``fix controller`` (``bench/results/dem_throughput.md`` has the difference).
 
 The cache folder is ``$GSMTOOLS_CACHE`` or ``$XDG_CACHE_HOME/gsmtools`` (``~/.cache/gsmtools``);
 its path goes into the deck, so it may hold only letters, digits and ``/._-``.
@@ -32,7 +41,7 @@ from gsmtools.dem.deck import safe_path
 
 log = logging.getLogger("gsmtools")
 
-SOURCE = Path(__file__).with_name("cxx") / "fix_damping_body.cpp"
+SOURCE_DIR = Path(__file__).with_name("cxx")
 BUILD_TIMEOUT_S = 300
 
 
@@ -74,43 +83,50 @@ def build_command(compiler: str, out: Path) -> list[str]:
     mpi = _mpi_include()
     if mpi is not None:
         include.append(f"-I{mpi}")
-    return [compiler, "-O2", "-fPIC", "-shared", "-std=c++17", "-DLAMMPS_SMALLBIG", *include, str(SOURCE),
+    sources = [str(p) for p in sorted(SOURCE_DIR.glob("*.cpp"))]
+    return [compiler, "-O2", "-fPIC", "-shared", "-std=c++17", "-DLAMMPS_SMALLBIG", *include, *sources,
             "-o", str(out), f"-L{lammps}", "-llammps", f"-Wl,-rpath,{lammps}"]
 
 
 def _key(compiler: str) -> str:
-    digest = hashlib.sha256(SOURCE.read_bytes())
+    digest = hashlib.sha256()
+    for path in sorted(SOURCE_DIR.glob("*.[ch]*")):
+        digest.update(path.name.encode() + b"\0" + path.read_bytes())
     library = _lammps_dir() / "liblammps.so"
     stat = library.stat()
     digest.update(f"{library.resolve()}:{stat.st_size}:{stat.st_mtime_ns}:{compiler}".encode())
     return digest.hexdigest()[:16]
 
 
-def damping_plugin() -> tuple[Path | None, str]:
-    """Path of the built ``fix gsm/damping/body`` plugin (building it if needed), or ``None``.
+#: What runs instead when the plugin cannot be loaded (for the log).
+FALLBACK = "body damping in Python (slower), wall forces by compute reduce, servo by fix controller"
+
+
+def gsm_plugin() -> tuple[Path | None, str]:
+    """Path of the built plugin (building it if needed), or ``None``.
 
     Returns the path (or ``None``) and a line saying what happened, for the log.
-    ``GSMTOOLS_NO_PLUGIN=1`` skips the plugin (the Python fallback runs instead).
+    ``GSMTOOLS_NO_PLUGIN=1`` skips the plugin (the fallbacks of the module docstring run instead).
     """
     if os.environ.get("GSMTOOLS_NO_PLUGIN"):
-        return None, "GSMTOOLS_NO_PLUGIN is set: body damping in Python"
+        return None, f"GSMTOOLS_NO_PLUGIN is set: {FALLBACK}"
     compiler = _compiler()
     if compiler is None:
-        return None, "no C++ compiler found (set CXX): body damping in Python, slower"
+        return None, f"no C++ compiler found (set CXX): {FALLBACK}"
     try:
-        target = cache_dir() / f"gsmdamping-{_key(compiler)}.so"
+        target = cache_dir() / f"gsmplugin-{_key(compiler)}.so"
         safe_path(target)
         if target.exists():
-            return target, f"body damping plugin {target}"
+            return target, f"gsmtools LAMMPS plugin {target}"
         target.parent.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryDirectory(dir=target.parent) as tmp:
             out = Path(tmp) / target.name
             done = subprocess.run(build_command(compiler, out), capture_output=True, text=True,
                                   timeout=BUILD_TIMEOUT_S)
             if done.returncode != 0:
-                return None, (f"building the body damping plugin failed ({compiler}): "
-                              f"{done.stderr.strip()[-500:]}; body damping in Python, slower")
+                return None, (f"building the gsmtools LAMMPS plugin failed ({compiler}): "
+                              f"{done.stderr.strip()[-500:]}; {FALLBACK}")
             os.replace(out, target)
-        return target, f"built the body damping plugin {target}"
+        return target, f"built the gsmtools LAMMPS plugin {target}"
     except (OSError, ValueError, subprocess.SubprocessError) as exc:
-        return None, f"cannot build the body damping plugin ({exc}); body damping in Python, slower"
+        return None, f"cannot build the gsmtools LAMMPS plugin ({exc}); {FALLBACK}"

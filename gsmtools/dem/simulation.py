@@ -18,7 +18,7 @@ import numpy as np
 from gsmtools.dem import lammps_env
 from gsmtools.dem.damping import BodyDamping
 from gsmtools.dem.deck import fill, read_templates, safe_path, write_data_file, write_rigid_file
-from gsmtools.dem.plugins import damping_plugin
+from gsmtools.dem.plugins import gsm_plugin
 from gsmtools.dem.state import AssemblyState, with_body_mass_scale
 
 WALLS = ("xlo", "xhi", "ylo", "yhi")
@@ -145,17 +145,19 @@ def stage_deck(values: dict, physics: Physics, forces: str = "", templates: dict
 
     ``forces``: further commands that add forces (numbers only), placed before the damping so
     that it damps them too (the tests' constant forces). Without local damping the damping
-    fixes are left out; the bodies are damped by the compiled plugin when ``values`` names
-    its ``plugin_file``, else by the Python callback. The atoms come from ``values``'
+    fixes are left out. When ``values`` names the compiled plugin's ``plugin_file`` it is
+    loaded, the bodies are damped and the wall forces summed by it; else the Python callback
+    damps them and ``compute reduce`` sums the forces. The atoms come from ``values``'
     ``restart_file`` when it names one (a resumed stage), else from its ``data_file``.
     """
+    plugin = "plugin_file" in values
     pair = "pair_viscous.lmp" if physics.contact_damping_ratio > 0 else "pair_elastic.lmp"
-    damping = (("damping.lmp" if "plugin_file" in values else "damping_callback.lmp",)
-               if physics.local_damping > 0 else ())
+    damping = (("damping.lmp" if plugin else "damping_callback.lmp",) if physics.local_damping > 0 else ())
     templates = read_templates() if templates is None else templates
     atoms = "atoms_restart.lmp" if "restart_file" in values else "atoms.lmp"
-    decks = [fill(name, values, templates) for name in ("settings.lmp", atoms, "system.lmp", pair, "contacts.lmp",
-                                                        "walls.lmp", "wall_law.lmp", "wall_forces.lmp")]
+    names = ("settings.lmp", *(("plugin.lmp",) if plugin else ()), atoms, "system.lmp", pair, "contacts.lmp",
+             "walls.lmp", "wall_law.lmp", "wall_forces_plugin.lmp" if plugin else "wall_forces.lmp")
+    decks = [fill(name, values, templates) for name in names]
     return "\n".join([*decks, forces, *(fill(name, values, templates) for name in (*damping, "bodies.lmp"))])
 
 
@@ -241,12 +243,10 @@ class Simulation:
         }
         if resume is not None:
             values["restart_file"] = resume.restart_file
-        plugin = None
-        if physics.local_damping > 0:
-            built = damping_plugin() if self.rank == 0 else None
-            plugin, note = comm.bcast(built, root=0)
-            if self.rank == 0:
-                log.info("%s", note)
+        built = gsm_plugin() if self.rank == 0 else None
+        plugin, note = comm.bcast(built, root=0)
+        if self.rank == 0:
+            log.info("%s", note)
         if plugin is not None:
             values["plugin_file"] = plugin
         self._templates = read_templates()  # read once: the decks of this stage all come from the same texts
@@ -256,6 +256,11 @@ class Simulation:
         """The damping now: local damping coefficient, contact dashpots as a fraction of critical
         (:meth:`set_damping`)."""
         self._plugin = plugin
+        self.uses_plugin = plugin is not None
+        """Whether the compiled plugin damps the bodies, sums the wall forces and runs the lateral servo."""
+        # per wall (WALLS order): the force reference wallmean averages, and (compute, index) of its contacts
+        self._wall_sums = ([(f"c_walls[{i + 1}]", ("walls", i + 4)) for i in range(4)] if plugin else
+                           [(f"c_f{name}[1]", (f"f{name}", 1)) for name in WALLS])
         self.body_damping = "none" if physics.local_damping == 0 else "plugin" if plugin else "python"
         """How the bodies are damped: ``"plugin"`` (compiled), ``"python"`` (the fallback) or ``"none"``."""
         if self.body_damping == "python":
@@ -272,7 +277,7 @@ class Simulation:
         # noisy value of one step); defined after the set-up so that it never averages unset arrays
         every = max(1, physics.servo_steps // 10)  # 10 samples an interval: sampling each step costs 3x a step
         self.commands(f"fix wallmean all ave/time {every} {physics.servo_steps // every} {physics.servo_steps} "
-                      "c_fxlo[1] c_fxhi[1] c_fylo[1] c_fyhi[1]")
+                      + " ".join(ref for ref, _ in self._wall_sums))
         # one interval at rest, so that the first wall forces read are a mean and not the unset
         # value (0): a shearing servo that read it drove the lateral walls in to 20 times the target
         # (a resumed stage reads the mean of the interval before its checkpoint instead)
@@ -449,12 +454,14 @@ class Simulation:
             lmp.set_internal_variable(f"v{name}", float(vel))
 
     def servo_lateral_walls(self, integral_rate: float) -> None:
-        """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``), its
+        """Start the lateral walls' servo inside LAMMPS (``templates/lateral_servo.lmp``, its law
+        by the compiled plugin or by ``fix controller``), its
         integral part at ``integral_rate`` (1/s); the walls stay at rest until
         :meth:`set_lateral_servo` gives it gains. A resumed stage's servo goes on with the integrals
         of its checkpoint (:meth:`resume_state`)."""
         values = {"integral_rate": integral_rate, "sum_lo": self._lateral_sums[0], "sum_hi": self._lateral_sums[1]}
-        self.commands(fill("lateral_servo.lmp", values, self._templates))
+        law = "lateral_servo_law_plugin.lmp" if self._plugin else "lateral_servo_law.lmp"
+        self.commands("\n".join(fill(name, values, self._templates) for name in ("lateral_servo.lmp", law)))
         self._servo = True
         nlocal = int(self.lmp.extract_global("nlocal"))
         if nlocal:
@@ -478,8 +485,8 @@ class Simulation:
         """Force each wall pushes into the sample (N/m), the mean over the last interval, and its number
         of contacts now (same on all ranks); resumed, the mean of the checkpoint's until the first run."""
         forces, contacts = np.zeros(4), np.zeros(4)
-        for i, name in enumerate(WALLS):
-            contacts[i] = float(self.lmp.numpy.extract_compute(f"f{name}", 0, 1)[1])
+        for i, (_, (compute, index)) in enumerate(self._wall_sums):
+            contacts[i] = float(self.lmp.numpy.extract_compute(compute, 0, 1)[index])
             forces[i] = _INTO_SAMPLE[i] * float(self.lmp.extract_fix("wallmean", 0, 1, i))
         if self._pending_forces is not None:
             forces = self._pending_forces.copy()

@@ -89,6 +89,70 @@ def test_shearing_reaches_the_final_strain_with_lateral_servo(sheared, tiny):
     assert np.all(ft <= dem["friction_shearing"] * np.abs(fn) * (1 + 1e-6) + 1e-9)
 
 
+def _servo_run(tiny, tmp_path, monkeypatch, plugin: bool) -> dict:
+    """Five undamped servo intervals of shearing from the tiny packing, in this process, with the
+    compiled plugin (compute gsm/wall/forces, fix gsm/lateral/servo) or without it (compute reduce,
+    fix controller); with the plugin also the reductions of wall_forces.lmp, beside its compute."""
+    from gsmtools.dem import lammps_env
+    from gsmtools.dem.deck import fill
+    from gsmtools.dem.runfile import read_final_state
+    from gsmtools.dem.servo import LATERAL_INTEGRAL, lateral_gains
+    from gsmtools.dem.simulation import Physics, Simulation
+    from gsmtools.dem.stages import StageParams
+
+    lammps_env.preload_mpi()
+    from mpi4py import MPI
+
+    if plugin:
+        monkeypatch.delenv("GSMTOOLS_NO_PLUGIN", raising=False)
+    else:
+        monkeypatch.setenv("GSMTOOLS_NO_PLUGIN", "1")
+    tmp, _ = tiny
+    state, body_class = read_final_state(tmp / "pack.h5")
+    p = StageParams.from_json((tmp / "shear.json").read_text())
+    physics = Physics(kn_particle=p.kn_particle_N_m, kn_wall=p.kn_wall_N_m, kn_ks_ratio=p.kn_ks_ratio,
+                      friction=p.friction, wall_friction=0.0, local_damping=0.0, contact_damping_ratio=0.0,
+                      timestep=p.timestep_s, skin=float(state.atoms["radius"].min()), servo_steps=40)
+    v = 0.5 * p.axial_strain_rate_per_s * (state.walls[3] - state.walls[2])
+    scale = np.where(body_class == "sand", p.fines_mass_scale, 1.0)  # the sand as heavy as shearing makes it
+    with Simulation(MPI.COMM_SELF, state, physics, tmp_path / ("plugin" if plugin else "fallback"), scale) as sim:
+        sim.servo_lateral_walls(LATERAL_INTEGRAL / p.timestep_s)
+        for _ in range(5):
+            _, contacts = sim.wall_forces()
+            sim.set_lateral_servo(lateral_gains(contacts, sim.lateral_dashpots(), sim.walls(), p.kn_wall_N_m,
+                                                p.timestep_s, 4 * v, p.confining_stress_Pa), p.confining_stress_Pa)
+            sim.set_wall_velocities(np.array([0.0, 0.0, v, -v]))
+            sim.run(40)
+        out = {"uses_plugin": sim.uses_plugin, "start": np.array(state.walls), "walls": sim.walls(),
+               "wall_forces": sim.wall_forces(), "sums": sim.resume_state()["lateral_sums"],
+               "x": sim.snapshot().atoms["x"]}
+        if plugin:
+            sim.commands(fill("wall_forces.lmp", {}))
+            sim.run(0)
+            out["compute"] = sim.lmp.numpy.extract_compute("walls", 0, 1).copy()
+            out["reduce"] = [sim.lmp.numpy.extract_compute(f"f{w}", 0, 1).copy() for w in ("xlo", "xhi", "ylo", "yhi")]
+    return out
+
+
+def test_the_plugins_wall_forces_and_servo_are_the_fallbacks_to_the_bit(tiny, tmp_path, monkeypatch):
+    """The compiled wall-force compute and lateral servo do the floating-point operations of the
+    reductions and fix controllers they replace (in one pass instead of several a step): the
+    undamped servo moves the walls, and every disc, identically."""
+    fast = _servo_run(tiny, tmp_path, monkeypatch, plugin=True)
+    slow = _servo_run(tiny, tmp_path, monkeypatch, plugin=False)
+    assert fast["uses_plugin"] and not slow["uses_plugin"]
+    assert np.all(fast["walls"][:2] != fast["start"][:2])  # the lateral walls moved ...
+    np.testing.assert_array_equal(fast["walls"], slow["walls"])  # ... to the same place
+    np.testing.assert_array_equal(fast["sums"], slow["sums"])
+    np.testing.assert_array_equal(fast["x"], slow["x"])
+    for a, b in zip(fast["wall_forces"], slow["wall_forces"]):
+        np.testing.assert_array_equal(a, b)
+    # the compute's eight sums are the four reductions' (force, contacts) pairs
+    np.testing.assert_array_equal(fast["compute"][:4], [r[0] for r in fast["reduce"]])
+    np.testing.assert_array_equal(fast["compute"][4:], [r[1] for r in fast["reduce"]])
+    assert fast["compute"][4:].sum() > 0  # the walls touch discs
+
+
 def test_a_shearing_run_reports_its_quasi_static_evidence(sheared, tiny):
     """The run file's summary carries the figures of gsmtools.analysis.quasistatic over the frames past 1 %,
     and the verdict follows them."""

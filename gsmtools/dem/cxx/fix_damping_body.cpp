@@ -320,40 +320,9 @@ class FixDampingBody : public Fix {
   std::vector<int> touched;
 };
 
+void *gsm_create_fix_damping_body(void *lmp, int argc, char **argv)
+{
+  return new FixDampingBody((LAMMPS *) lmp, argc, argv);
+}
+
 }    // namespace LAMMPS_NS
-
-// ---- the plugin interface of LAMMPS (the layout of its lammpsplugin.h, which the wheel does not ship)
-extern "C" {
-typedef void *(lammpsplugin_factory2)(void *, int, char **);
-typedef struct {
-  const char *version;
-  const char *style;
-  const char *name;
-  const char *info;
-  const char *author;
-  union {
-    void *(*v1)(void *);
-    lammpsplugin_factory2 *v2;
-  } creator;
-  void *handle;
-} lammpsplugin_t;
-typedef void (*lammpsplugin_regfunc)(lammpsplugin_t *, void *);
-
-static void *create_fix(void *lmp, int argc, char **argv)
-{
-  return new LAMMPS_NS::FixDampingBody((LAMMPS_NS::LAMMPS *) lmp, argc, argv);
-}
-
-void lammpsplugin_init(void *lmp, void *handle, void *regfunc)
-{
-  lammpsplugin_t plugin;
-  plugin.version = ((LAMMPS_NS::LAMMPS *) lmp)->version;    // built against this very library
-  plugin.style = "fix";
-  plugin.name = "gsm/damping/body";
-  plugin.info = "gsmtools: PFC local damping of every body, rigid clumps as bodies";
-  plugin.author = "gsmtools";
-  plugin.creator.v2 = &create_fix;
-  plugin.handle = handle;
-  ((lammpsplugin_regfunc) regfunc)(&plugin, lmp);
-}
-}
