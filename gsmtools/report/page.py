@@ -28,6 +28,7 @@ from gsmtools.config import load_schema
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
 from gsmtools.report.clump_errors import clump_error_rows
+from gsmtools.report.measured import read_clump_mechanics, tolerance_cost_lines
 from gsmtools.report.names import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
@@ -102,7 +103,8 @@ STYLE_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-
 
 def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathLike],
                  clump_paths: Sequence[str | os.PathLike], figure_paths: Sequence[str | os.PathLike],
-                 table_csv: str | os.PathLike, out_html: str | os.PathLike) -> None:
+                 table_csv: str | os.PathLike, out_html: str | os.PathLike,
+                 clump_mechanics: str | os.PathLike | None = None) -> None:
     """Write the study report (see the module docstring).
 
     Parameters
@@ -113,13 +115,15 @@ def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathL
     clump_paths : clump template files of the materials
     figure_paths : every PNG the page shows, found by file stem
     table_csv : the study table (linked; the page shows the same values)
+    clump_mechanics : optional, ``bench/results/clump_mechanics.json``: what the clump tolerance
+        was measured to change (:mod:`gsmtools.report.measured`)
     """
     out_dir = Path(out_html).parent
     samples = sorted((read_series(p) for p in analysis_paths), key=lambda s: (s.coarse, s.sand_content_percent))
     page = _Page(out_dir, {Path(p).stem: Path(p) for p in figure_paths})
     _study(page, cfg, samples)
     _libraries(page, cfg, clump_paths)
-    _choices(page, cfg, samples)
+    _choices(page, cfg, samples, None if clump_mechanics is None else read_clump_mechanics(clump_mechanics))
     _stress_check(page, cfg, samples)
     _results(page, samples, Path(table_csv), out_dir)
     _eq28(page, cfg, samples)
@@ -198,7 +202,8 @@ def _clumps(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.
         page.figure(f"clumps_{material}", f"Multisphere templates of {material}.")
 
 
-def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) -> None:
+def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries],
+             clump_mechanics: Mapping[str, Any] | None) -> None:
     dem = cfg["dem"]
     rate, d, rho, p0 = (dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"],
                         dem["confining_stress_Pa"])
@@ -212,7 +217,8 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
         + ("one disc per grain whatever its shape (a simplification: clumps.sand_as_discs)"
            if cfg["clumps"]["sand_as_discs"] else
            f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
-           f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left).",
+           f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left)."
+        + ("" if clump_mechanics is None else " " + " ".join(tolerance_cost_lines(clump_mechanics, cfg["clumps"]))),
         f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body "
         "on the stiffest contact"
         + ("; while shearing the sand bodies take the mass of the lightest coarse body "

@@ -108,6 +108,7 @@ rule report:
         figures=get_report_figures,
         table="results/analysis/table.csv",
         table_md="results/analysis/table.md",
+        measured=get_measured_files,
     output:
         report(
             "results/report/index.html",

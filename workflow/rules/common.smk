@@ -4,6 +4,7 @@ from snakemake.exceptions import WorkflowError
 from snakemake.settings.types import DeploymentMethod
 
 import sys
+from pathlib import Path
 
 from snakemake.utils import update_config
 
@@ -253,6 +254,13 @@ def get_analysis_files(wildcards):
 def get_clump_files(wildcards):
     """The clump templates of every material (the report lists their disc counts)."""
     return expand("results/clumps/{material}.h5", material=MATERIALS)
+
+
+def get_measured_files(wildcards):
+    """What the project's benches measured that the report quotes: bench/results/clump_mechanics.json
+    of this checkout, when it has one (a rerun of that bench remakes the report)."""
+    path = Path(workflow.basedir) / "bench" / "results" / "clump_mechanics.json"
+    return [str(path)] if path.exists() else []
 
 
 def get_study_figure_outputs():

@@ -1,0 +1,65 @@
+"""What a speed-for-accuracy choice of the study was measured to cost, from the project's benches.
+
+The report states the measured effect of its clump tolerance from
+``bench/results/clump_mechanics.json`` (``bench/clump_mechanics.py``: phi_p, phi_c, eps_v and
+Z_cs of a few samples sheared at several tolerance sets side by side, with the core-seconds
+of each). A study whose clumps section is not the one the bench measured as "demo" gets the
+figures with that said, since they then describe other tolerances than its own.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+#: What the sentence reports, per row: (key of the row, label, format of a difference).
+QUANTITIES = (("phi_p_deg", "phi_p", "+.1f"), ("phi_c_deg", "phi_c", "+.1f"), ("eps_v_end", "eps_v end", "+.3f"),
+              ("Z_cs", "Z_cs", "+.2f"))
+UNITS = {"phi_p_deg": " deg", "phi_c_deg": " deg", "eps_v_end": "", "Z_cs": ""}
+BASE = "demo"
+
+
+def read_clump_mechanics(path: str | os.PathLike) -> dict[str, Any]:
+    """The result file of ``bench/clump_mechanics.py`` (JSON)."""
+    with open(path) as f:
+        return json.load(f)
+
+
+def _span(values: Sequence[float], fmt: str) -> str:
+    lo, hi = min(values), max(values)
+    return f"{lo:{fmt}}" if f"{lo:{fmt}}" == f"{hi:{fmt}}" else f"{lo:{fmt}} to {hi:{fmt}}"
+
+
+def tolerance_cost_lines(result: Mapping[str, Any], clumps_cfg: Mapping[str, Any]) -> list[str]:
+    """Sentences on what the bench's demo tolerance changes against each other tolerance set.
+
+    For each set other than the base ("demo"), over the samples run at both: the base minus the
+    set, per quantity (its range over the samples), and the set's core-seconds over the base's.
+    The first sentence says where the figures come from and whether the base is ``clumps_cfg``.
+    """
+    rows = result["rows"]
+    base = {r["sample"]: r for r in rows if r["tolerance"] == BASE}
+    if not base:
+        return []
+    prov = result.get("provenance", {})
+    same = all(clumps_cfg.get(k) == v for k, v in next(iter(base.values()))["clumps"].items())
+    lines = [f"Measured by bench/clump_mechanics.py (bench/results/clump_mechanics.md, commit "
+             f"{str(prov.get('commit', 'unknown'))[:10]}; box {result['box_m']['width_m']} m x "
+             f"{result['box_m']['height_m']} m, {result['axial_strain_rate_per_s']:g} /s to "
+             f"{result['final_axial_strain']:.0%}): "
+             + ("the tolerances of this study" if same else
+                "the demo's tolerances, not this study's (its clumps section differs)")
+             + ", minus each other set, over " + ", ".join(sorted(base)) + ":"]
+    sets = dict.fromkeys(r["tolerance"] for r in rows if r["tolerance"] != BASE)
+    for name in sets:
+        pairs = [(base[r["sample"]], r) for r in rows if r["tolerance"] == name and r["sample"] in base]
+        if not pairs:
+            continue
+        parts = [f"{label} {_span([b[key] - r[key] for b, r in pairs], fmt)}{UNITS[key]}"
+                 for key, label, fmt in QUANTITIES]
+        cost = _span([r["core_s"] / b["core_s"] for b, r in pairs], ".2f")
+        samples = ", ".join(r["sample"] for _, r in pairs)
+        lines.append(f"against {name} ({samples}): {', '.join(parts)}; that set costs {cost} times the core-seconds.")
+    return lines

@@ -1,0 +1,47 @@
+"""The report's sentences on what the clump tolerance was measured to change (gsmtools.report.measured)."""
+
+import json
+
+from gsmtools.report.measured import read_clump_mechanics, tolerance_cost_lines
+
+CLUMPS = {"max_ei_error_coarse": 0.03, "max_hausdorff_coarse": 0.05, "min_area_iou_coarse": 0.9,
+          "max_ei_error_sand": 0.05, "max_hausdorff_sand": 0.08, "min_area_iou_sand": 0.85,
+          "sand_as_discs": True, "max_discs": 24}
+
+
+def _row(tolerance, sample, phi_p, phi_c, eps_v, z, core_s, clumps=CLUMPS):
+    return {"tolerance": tolerance, "sample": sample, "clumps": clumps, "phi_p_deg": phi_p, "phi_c_deg": phi_c,
+            "eps_v_end": eps_v, "Z_cs": z, "core_s": core_s}
+
+
+RESULT = {"box_m": {"width_m": 0.17, "height_m": 0.34}, "axial_strain_rate_per_s": 0.35, "final_axial_strain": 0.3,
+          "provenance": {"commit": "0123456789abcdef", "config_sha256": "ff"},
+          "rows": [_row("demo", "SC0B", 40.0, 22.0, -0.020, 3.20, 100.0),
+                   _row("demo", "SC20C", 33.0, 18.0, -0.010, 2.40, 200.0),
+                   _row("tight", "SC0B", 41.5, 22.5, -0.025, 3.25, 150.0),
+                   _row("tight", "SC20C", 33.2, 17.0, -0.012, 2.40, 500.0),
+                   _row("all discs", "SC0B", 30.0, 20.0, -0.060, 3.50, 50.0)]}
+
+
+def test_each_set_gets_the_demo_minus_it_over_the_samples_run_at_both():
+    first, tight, discs = tolerance_cost_lines(RESULT, CLUMPS)
+    assert "the tolerances of this study" in first and "commit 0123456789" in first and "SC0B, SC20C" in first
+    # demo minus tight: phi_p -1.5 (SC0B) and -0.2 (SC20C); phi_c -0.5 and +1.0; core-s 1.5x and 2.5x
+    assert tight.startswith("against tight (SC0B, SC20C): phi_p -1.5 to -0.2 deg, phi_c -0.5 to +1.0 deg")
+    assert "eps_v end +0.002 to +0.005" in tight and "Z_cs -0.05 to +0.00" in tight
+    assert tight.endswith("costs 1.50 to 2.50 times the core-seconds.")
+    # one sample only: one value, no range
+    assert discs == ("against all discs (SC0B): phi_p +10.0 deg, phi_c +2.0 deg, eps_v end +0.040, Z_cs -0.30; "
+                     "that set costs 0.50 times the core-seconds.")
+
+
+def test_a_study_with_other_tolerances_is_told_the_figures_are_not_its_own(tmp_path):
+    path = tmp_path / "clump_mechanics.json"
+    path.write_text(json.dumps(RESULT))
+    lines = tolerance_cost_lines(read_clump_mechanics(path), {**CLUMPS, "max_ei_error_coarse": 0.02})
+    assert "not this study's" in lines[0]
+
+
+def test_no_demo_rows_no_sentences():
+    assert tolerance_cost_lines({**RESULT, "rows": [r for r in RESULT["rows"] if r["tolerance"] != "demo"]},
+                                CLUMPS) == []
