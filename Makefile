@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test doctor weights clean
+.PHONY: demo test doctor weights reference clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,11 @@ test: $(STAMP)
 weights: $(STAMP)
 	$(BIN)/snakemake --cores 2 --configfile config/config.yaml config/retrain.yaml -- weights
 	cp results/weights/*.pt gsmtools/recognition/weights/
+
+# The converged reference of the speed/accuracy trade (config/reference.yaml: hours; resumable),
+# in its own folder reference/, beside the demo's results.
+reference: $(STAMP)
+	$(BIN)/snakemake --cores 2 --directory reference --configfile config/reference.yaml
 
 doctor: $(STAMP)
 	$(BIN)/gsm doctor
