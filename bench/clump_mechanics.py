@@ -14,10 +14,10 @@ stress), the volumetric strain at the end, Z at the critical state, and the core
 of packing plus shearing. Writes ``clump_mechanics.json`` and ``.md``, each figure also as
 its change against the demo's tolerance set.
 
-Resumable: each finished row is kept as ``row.json`` in its run folder under ``--work``
-(default ``/tmp/gsm-clump-mechanics``), and a stage killed midway resumes from its
-checkpoint, so a rerun after an interruption computes only what is missing. Each row also
-keeps the run's quasi-static verdict (:mod:`gsmtools.analysis.quasistatic`).
+Resumable (``bench/variant_runs.py``): each finished row is kept as ``row.json`` in its run
+folder under ``--work`` (default ``/tmp/gsm-clump-mechanics``), and a stage killed midway
+resumes from its checkpoint, so a rerun after an interruption computes only what is missing.
+Each row also keeps the run's quasi-static verdict (:mod:`gsmtools.analysis.quasistatic`).
 
 ``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
 script runs, not a measurement.
@@ -35,18 +35,13 @@ import copy
 import json
 import logging
 import tempfile
-import time
 from pathlib import Path
 
-from gsmtools.analysis.series import read_series
-from gsmtools.clumps.knobs import clump_knobs
-from gsmtools.config import derived_seed, load_config
+from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
-from gsmtools.dem.params import dem_knobs, stage_params
-from gsmtools.dem.sample import read_sample
-from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
 
 from bench_io import provenance, save
+from variant_runs import run_variant
 
 #: Tolerance sets: name -> clumps knobs that replace the config's, for both classes (empty: the
 #: config's own). "all discs" allows one disc per body; "demo + sand clumps" is the demo's
@@ -60,7 +55,7 @@ TOLERANCE_SETS = {
     "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
 }
 SAND_ONLY_SETS = ("demo + sand clumps",)
-SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "volumetric_strain_end"), ("Z_cs", "Z_cs"))
+SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "eps_v end"), ("Z_cs", "Z_cs"))
 
 
 def clumps_config(cfg: dict, tolerance: dict) -> dict:
@@ -77,66 +72,21 @@ def clumps_config(cfg: dict, tolerance: dict) -> dict:
 def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: Path) -> dict:
     from mpi4py import MPI
 
-    from gsmtools.dem.driver import run_stage
-
-    comm = MPI.COMM_WORLD
-    dem = cfg["dem"]
-    materials = sorted({cfg["samples"][s]["coarse"] for s in samples} | {"sand"})
     rows = []
     for name in sets:
-        tolerance = TOLERANCE_SETS[name]
+        variant = {**cfg, "clumps": clumps_config(cfg, TOLERANCE_SETS[name])}
         folder = work / name.replace(" + ", "_plus_").replace(" ", "_")
-        folder.mkdir(parents=True, exist_ok=True)
-        clumps = clumps_config(cfg, tolerance)
-        for material in materials:
-            if (folder / f"{material}.h5").exists():
-                continue
-            knobs = clump_knobs(clumps, cfg["materials"][material]["class"])
-            make_clump_templates(libraries / f"{material}.h5", knobs, folder / f"{material}.h5",
-                                 folder / f"{material}.png")
         for sample in samples:
-            s = cfg["samples"][sample]
-            if name in SAND_ONLY_SETS and s["sand_content_percent"] == 0:
+            if name in SAND_ONLY_SETS and cfg["samples"][sample]["sand_content_percent"] == 0:
                 continue
-            run_dir = folder / sample
-            run_dir.mkdir(exist_ok=True)
-            done = run_dir / "row.json"
-            if done.exists():
-                rows.append(json.loads(done.read_text()))
-                continue
-            start = run_dir / "sample.h5"
-            sand = folder / "sand.h5" if s["sand_content_percent"] > 0 else None
-            if not start.exists():
-                make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample),
-                            folder / f"{s['coarse']}.h5", sand, start, run_dir / "sample.png")
-            core_s = 0.0
-            for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
-                if (run_dir / f"{stage}.h5").exists():
-                    core_s += json.loads((run_dir / f"{stage}.core_s").read_text())
-                    continue
-                t0 = time.process_time()
-                params, _ = stage_params(stage, dem_knobs(dem, stage), start)
-                (run_dir / f"{stage}.json").write_text(json.dumps(params))
-                run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
-                spent = time.process_time() - t0
-                (run_dir / f"{stage}.core_s").write_text(json.dumps(spent))
-                core_s += spent
-            make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"],
-                          run_dir / "analysis.h5")
-            summary = read_series(run_dir / "analysis.h5").summary
-            smp = read_sample(start)
-            row = {"tolerance": name, "clumps": clumps,
-                   "sample": sample, "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
-                   **{key: float(summary[src]) for key, src in SUMMARY},
-                   "inertial_number": float(summary["qs_inertial_number"]),
-                   "quasi_static": bool(summary["qs_quasi_static"])}
-            done.write_text(json.dumps(row))
+            row = {**run_variant(MPI.COMM_WORLD, variant, libraries, sample, folder / sample, work), "tolerance": name}
             rows.append(row)
             print(json.dumps(row), flush=True)
     for row in rows:
         base = next((r for r in rows if r["sample"] == row["sample"] and r["tolerance"] == "demo"), None)
         for key, _ in SUMMARY:
             row[f"d_{key}"] = row[key] - base[key] if base is not None else float("nan")
+    dem = cfg["dem"]
     return {"box_m": dem["boxes"][dem["scale"]], "final_axial_strain": dem["final_axial_strain"],
             "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "provenance": provenance(cfg), "rows": rows}
 

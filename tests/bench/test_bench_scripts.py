@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 BENCH = Path(__file__).parents[2] / "bench"
-MODULES = ("bench_io.py", "packed_start.py")  # imported by the scripts, no command line of their own
+MODULES = ("bench_io.py", "packed_start.py", "variant_runs.py")  # imported by the scripts, no command line of their own
 SCRIPTS = sorted(p.name for p in BENCH.glob("*.py") if p.name not in MODULES)
 
 # Scripts import their MPI-bound names lazily, inside main(); this finds every absolute

@@ -1,0 +1,94 @@
+"""One sample of the study run under a variant of its config, as the workflow's rules run it; resumable.
+
+Shared by ``bench/clump_mechanics.py`` and ``bench/trade.py``. :func:`run_variant` makes the
+clump templates of the variant's ``clumps`` section from the study's libraries (kept per
+clumps section, so variants with the same clumps share them), generates the sample, packs and
+shears it on one rank in this process (``gsmtools.dem.driver.run_stage``, checkpointed: a
+stage killed midway resumes), analyses it, and keeps the row as ``row.json`` in the run
+folder: a rerun after an interruption computes only what is missing. The core-seconds are the
+CPU time of this process in packing and shearing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import time
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from gsmtools.analysis.series import read_series
+from gsmtools.clumps.knobs import clump_knobs
+from gsmtools.config import derived_seed, validate_config
+from gsmtools.dem.params import dem_knobs, stage_params
+from gsmtools.dem.sample import read_sample
+from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
+
+#: Row field -> key of the analysis summary (gsmtools.analysis.series): what every variant row reports.
+SUMMARY = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",
+           "a_c_cs": "a_c_cs", "a_n_cs": "a_n_cs", "a_t_cs": "a_t_cs",
+           "inertial_number": "qs_inertial_number"}
+
+
+def digest(section: Mapping[str, Any]) -> str:
+    """A short digest of a config section (names a folder of what depends on it alone)."""
+    return hashlib.sha256(json.dumps(section, sort_keys=True).encode()).hexdigest()[:12]
+
+
+def clump_files(cfg: Mapping[str, Any], libraries: Path, work: Path, materials: list[str]) -> Path:
+    """The folder holding ``{material}.h5`` templates of ``materials`` for the clumps of ``cfg``
+    (made from ``libraries/{material}.h5`` when missing)."""
+    folder = work / f"clumps-{digest(cfg['clumps'])}"
+    folder.mkdir(parents=True, exist_ok=True)
+    for material in materials:
+        if not (folder / f"{material}.h5").exists():
+            knobs = clump_knobs(cfg["clumps"], cfg["materials"][material]["class"])
+            make_clump_templates(libraries / f"{material}.h5", knobs, folder / f"{material}.h5",
+                                 folder / f"{material}.png")
+    return folder
+
+
+def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_dir: Path,
+                work: Path) -> dict[str, Any]:
+    """Generate, pack, shear and analyse ``sample`` of the (validated) config ``cfg`` in ``run_dir``.
+
+    Returns the row: the sample's bodies and discs, the :data:`SUMMARY` figures, the run's
+    quasi-static verdict and its core-seconds; ``row.json`` of ``run_dir`` when it exists.
+    """
+    from gsmtools.dem.driver import run_stage
+
+    done = run_dir / "row.json"
+    if done.exists():
+        return json.loads(done.read_text())
+    cfg = validate_config(dict(cfg))
+    s, dem = cfg["samples"][sample], cfg["dem"]
+    sand = next(m for m, v in cfg["materials"].items() if v["class"] == "sand")
+    clumps = clump_files(cfg, libraries, work, [s["coarse"], sand] if s["sand_content_percent"] > 0
+                         else [s["coarse"]])
+    run_dir.mkdir(parents=True, exist_ok=True)
+    start = run_dir / "sample.h5"
+    if not start.exists():
+        make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), clumps / f"{s['coarse']}.h5",
+                    clumps / f"{sand}.h5" if s["sand_content_percent"] > 0 else None, start, run_dir / "sample.png")
+    core_s = 0.0
+    for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
+        spent_file = run_dir / f"{stage}.core_s"
+        if (run_dir / f"{stage}.h5").exists():
+            core_s += json.loads(spent_file.read_text())
+            continue
+        t0 = time.process_time()
+        params, _ = stage_params(stage, dem_knobs(dem, stage), start)
+        (run_dir / f"{stage}.json").write_text(json.dumps(params))
+        run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
+        spent = time.process_time() - t0
+        spent_file.write_text(json.dumps(spent))
+        core_s += spent
+    make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
+    summary = read_series(run_dir / "analysis.h5").summary
+    smp = read_sample(start)
+    row = {"sample": sample, "clumps": cfg["clumps"], "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
+           **{key: float(summary[src]) for key, src in SUMMARY.items()},
+           "quasi_static": bool(summary["qs_quasi_static"])}
+    done.write_text(json.dumps(row))
+    return row
