@@ -31,7 +31,6 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import argparse
-import copy
 import json
 import logging
 import tempfile
@@ -41,32 +40,9 @@ from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
 
 from bench_io import provenance, save
-from variant_runs import run_variant
+from variant_runs import SAND_ONLY_SETS, TOLERANCE_SETS, clumps_config, run_variant
 
-#: Tolerance sets: name -> clumps knobs that replace the config's, for both classes (empty: the
-#: config's own). "all discs" allows one disc per body; "demo + sand clumps" is the demo's
-#: tolerances with the sand made clumps too, so it runs only for samples that have sand.
-TOLERANCE_SETS = {
-    "all discs": {"max_ei_error": 0.5, "max_hausdorff": 0.5, "min_area_iou": 0.5, "sand_as_discs": True,
-                  "max_discs": 1},
-    "loose": {"max_ei_error": 0.05, "max_hausdorff": 0.08, "min_area_iou": 0.85, "sand_as_discs": False},
-    "demo": {},
-    "demo + sand clumps": {"sand_as_discs": False},
-    "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
-}
-SAND_ONLY_SETS = ("demo + sand clumps",)
 SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "eps_v end"), ("Z_cs", "Z_cs"))
-
-
-def clumps_config(cfg: dict, tolerance: dict) -> dict:
-    """The study's clumps section with one tolerance set's values for both classes."""
-    clumps = copy.deepcopy(cfg["clumps"])
-    for key, value in tolerance.items():
-        if key in ("sand_as_discs", "max_discs"):
-            clumps[key] = value
-        else:
-            clumps[f"{key}_coarse"] = clumps[f"{key}_sand"] = value
-    return clumps
 
 
 def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: Path) -> dict:

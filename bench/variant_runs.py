@@ -11,6 +11,7 @@ CPU time of this process in packing and shearing.
 
 from __future__ import annotations
 
+import copy
 import hashlib
 import json
 import time
@@ -29,6 +30,31 @@ from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
 SUMMARY = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",
            "a_c_cs": "a_c_cs", "a_n_cs": "a_n_cs", "a_t_cs": "a_t_cs",
            "inertial_number": "qs_inertial_number"}
+
+
+#: Tolerance sets: name -> clumps knobs that replace the config's, for both classes (empty: the
+#: config's own). "all discs" allows one disc per body; "demo + sand clumps" is the demo's
+#: tolerances with the sand made clumps too, so it runs only for samples that have sand.
+TOLERANCE_SETS = {
+    "all discs": {"max_ei_error": 0.5, "max_hausdorff": 0.5, "min_area_iou": 0.5, "sand_as_discs": True,
+                  "max_discs": 1},
+    "loose": {"max_ei_error": 0.05, "max_hausdorff": 0.08, "min_area_iou": 0.85, "sand_as_discs": False},
+    "demo": {},
+    "demo + sand clumps": {"sand_as_discs": False},
+    "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
+}
+SAND_ONLY_SETS = ("demo + sand clumps",)
+
+
+def clumps_config(cfg: dict, tolerance: dict) -> dict:
+    """The study's clumps section with one tolerance set's values for both classes."""
+    clumps = copy.deepcopy(cfg["clumps"])
+    for key, value in tolerance.items():
+        if key in ("sand_as_discs", "max_discs"):
+            clumps[key] = value
+        else:
+            clumps[f"{key}_coarse"] = clumps[f"{key}_sand"] = value
+    return clumps
 
 
 def digest(section: Mapping[str, Any]) -> str:
@@ -50,11 +76,13 @@ def clump_files(cfg: Mapping[str, Any], libraries: Path, work: Path, materials: 
 
 
 def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_dir: Path,
-                work: Path) -> dict[str, Any]:
+                work: Path, replicate: int = 1) -> dict[str, Any]:
     """Generate, pack, shear and analyse ``sample`` of the (validated) config ``cfg`` in ``run_dir``.
 
-    Returns the row: the sample's bodies and discs, the :data:`SUMMARY` figures, the run's
-    quasi-static verdict and its core-seconds; ``row.json`` of ``run_dir`` when it exists.
+    ``replicate`` k > 1 draws the sample from the seed of the study's run ``{sample}_r{k}``
+    (an independent packing, as ``study.replicates`` makes them). Returns the row: the
+    sample's bodies and discs, the :data:`SUMMARY` figures, the run's quasi-static verdict and
+    its core-seconds; ``row.json`` of ``run_dir`` when it exists.
     """
     from gsmtools.dem.driver import run_stage
 
@@ -69,7 +97,8 @@ def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_
     run_dir.mkdir(parents=True, exist_ok=True)
     start = run_dir / "sample.h5"
     if not start.exists():
-        make_sample(s, dem_knobs(dem, "sample"), derived_seed(cfg, "sample", sample), clumps / f"{s['coarse']}.h5",
+        seed = derived_seed(cfg, "sample", sample if replicate == 1 else f"{sample}_r{replicate}")
+        make_sample(s, dem_knobs(dem, "sample"), seed, clumps / f"{s['coarse']}.h5",
                     clumps / f"{sand}.h5" if s["sand_content_percent"] > 0 else None, start, run_dir / "sample.png")
     core_s = 0.0
     for stage, begin in (("pack", start), ("shear", run_dir / "pack.h5")):
@@ -87,7 +116,8 @@ def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_
     make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
     summary = read_series(run_dir / "analysis.h5").summary
     smp = read_sample(start)
-    row = {"sample": sample, "clumps": cfg["clumps"], "bodies": smp.n_bodies, "discs": smp.n_atoms, "core_s": core_s,
+    row = {"sample": sample, "replicate": replicate, "clumps": cfg["clumps"], "bodies": smp.n_bodies,
+           "discs": smp.n_atoms, "core_s": core_s,
            **{key: float(summary[src]) for key, src in SUMMARY.items()},
            "quasi_static": bool(summary["qs_quasi_static"])}
     done.write_text(json.dumps(row))

@@ -1,0 +1,338 @@
+"""The speed/accuracy trade: each knob of the demo against the converged reference, with its cost.
+
+    python bench/trade.py --config config/config.yaml --libraries results/library --out bench/results
+    python bench/trade.py --knobs loading_rate timestep_factor --samples SC0B SC20C   # a part of it
+    python bench/trade.py --plan                                                      # what it would run
+
+Each level of a knob of ``KNOBS`` is the study of ``--config`` with that one knob changed, the
+others at the config's values (the demo's: the demo level of every knob is one and the same
+run). Each sample of ``--samples`` runs at each level on one rank (``bench/variant_runs.py``:
+generated, packed, sheared and analysed as the rules do; resumable, the run folders under
+``--work`` kept). The knobs, their levels and what each changes:
+
+* ``loading_rate``: the inertial number I = rate d sqrt(rho / p) of 4e-3, 1e-3, the config's
+  (the demo's 3.0e-4) and 1e-4 (``dem.axial_strain_rate_per_s``; the quasi-static limit
+  lifted above 1e-3);
+* ``damping``: local damping 0.7 (the paper's, the demo), 0.3, and none with contact dashpots
+  of 0.3 of critical;
+* ``fines_mass_scaling``: the sand as heavy as the lightest coarse body in shearing (the
+  demo) or its true mass;
+* ``clump_tolerance``: one disc per body, the demo's tolerances, the tight set of
+  ``bench/variant_runs.py`` (0.02 / 0.035 / 0.93, sand grains as clumps);
+* ``box_size``: 0.5, 1 and 2 times the demo box, the same aspect;
+* ``timestep_factor``: 0.1, 0.2 (the demo) and 0.35 of the critical timestep.
+
+With ``--replicates N`` each level and sample runs N times from independent packings (the
+seeds of the study's replicates) and is tabled as the mean with its 95 % CI (Student t):
+the scatter between packings is as large as many knobs' effects (the quick run's three
+timestep factors moved phi_c by 7 degrees), so a single run per point measures the packing
+as much as the knob.
+
+Against the reference (``bench/results/reference.json``: ``make reference``, then
+``bench/reference.py``): per level and sample, the difference of phi_p, phi_c, eps_v at the
+end, Z_cs, a_c, a_n and a_t from the reference's mean, and whether it lies within the 95 %
+CIs of the reference and the point together. Writes ``trade.json`` and ``.md`` and the
+figures ``trade_{knob}.png`` (core-seconds of a run on x, the difference on y with the
+point's CI, the reference's CI as a band around 0) and ``trade_pareto.png`` (every setting:
+core-seconds against its mean error in units of the reference's CI, the settings no other
+beats on both marked). Without a reference the values themselves are tabled and drawn, and
+the Pareto plot is left out.
+
+``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
+script runs, not a measurement.
+"""
+
+from __future__ import annotations
+
+import os
+
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import argparse
+import copy
+import json
+import logging
+import math
+import tempfile
+from pathlib import Path
+
+from gsmtools.analysis.replicates import t_interval
+from gsmtools.config import load_config
+from gsmtools.dem import lammps_env
+from gsmtools.dem.timestep import inertial_number
+
+from bench_io import provenance, save
+from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant
+
+#: Quantities compared with the reference: row field, column of bench/results/reference.json, factor, label.
+QUANTITIES = (("phi_p_deg", "phi_p_deg", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c_deg", 1.0, "phi_c (deg)"),
+              ("eps_v_end", "eps_v_end_pct", 100.0, "eps_v end (%)"), ("Z_cs", "Z_cs", 1.0, "Z_cs"),
+              ("a_c_cs", "a_c_cs", 1.0, "a_c"), ("a_n_cs", "a_n_cs", 1.0, "a_n"), ("a_t_cs", "a_t_cs", 1.0, "a_t"))
+
+
+def _rate(cfg: dict, inertial: float) -> dict:
+    dem = cfg["dem"]
+    per_unit = inertial_number(1.0, dem["coarse_size_m"], dem["density_kg_m3"], dem["confining_stress_Pa"])
+    return {"axial_strain_rate_per_s": inertial / per_unit,
+            "max_inertial_number": max(dem["max_inertial_number"], 1.01 * inertial)}
+
+
+def _box(cfg: dict, factor: float) -> dict:
+    dem = cfg["dem"]
+    box = dem["boxes"][dem["scale"]]
+    return {"boxes": {**dem["boxes"], dem["scale"]: {"width_m": factor * box["width_m"],
+                                                     "height_m": factor * box["height_m"]}}}
+
+
+#: Knob -> levels: (label, function of the study config giving the changed ``dem`` values, or
+#: for the clump tolerance the name of a set of bench/clump_mechanics.py).
+KNOBS = {
+    "loading_rate": [*((f"I = {i:g}", lambda c, i=i: _rate(c, i)) for i in (4e-3, 1e-3)),
+                     ("the config's", lambda c: {}), ("I = 0.0001", lambda c: _rate(c, 1e-4))],
+    "damping": [("local 0.7", lambda c: {"local_damping": 0.7, "contact_damping_ratio": 0.0}),
+                ("local 0.3", lambda c: {"local_damping": 0.3, "contact_damping_ratio": 0.0}),
+                ("dashpots 0.3", lambda c: {"local_damping": 0.0, "contact_damping_ratio": 0.3})],
+    "fines_mass_scaling": [("scaled", lambda c: {"shearing_fines_mass_scaling": True}),
+                           ("true masses", lambda c: {"shearing_fines_mass_scaling": False})],
+    "clump_tolerance": [(name, name) for name in ("all discs", "demo", "tight")],
+    "box_size": [(f"{f:g} x", lambda c, f=f: _box(c, f)) for f in (0.5, 1.0, 2.0)],
+    "timestep_factor": [(f"{f:g}", lambda c, f=f: {"timestep_factor": f}) for f in (0.1, 0.2, 0.35)],
+}
+
+
+def variant(cfg: dict, knob: str, level) -> dict:
+    """The study config with one knob at one level."""
+    out = copy.deepcopy(cfg)
+    if knob == "clump_tolerance":
+        out["clumps"] = clumps_config(cfg, TOLERANCE_SETS[level])
+    else:
+        out["dem"] = {**out["dem"], **level(cfg)}
+    return out
+
+
+def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -> list[dict]:
+    """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
+    variants (every knob's level that is the config's own) share their runs."""
+    rows = []
+    for knob in knobs:
+        for label, level in KNOBS[knob]:
+            v = variant(cfg, knob, level)
+            setting = digest(v)
+            changes = {f"{section}.{k}": v[section][k] for section in ("dem", "clumps")
+                       for k in v[section] if v[section][k] != cfg[section][k]}
+            for sample in samples:
+                for k in range(1, replicates + 1):
+                    rows.append({"knob": knob, "level": label, "sample": sample, "replicate": k,
+                                 "is_study": v == cfg, "setting": setting, "changes": changes,
+                                 "run": f"{sample}-{setting}" + (f"-r{k}" if k > 1 else ""), "config": v})
+    return rows
+
+
+def points(rows: list[dict]) -> list[dict]:
+    """The runs of each (knob, level, sample) as one point: mean and 95 % CI half width (Student t, NaN
+    with one replicate) of every quantity, the mean core-seconds of a run, and how many runs were
+    quasi-static."""
+    groups = {}
+    for r in rows:
+        groups.setdefault((r["knob"], r["level"], r["sample"]), []).append(r)
+    out = []
+    for (knob, level, sample), runs in groups.items():
+        point = {"knob": knob, "level": level, "sample": sample, "setting": runs[0]["setting"],
+                 "is_study": runs[0]["is_study"], "runs": len(runs),
+                 "core_s": sum(r["core_s"] for r in runs) / len(runs),
+                 "quasi_static": sum(bool(r["quasi_static"]) for r in runs)}
+        for key, _, _, _ in QUANTITIES:
+            point[key], point[f"{key}_ci95"] = t_interval([r[key] for r in runs])
+        out.append(point)
+    return out
+
+
+def compare(pts: list[dict], reference: dict | None) -> None:
+    """Add to each point its difference from the reference's mean and whether it lies within the
+    combined 95 % CI: sqrt(CI_reference^2 + CI_point^2), the point's own CI counted when it has one."""
+    ref = {r["sample"]: r for r in reference["rows"]} if reference else {}
+    for p in pts:
+        r = ref.get(p["sample"])
+        p["diff"], p["within_ci"], p["ci95"] = {}, {}, {}
+        for key, column, factor, _ in QUANTITIES:
+            if r is None:
+                continue
+            own = factor * p[f"{key}_ci95"] if math.isfinite(p[f"{key}_ci95"]) else 0.0
+            d, band = factor * p[key] - r[column]["mean"], math.hypot(r[column]["ci95"], own)
+            p["diff"][key], p["ci95"][key] = d, r[column]["ci95"]
+            p["within_ci"][key] = bool(abs(d) <= band)
+
+
+def settings_error(pts: list[dict]) -> list[dict]:
+    """Per setting (its samples together): the core-seconds of one run of each sample, summed, and the
+    mean |difference| over samples and quantities in units of the reference's CI; and whether no
+    other setting is both cheaper and closer (the Pareto front)."""
+    by = {}
+    for p in pts:
+        s = by.setdefault(p["setting"], {"labels": set(), "core_s": {}, "errors": []})
+        s["labels"].add(f"{p['knob']}: {p['level']}" if not p["is_study"] else "study as configured")
+        s["core_s"][p["sample"]] = p["core_s"]
+        s["errors"] += [abs(d) / p["ci95"][k] for k, d in p["diff"].items() if p["ci95"][k] > 0]
+    out = [{"setting": " / ".join(sorted(s["labels"])), "core_s": sum(s["core_s"].values()),
+            "error_ci": sum(s["errors"]) / len(s["errors"]) if s["errors"] else float("nan")} for s in by.values()]
+    for s in out:
+        s["pareto"] = math.isfinite(s["error_ci"]) and not any(
+            o is not s and o["core_s"] <= s["core_s"] and o["error_ci"] <= s["error_ci"]
+            and (o["core_s"] < s["core_s"] or o["error_ci"] < s["error_ci"]) for o in out)
+    return sorted(out, key=lambda s: s["core_s"])
+
+
+def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path) -> list[dict]:
+    from mpi4py import MPI
+
+    rows = []
+    for p in plan(cfg, knobs, samples, replicates):
+        result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
+                             p["replicate"])
+        row = {k: v for k, v in p.items() if k != "config"} | {k: v for k, v in result.items() if k != "clumps"}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
+    return rows
+
+
+def markdown(result: dict) -> str:
+    ref, prov = result["reference"], result["provenance"]
+    lines = ["# The speed/accuracy trade, one knob at a time (one core, one rank)", "",
+             f"Each level: the study of the config with that knob changed; samples {', '.join(result['samples'])}, "
+             f"{result['replicates']} replicate(s) each (mean; +- its 95 % CI with more than one). "
+             + ("Differences from the reference's mean (bench/results/reference.md, its commit "
+                f"{ref['provenance']['commit'][:10]}); `*`: outside the 95 % CIs of the reference and the point."
+                if ref else "No reference yet (bench/results/reference.json: `make reference`, then "
+                "bench/reference.py): the values themselves."), ""]
+    labels = [label for _, _, _, label in QUANTITIES]
+    for knob in result["knobs"]:
+        lines += [f"## {knob}", "", "| level | sample | core-s a run | " + " | ".join(labels) + " | QS runs |",
+                  "|---|---|---:|" + "---:|" * len(labels) + "---|"]
+        for p in (p for p in result["points"] if p["knob"] == knob):
+            cells = []
+            for k, _, f, _ in QUANTITIES:
+                ci = f"+-{f * p[f'{k}_ci95']:.2g}" if math.isfinite(p[f"{k}_ci95"]) else ""
+                if ref:
+                    cells.append(f"{p['diff'][k]:+.3g}{ci}{'' if p['within_ci'][k] else '*'}" if k in p["diff"]
+                                 else "-")
+                else:
+                    cells.append(f"{f * p[k]:.3g}{ci}")
+            lines.append(f"| {p['level']} | {p['sample']} | {p['core_s']:.0f} | " + " | ".join(cells)
+                         + f" | {p['quasi_static']}/{p['runs']} |")
+        lines.append("")
+    if ref:
+        lines += ["## Every setting: cost and error", "", "core-s: one run of each sample; error: mean |difference| "
+                  "over samples and quantities, "
+                  "in units of the reference's 95 % CI; Pareto: no other setting is both cheaper and closer.", "",
+                  "| setting | core-s | error (CIs) | Pareto |", "|---|---:|---:|---|"]
+        lines += [f"| {s['setting']} | {s['core_s']:.0f} | {s['error_ci']:.2f} | {'yes' if s['pareto'] else ''} |"
+                  for s in result["settings"]]
+        lines.append("")
+    lines += [f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""]
+    return "\n".join(lines)
+
+
+def figures(result: dict, out: Path) -> list[Path]:
+    """``trade_{knob}.png`` per knob and, with a reference, ``trade_pareto.png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ref = result["reference"]
+    paths = []
+    for knob in result["knobs"]:
+        rows = [p for p in result["points"] if p["knob"] == knob]
+        fig, axes = plt.subplots(2, 4, figsize=(15, 6.5))
+        for ax, (key, _, factor, label) in zip(axes.flat, QUANTITIES):
+            for i, sample in enumerate(result["samples"]):
+                mine = [r for r in rows if r["sample"] == sample]
+                colour = f"C{i}"
+                y = [r["diff"].get(key, math.nan) if ref else factor * r[key] for r in mine]
+                err = [factor * r[f"{key}_ci95"] if math.isfinite(r[f"{key}_ci95"]) else 0.0 for r in mine]
+                ax.errorbar([r["core_s"] for r in mine], y, yerr=err, fmt="o-", color=colour, capsize=2, label=sample)
+                for r, yy in zip(mine, y):
+                    ax.annotate(r["level"], (r["core_s"], yy), fontsize=6, xytext=(2, 2), textcoords="offset points")
+                if ref and mine and key in mine[0]["ci95"]:
+                    ax.axhspan(-mine[0]["ci95"][key], mine[0]["ci95"][key], color=colour, alpha=0.12)
+            if ref:
+                ax.axhline(0.0, color="k", lw=0.6)
+            ax.set_xscale("log")
+            ax.set_xlabel("core-seconds")
+            ax.set_ylabel(("difference of " if ref else "") + label)
+        axes.flat[-1].axis("off")
+        axes.flat[0].legend(fontsize=7)
+        fig.suptitle(f"{knob}: " + ("difference from the reference (band: its 95 % CI)" if ref else
+                                    "values (no reference yet)"))
+        fig.tight_layout()
+        paths.append(out / f"trade_{knob}.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    if ref and result["settings"]:
+        fig, ax = plt.subplots(figsize=(7, 5))
+        for s in result["settings"]:
+            ax.plot(s["core_s"], s["error_ci"], "o", color="C3" if s["pareto"] else "C7")
+            ax.annotate(s["setting"], (s["core_s"], s["error_ci"]), fontsize=6, xytext=(2, 2),
+                        textcoords="offset points")
+        front = [s for s in result["settings"] if s["pareto"]]
+        ax.plot([s["core_s"] for s in front], [s["error_ci"] for s in front], "-", color="C3", label="Pareto front")
+        ax.axhline(1.0, color="k", lw=0.6, ls="--", label="within the reference's CI on average")
+        ax.set_xscale("log")
+        ax.set_xlabel("core-seconds (all samples)")
+        ax.set_ylabel("mean |difference| / reference CI")
+        ax.legend(fontsize=7)
+        fig.tight_layout()
+        paths.append(out / "trade_pareto.png")
+        fig.savefig(paths[-1], dpi=110)
+        plt.close(fig)
+    return paths
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--config", type=Path, default=Path("config/config.yaml"))
+    parser.add_argument("--libraries", type=Path, default=Path("results/library"))
+    parser.add_argument("--samples", nargs="+", default=["SC0B", "SC20B", "SC0C", "SC20C"])
+    parser.add_argument("--knobs", nargs="+", choices=list(KNOBS), default=list(KNOBS))
+    parser.add_argument("--reference", type=Path, default=None,
+                        help="the reference's result (default bench/results/reference.json; none with --quick)")
+    parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "gsm-trade",
+                        help="run folders, kept for resuming")
+    parser.add_argument("--replicates", type=int, default=1,
+                        help="runs per level and sample from independent packings (3 for CIs of the points)")
+    parser.add_argument("--plan", action="store_true", help="print what would run (JSON lines) and stop")
+    parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
+    args = parser.parse_args()
+    cfg = load_config(args.config)
+    name = "trade"
+    if args.quick:
+        dem = cfg["dem"]
+        dem["boxes"][dem["scale"]] = {"width_m": 0.06, "height_m": 0.12}
+        dem.update(final_axial_strain=0.03, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
+        name = "trade_quick"
+    missing = [s for s in args.samples if s not in cfg["samples"]]
+    if missing:
+        raise SystemExit(f"samples {missing} are not in {args.config}")
+    if args.plan:
+        for p in plan(cfg, args.knobs, args.samples, args.replicates):
+            print(json.dumps({k: v for k, v in p.items() if k != "config"}))
+        return
+    ref_path = args.reference or (None if args.quick else Path("bench/results/reference.json"))
+    reference = json.loads(ref_path.read_text()) if ref_path is not None and ref_path.exists() else None
+    lammps_env.preload_mpi()
+    logging.basicConfig(level=logging.WARNING)
+    rows = run(cfg, args.libraries, args.knobs, args.samples, args.replicates, args.work / name)
+    pts = points(rows)
+    compare(pts, reference)
+    result = {"knobs": args.knobs, "samples": args.samples, "replicates": args.replicates,
+              "reference": reference and {"provenance": reference["provenance"]}, "provenance": provenance(cfg),
+              "rows": rows, "points": pts, "settings": settings_error(pts) if reference else []}
+    out = args.out if not args.quick else Path(tempfile.gettempdir())
+    save(out, name, result, markdown(result))
+    figures(result, out)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""bench/trade.py's plan: one knob changed per level, the config's own levels one shared setting."""
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from gsmtools.config import load_config
+from gsmtools.dem.timestep import inertial_number
+
+
+@pytest.fixture(scope="module")
+def plan(repo_root):
+    done = subprocess.run([sys.executable, "bench/trade.py", "--plan", "--samples", "SC0B", "SC20C",
+                           "--replicates", "2"], cwd=repo_root, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-2000:]
+    return [json.loads(line) for line in done.stdout.splitlines()]
+
+
+def test_every_knob_of_the_issue_has_its_levels(plan):
+    levels = {}
+    for p in plan:
+        levels.setdefault(p["knob"], []).append(p["level"])
+    assert {k: len(set(v)) for k, v in levels.items()} == {
+        "loading_rate": 4, "damping": 3, "fines_mass_scaling": 2, "clump_tolerance": 3, "box_size": 3,
+        "timestep_factor": 3}
+    assert len(plan) == 18 * 2 * 2  # levels x samples x replicates
+
+
+def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_setting(plan, repo_root):
+    cfg = load_config(repo_root / "config" / "config.yaml")
+    dem = cfg["dem"]
+    study = {p["setting"] for p in plan if p["is_study"]}
+    assert len(study) == 1 and all(not p["changes"] for p in plan if p["is_study"])
+    assert sum(p["is_study"] for p in plan) == 6 * 2 * 2  # one level of each knob
+    by = {(p["knob"], p["level"]): p["changes"] for p in plan}
+    rate = by[("loading_rate", "I = 0.004")]["dem.axial_strain_rate_per_s"]
+    assert inertial_number(rate, dem["coarse_size_m"], dem["density_kg_m3"],
+                           dem["confining_stress_Pa"]) == pytest.approx(4e-3)
+    assert by[("loading_rate", "I = 0.004")]["dem.max_inertial_number"] >= 4e-3  # the limit lifted knowingly
+    assert by[("damping", "dashpots 0.3")] == {"dem.local_damping": 0.0, "dem.contact_damping_ratio": 0.3}
+    assert by[("timestep_factor", "0.35")] == {"dem.timestep_factor": 0.35}
+    box = dem["boxes"][dem["scale"]]
+    assert by[("box_size", "2 x")]["dem.boxes"][dem["scale"]] == {"width_m": 2 * box["width_m"],
+                                                                    "height_m": 2 * box["height_m"]}
+    assert by[("clump_tolerance", "all discs")]["clumps.max_discs"] == 1
+    # replicates of a point: the same setting, their own run folders
+    runs = [p["run"] for p in plan if p["knob"] == "damping" and p["level"] == "local 0.3" and p["sample"] == "SC0B"]
+    assert len(set(runs)) == 2
