@@ -14,6 +14,10 @@ stress), the volumetric strain at the end, Z at the critical state, and the core
 of packing plus shearing. Writes ``clump_mechanics.json`` and ``.md``, each figure also as
 its change against the demo's tolerance set.
 
+``--replicates 2`` adds a second packing of the ``--replicate-sets`` (default: the demo's)
+from the seed of the study's replicate 2: the scatter between packings that a tolerance's
+effect must exceed to be one. ``--collect`` runs nothing and tables the rows already done.
+
 Resumable (``bench/variant_runs.py``): each finished row is kept as ``row.json`` in its run
 folder under ``--work`` (default ``/tmp/gsm-clump-mechanics``), and a stage killed midway
 resumes from its checkpoint, so a rerun after an interruption computes only what is missing.
@@ -45,26 +49,42 @@ from variant_runs import SAND_ONLY_SETS, TOLERANCE_SETS, clumps_config, run_vari
 SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "eps_v end"), ("Z_cs", "Z_cs"))
 
 
-def run(cfg: dict, libraries: Path, samples: list[str], sets: list[str], work: Path) -> dict:
-    from mpi4py import MPI
-
-    rows = []
+def plan(cfg: dict, samples: list[str], sets: list[str], replicates: int, replicate_sets: list[str]) -> list[tuple]:
+    """(set, sample, replicate, run folder name) of every run: replicates > 1 for ``replicate_sets`` only."""
+    out = []
     for name in sets:
-        variant = {**cfg, "clumps": clumps_config(cfg, TOLERANCE_SETS[name])}
-        folder = work / name.replace(" + ", "_plus_").replace(" ", "_")
         for sample in samples:
             if name in SAND_ONLY_SETS and cfg["samples"][sample]["sand_content_percent"] == 0:
                 continue
-            row = {**run_variant(MPI.COMM_WORLD, variant, libraries, sample, folder / sample, work), "tolerance": name}
-            rows.append(row)
-            print(json.dumps(row), flush=True)
+            for k in range(1, (replicates if name in replicate_sets else 1) + 1):
+                folder = name.replace(" + ", "_plus_").replace(" ", "_")
+                out.append((name, sample, k, f"{folder}/{sample}" + (f"-r{k}" if k > 1 else "")))
+    return out
+
+
+def run(cfg: dict, libraries: Path, runs: list[tuple], work: Path, collect: bool) -> dict:
+    """Every run of ``runs`` (:func:`plan`); with ``collect`` only those already done, the others listed as missing."""
+    from mpi4py import MPI
+
+    rows, missing = [], []
+    for name, sample, k, folder in runs:
+        if collect and not (work / folder / "row.json").exists():
+            missing.append(f"{sample} {name}" + (f" replicate {k}" if k > 1 else ""))
+            continue
+        variant = {**cfg, "clumps": clumps_config(cfg, TOLERANCE_SETS[name])}
+        row = {**run_variant(MPI.COMM_WORLD, variant, libraries, sample, work / folder, work, k), "tolerance": name,
+               "replicate": k}
+        rows.append(row)
+        print(json.dumps(row), flush=True)
     for row in rows:
-        base = next((r for r in rows if r["sample"] == row["sample"] and r["tolerance"] == "demo"), None)
+        base = next((r for r in rows if r["sample"] == row["sample"] and r["tolerance"] == "demo"
+                     and r["replicate"] == 1), None)
         for key, _ in SUMMARY:
             row[f"d_{key}"] = row[key] - base[key] if base is not None else float("nan")
     dem = cfg["dem"]
     return {"box_m": dem["boxes"][dem["scale"]], "final_axial_strain": dem["final_axial_strain"],
-            "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "provenance": provenance(cfg), "rows": rows}
+            "axial_strain_rate_per_s": dem["axial_strain_rate_per_s"], "provenance": provenance(cfg), "rows": rows,
+            "missing": missing}
 
 
 def markdown(result: dict) -> str:
@@ -75,14 +95,19 @@ def markdown(result: dict) -> str:
              "sets: all discs = one disc per body; demo = the config's (sand grains one disc each); demo + sand "
              "clumps = the same tolerances with the sand made clumps (sand-bearing samples only); loose 0.05 / "
              "0.08 / 0.85 and tight 0.02 / 0.035 / 0.93 (|dEI| / Hausdorff d_eq / area IoU, both classes, sand "
-             "clumps too). d: change against demo. QS: the run's quasi-static verdict.", "",
-             "| sample | tolerance | bodies | discs | phi_p deg | d | phi_c deg | d | eps_v end | d | Z_cs | d "
-             "| QS | core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
-    for r in sorted(result["rows"], key=lambda r: (r["sample"], list(TOLERANCE_SETS).index(r["tolerance"]))):
-        lines.append(f"| {r['sample']} | {r['tolerance']} | {r['bodies']} | {r['discs']} | {r['phi_p_deg']:.1f} "
+             "clumps too). d: change against demo (its first packing). rep: the packing (2: a second, independent "
+             "one, from the seed of the study's replicate 2). QS: the run's quasi-static verdict.", "",
+             "| sample | tolerance | rep | bodies | discs | phi_p deg | d | phi_c deg | d | eps_v end | d | Z_cs | d "
+             "| QS | core-s |", "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|"]
+    order = list(TOLERANCE_SETS)
+    for r in sorted(result["rows"], key=lambda r: (r["sample"], order.index(r["tolerance"]), r["replicate"])):
+        lines.append(f"| {r['sample']} | {r['tolerance']} | {r['replicate']} | {r['bodies']} | {r['discs']} "
+                     f"| {r['phi_p_deg']:.1f} "
                      f"| {r['d_phi_p_deg']:+.1f} | {r['phi_c_deg']:.1f} | {r['d_phi_c_deg']:+.1f} "
                      f"| {r['eps_v_end']:+.4f} | {r['d_eps_v_end']:+.4f} | {r['Z_cs']:.2f} | {r['d_Z_cs']:+.2f} "
                      f"| {'yes' if r.get('quasi_static') else 'no'} | {r['core_s']:.0f} |")
+    if result.get("missing"):
+        lines += ["", "Not run (yet): " + "; ".join(result["missing"]) + "."]
     prov = result["provenance"]
     return "\n".join(lines + ["", f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""])
 
@@ -96,6 +121,9 @@ def main() -> None:
     parser.add_argument("--sets", nargs="+", choices=list(TOLERANCE_SETS), default=list(TOLERANCE_SETS))
     parser.add_argument("--work", type=Path, default=Path(tempfile.gettempdir()) / "gsm-clump-mechanics",
                         help="run folders, kept for resuming")
+    parser.add_argument("--replicates", type=int, default=1, help="packings per sample of each --replicate-sets")
+    parser.add_argument("--replicate-sets", nargs="+", choices=list(TOLERANCE_SETS), default=["demo"])
+    parser.add_argument("--collect", action="store_true", help="run nothing: table the rows already done")
     parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
     args = parser.parse_args()
     cfg = load_config(args.config)
@@ -107,7 +135,8 @@ def main() -> None:
         name = "clump_mechanics_quick"
     lammps_env.preload_mpi()
     logging.basicConfig(level=logging.WARNING)
-    result = run(cfg, args.libraries, args.samples, args.sets, args.work / name)
+    runs = plan(cfg, args.samples, args.sets, args.replicates, args.replicate_sets)
+    result = run(cfg, args.libraries, runs, args.work / name, args.collect)
     save(args.out if not args.quick else Path(tempfile.gettempdir()), name, result, markdown(result))
 
 
