@@ -35,11 +35,13 @@ def _span(values: Sequence[float], fmt: str) -> str:
 def tolerance_cost_lines(result: Mapping[str, Any], clumps_cfg: Mapping[str, Any]) -> list[str]:
     """Sentences on what the bench's demo tolerance changes against each other tolerance set.
 
-    For each set other than the base ("demo"), over the samples run at both: the base minus the
-    set, per quantity (its range over the samples), and the set's core-seconds over the base's.
-    The first sentence says where the figures come from and whether the base is ``clumps_cfg``.
+    For each set other than the base ("demo"), over the samples run at both (first packings): the
+    base minus the set, per quantity (its range over the samples), and the set's core-seconds
+    over the base's; then, when the bench ran a second packing of the base, the base's first minus
+    its second packing: the scatter that a tolerance's effect must exceed. The first sentence
+    says where the figures come from and whether the base is ``clumps_cfg``.
     """
-    rows = result["rows"]
+    rows = [r for r in result["rows"] if r.get("replicate", 1) == 1]  # the first packing of every set
     base = {r["sample"]: r for r in rows if r["tolerance"] == BASE}
     if not base:
         return []
@@ -57,9 +59,22 @@ def tolerance_cost_lines(result: Mapping[str, Any], clumps_cfg: Mapping[str, Any
         pairs = [(base[r["sample"]], r) for r in rows if r["tolerance"] == name and r["sample"] in base]
         if not pairs:
             continue
-        parts = [f"{label} {_span([b[key] - r[key] for b, r in pairs], fmt)}{UNITS[key]}"
-                 for key, label, fmt in QUANTITIES]
         cost = _span([r["core_s"] / b["core_s"] for b, r in pairs], ".2f")
-        samples = ", ".join(r["sample"] for _, r in pairs)
-        lines.append(f"against {name} ({samples}): {', '.join(parts)}; that set costs {cost} times the core-seconds.")
+        lines.append(f"against {name} ({_samples(pairs)}): {_differences(pairs)}; that set costs {cost} times the "
+                     "core-seconds.")
+    second = [(base[r["sample"]], r) for r in result["rows"]
+              if r["tolerance"] == BASE and r.get("replicate", 1) == 2 and r["sample"] in base]
+    if second:
+        lines.append(f"A second packing of the same samples at the same tolerances ({_samples(second)}) differed by "
+                     f"{_differences(second)}: differences of that size are the packing's, not the tolerance's.")
     return lines
+
+
+def _samples(pairs: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]]) -> str:
+    return ", ".join(r["sample"] for _, r in pairs)
+
+
+def _differences(pairs: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]]) -> str:
+    """First minus second of each pair, per quantity, as ranges over the pairs."""
+    return ", ".join(f"{label} {_span([b[key] - r[key] for b, r in pairs], fmt)}{UNITS[key]}"
+                     for key, label, fmt in QUANTITIES)

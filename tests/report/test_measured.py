@@ -35,6 +35,15 @@ def test_each_set_gets_the_demo_minus_it_over_the_samples_run_at_both():
                      "that set costs 0.50 times the core-seconds.")
 
 
+def test_a_second_packing_of_the_demo_is_stated_as_the_packing_scatter():
+    second = {**_row("demo", "SC0B", 41.0, 21.0, -0.020, 3.25, 110.0), "replicate": 2}
+    lines = tolerance_cost_lines({**RESULT, "rows": [*RESULT["rows"], second]}, CLUMPS)
+    assert len(lines) == 4  # the second packing is no tolerance set of its own
+    assert lines[-1].startswith("A second packing of the same samples at the same tolerances (SC0B) differed by "
+                                "phi_p -1.0 deg, phi_c +1.0 deg")
+    assert lines[1].startswith("against tight (SC0B, SC20C): phi_p -1.5 to -0.2 deg")  # still against the first
+
+
 def test_a_study_with_other_tolerances_is_told_the_figures_are_not_its_own(tmp_path):
     path = tmp_path / "clump_mechanics.json"
     path.write_text(json.dumps(RESULT))
