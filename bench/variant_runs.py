@@ -28,7 +28,7 @@ from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
 
 #: Row field -> key of the analysis summary (gsmtools.analysis.series): what every variant row reports.
 SUMMARY = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",
-           "a_c_cs": "a_c_cs", "a_n_cs": "a_n_cs", "a_t_cs": "a_t_cs",
+           "a_c_cs": "a_c_cs", "a_n_cs": "a_n_cs", "a_t_cs": "a_t_cs", "S_CP_residual": "S_CP_residual",
            "inertial_number": "qs_inertial_number"}
 
 
@@ -88,7 +88,11 @@ def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_
 
     done = run_dir / "row.json"
     if done.exists():
-        return json.loads(done.read_text())
+        row = json.loads(done.read_text())
+        if not set(SUMMARY) <= set(row) and (run_dir / "analysis.h5").exists():  # a row of an older bench
+            summary = read_series(run_dir / "analysis.h5").summary
+            row.update({key: float(summary[src]) for key, src in SUMMARY.items()})
+        return row
     cfg = validate_config(dict(cfg))
     s, dem = cfg["samples"][sample], cfg["dem"]
     sand = next(m for m, v in cfg["materials"].items() if v["class"] == "sand")

@@ -78,3 +78,22 @@ def _differences(pairs: Sequence[tuple[Mapping[str, Any], Mapping[str, Any]]]) -
     """First minus second of each pair, per quantity, as ranges over the pairs."""
     return ", ".join(f"{label} {_span([b[key] - r[key] for b, r in pairs], fmt)}{UNITS[key]}"
                      for key, label, fmt in QUANTITIES)
+
+
+#: Row field of bench/clump_mechanics.py -> analysis summary key (gsmtools.analysis.series).
+SUMMARY_KEYS = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",
+                "a_c_cs": "a_c_cs", "a_n_cs": "a_n_cs", "a_t_cs": "a_t_cs", "S_CP_residual": "S_CP_residual"}
+
+
+def packing_scatter(result: Mapping[str, Any]) -> dict[str, float]:
+    """Summary key -> the largest |first - second packing| of the base ("demo") set over the samples
+    the bench packed twice: how far two packings of one sample lie apart (empty without any)."""
+    first = {r["sample"]: r for r in result["rows"] if r["tolerance"] == BASE and r.get("replicate", 1) == 1}
+    pairs = [(first[r["sample"]], r) for r in result["rows"]
+             if r["tolerance"] == BASE and r.get("replicate", 1) == 2 and r["sample"] in first]
+    out = {}
+    for field, key in SUMMARY_KEYS.items():
+        values = [abs(a[field] - b[field]) for a, b in pairs if field in a and field in b]
+        if values:
+            out[key] = max(values)
+    return out

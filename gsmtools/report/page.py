@@ -4,7 +4,8 @@ Sections: the study and its settings; the shape libraries (Fig. 11, library shee
 clumps); the speed-for-accuracy choices of the run (clump tolerance, timestep factor,
 loading rate and inertial number, box); the check of the contact stress against the wall
 stress; the study table; the figures 13-22; the Eq. 28 check per sample, saying where and
-why it fails when it does; rose diagrams and force chains of every sample. Figures are
+why it fails when it does; the paper's findings, each called reproduced, not reproduced or not
+resolved (:mod:`gsmtools.report.findings`); rose diagrams and force chains of every sample. Figures are
 linked relative to the page (``../figures/*.png``); the page needs no server.
 """
 
@@ -28,6 +29,7 @@ from gsmtools.config import load_schema
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
 from gsmtools.report.clump_errors import clump_error_rows
+from gsmtools.report.findings import eq28_verdict, scatter_from, verdicts
 from gsmtools.report.measured import read_clump_mechanics, tolerance_cost_lines
 from gsmtools.report.names import STUDY_FIGURES
 
@@ -123,10 +125,12 @@ def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathL
     page = _Page(out_dir, {Path(p).stem: Path(p) for p in figure_paths})
     _study(page, cfg, samples)
     _libraries(page, cfg, clump_paths)
-    _choices(page, cfg, samples, None if clump_mechanics is None else read_clump_mechanics(clump_mechanics))
+    measured = None if clump_mechanics is None else read_clump_mechanics(clump_mechanics)
+    _choices(page, cfg, samples, measured)
     _stress_check(page, cfg, samples)
     _results(page, samples, Path(table_csv), out_dir)
     _eq28(page, cfg, samples)
+    _findings(page, cfg, samples, measured)
     _per_sample(page, samples)
     body = "\n".join(page.parts)
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>gsmtools study {_e(cfg['study']['name'])}</title>"
@@ -362,6 +366,25 @@ def _eq28(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries]) 
         page.items(notes)
 
 
+def _findings(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries],
+              measured: Mapping[str, Any] | None) -> None:
+    """The paper's findings, each with its verdict on this study (gsmtools.report.findings)."""
+    groups = group_replicates(samples)
+    coarse = [m for m, v in cfg["materials"].items() if v["class"] == "coarse"]
+    scatter = scatter_from(measured)
+    page.h(2, "7. The paper's findings: reproduced here?")
+    page.p("Each finding of the paper is a set of comparisons between samples; a difference counts when it exceeds "
+           "its uncertainty, the 95 % CI over the replicates or, with one replicate, the largest difference between "
+           "two packings of one sample that bench/clump_mechanics.py measured"
+           + (f" ({', '.join(f'{k} {v:.3g}' for k, v in scatter.items())})" if scatter else
+              " (not available here: such findings stay not resolved)")
+           + ". Reproduced: every comparison goes the paper's way by more than that; not reproduced: one goes the "
+           "other way by more; not resolved: otherwise.")
+    rows = [(v.finding, v.verdict, v.evidence)
+            for v in [*verdicts(groups, coarse, scatter), eq28_verdict(groups, EQ28_TOLERANCE)]]
+    page.raw(_table(["finding (Li et al.)", "verdict", "evidence: first minus second sample +- uncertainty"], rows))
+
+
 def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
     m, f = s.summary, s.frames
     contacts = float(f["n_contacts"][-1])
@@ -384,7 +407,7 @@ def _why_eq28_fails(s: SampleSeries, inertial: float) -> str:
 
 
 def _per_sample(page: _Page, samples: Sequence[SampleSeries]) -> None:
-    page.h(2, "7. Fabric and force chains of each sample")
+    page.h(2, "8. Fabric and force chains of each sample")
     for s in (s for s in samples if s.replicate == 1):
         page.h(3, s.sample)
         page.figure(f"rose_{s.sample}",
