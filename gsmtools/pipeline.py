@@ -490,11 +490,11 @@ def make_sample_figures(shear_path: PathLike, sample: str, out_rose: PathLike, o
 
 def make_report(cfg: Mapping[str, Any], analysis_paths: Sequence[PathLike], clump_paths: Sequence[PathLike],
                 figure_paths: Sequence[PathLike], table_csv: PathLike, out_html: PathLike,
-                clump_mechanics: PathLike | None = None) -> None:
-    """Rule ``report``: ``results/report/index.html``, the study read top to bottom (with what the clump
-    tolerance was measured to cost, when ``bench/results/clump_mechanics.json`` is given)."""
+                measured: Sequence[PathLike] = ()) -> None:
+    """Rule ``report``: ``results/report/index.html``, the study read top to bottom (with the project's
+    bench results it quotes, ``measured``: bench/results/clump_mechanics.json, reference.json)."""
     from gsmtools.report.page import write_report
 
     _progress()
-    write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html, clump_mechanics)
+    write_report(cfg, analysis_paths, clump_paths, figure_paths, table_csv, out_html, measured)
     log.info("wrote %s", out_html)

@@ -1,6 +1,8 @@
 """What a speed-for-accuracy choice of the study was measured to cost, from the project's benches.
 
-The report states the measured effect of its clump tolerance from
+The report states the study's difference from the converged reference
+(``bench/results/reference.json``: ``make reference``, ``bench/reference.py``) per sample and
+quantity, with the combined uncertainty, and the measured effect of its clump tolerance from
 ``bench/results/clump_mechanics.json`` (``bench/clump_mechanics.py``: phi_p, phi_c, eps_v and
 Z_cs of a few samples sheared at several tolerance sets side by side, with the core-seconds
 of each). A study whose clumps section is not the one the bench measured as "demo" gets the
@@ -10,6 +12,7 @@ figures with that said, since they then describe other tolerances than its own.
 from __future__ import annotations
 
 import json
+import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -21,8 +24,8 @@ UNITS = {"phi_p_deg": " deg", "phi_c_deg": " deg", "eps_v_end": "", "Z_cs": ""}
 BASE = "demo"
 
 
-def read_clump_mechanics(path: str | os.PathLike) -> dict[str, Any]:
-    """The result file of ``bench/clump_mechanics.py`` (JSON)."""
+def read_json(path: str | os.PathLike) -> dict[str, Any]:
+    """A bench result file (JSON)."""
     with open(path) as f:
         return json.load(f)
 
@@ -96,4 +99,35 @@ def packing_scatter(result: Mapping[str, Any]) -> dict[str, float]:
         values = [abs(a[field] - b[field]) for a, b in pairs if field in a and field in b]
         if values:
             out[key] = max(values)
+    return out
+
+
+#: Quantities of the reference table: its column, the analysis summary key, factor on the summary, label.
+REFERENCE_QUANTITIES = (("phi_p_deg", "phi_p", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c", 1.0, "phi_c (deg)"),
+                        ("eps_v_end_pct", "volumetric_strain_end", 100.0, "eps_v end (%)"),
+                        ("Z_cs", "Z_cs", 1.0, "Z_cs"), ("a_c_cs", "a_c_cs", 1.0, "a_c"),
+                        ("a_n_cs", "a_n_cs", 1.0, "a_n"), ("a_t_cs", "a_t_cs", 1.0, "a_t"))
+
+
+def reference_rows(reference: Mapping[str, Any], groups: Sequence[Any],
+                   scatter: Mapping[str, float]) -> list[tuple[str, str, float, float, float, bool | None]]:
+    """The study minus the reference, for each sample both have and each quantity.
+
+    ``groups``: the study's samples (:class:`gsmtools.analysis.replicates.SampleReplicates`).
+    Returns (sample, label, study value, difference, uncertainty, within) per row: the
+    uncertainty combines the reference's 95 % CI with the study's (its replicates' CI, or with
+    one replicate the packing ``scatter``); ``within`` is None when it is unknown.
+    """
+    ref = {r["sample"]: r for r in reference["rows"]}
+    out = []
+    for g in groups:
+        r = ref.get(g.sample)
+        if r is None:
+            continue
+        for column, key, factor, label in REFERENCE_QUANTITIES:
+            mean, half = g.summary(key)
+            own = half if math.isfinite(half) else scatter.get(key, math.nan)
+            value, d = factor * mean, factor * mean - r[column]["mean"]
+            u = math.hypot(r[column]["ci95"], factor * own)
+            out.append((g.sample, label, value, d, u, bool(abs(d) <= u) if math.isfinite(u) else None))
     return out

@@ -30,7 +30,7 @@ from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
 from gsmtools.report.clump_errors import clump_error_rows
 from gsmtools.report.findings import eq28_verdict, scatter_from, verdicts
-from gsmtools.report.measured import read_clump_mechanics, tolerance_cost_lines
+from gsmtools.report.measured import read_json, reference_rows, tolerance_cost_lines
 from gsmtools.report.names import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
@@ -106,7 +106,7 @@ STYLE_CSS = ("body{font-family:sans-serif;max-width:1100px;margin:2em auto;line-
 def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathLike],
                  clump_paths: Sequence[str | os.PathLike], figure_paths: Sequence[str | os.PathLike],
                  table_csv: str | os.PathLike, out_html: str | os.PathLike,
-                 clump_mechanics: str | os.PathLike | None = None) -> None:
+                 measured: Sequence[str | os.PathLike] = ()) -> None:
     """Write the study report (see the module docstring).
 
     Parameters
@@ -117,20 +117,21 @@ def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathL
     clump_paths : clump template files of the materials
     figure_paths : every PNG the page shows, found by file stem
     table_csv : the study table (linked; the page shows the same values)
-    clump_mechanics : optional, ``bench/results/clump_mechanics.json``: what the clump tolerance
-        was measured to change (:mod:`gsmtools.report.measured`)
+    measured : the project's bench results the page quotes, found by name (:mod:`gsmtools.report.measured`):
+        ``clump_mechanics.json`` (what the clump tolerance changes, the packing scatter) and
+        ``reference.json`` (the converged reference); either may be missing
     """
     out_dir = Path(out_html).parent
     samples = sorted((read_series(p) for p in analysis_paths), key=lambda s: (s.coarse, s.sand_content_percent))
     page = _Page(out_dir, {Path(p).stem: Path(p) for p in figure_paths})
     _study(page, cfg, samples)
     _libraries(page, cfg, clump_paths)
-    measured = None if clump_mechanics is None else read_clump_mechanics(clump_mechanics)
-    _choices(page, cfg, samples, measured)
+    bench = {Path(p).stem: read_json(p) for p in measured}
+    _choices(page, cfg, samples, bench)
     _stress_check(page, cfg, samples)
     _results(page, samples, Path(table_csv), out_dir)
     _eq28(page, cfg, samples)
-    _findings(page, cfg, samples, measured)
+    _findings(page, cfg, samples, bench.get("clump_mechanics"))
     _per_sample(page, samples)
     body = "\n".join(page.parts)
     text = (f"<!DOCTYPE html><html><head><meta charset='utf-8'><title>gsmtools study {_e(cfg['study']['name'])}</title>"
@@ -207,7 +208,7 @@ def _clumps(page: _Page, cfg: Mapping[str, Any], clump_paths: Sequence[str | os.
 
 
 def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries],
-             clump_mechanics: Mapping[str, Any] | None) -> None:
+             bench: Mapping[str, Mapping[str, Any]]) -> None:
     dem = cfg["dem"]
     rate, d, rho, p0 = (dem["axial_strain_rate_per_s"], dem["coarse_size_m"], dem["density_kg_m3"],
                         dem["confining_stress_Pa"])
@@ -222,7 +223,8 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
            if cfg["clumps"]["sand_as_discs"] else
            f"{cfg['clumps']['max_ei_error_sand']}, {cfg['clumps']['max_hausdorff_sand']} d_eq, "
            f"{cfg['clumps']['min_area_iou_sand']}") + " (section 2: the discs it took and the errors left)."
-        + ("" if clump_mechanics is None else " " + " ".join(tolerance_cost_lines(clump_mechanics, cfg["clumps"]))),
+        + ("" if "clump_mechanics" not in bench else
+           " " + " ".join(tolerance_cost_lines(bench["clump_mechanics"], cfg["clumps"]))),
         f"Timestep: {dem['timestep_factor']} of the critical timestep 2 sqrt(m/k) of the lightest body "
         "on the stiffest contact"
         + ("; while shearing the sand bodies take the mass of the lightest coarse body "
@@ -247,6 +249,27 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
     for s in samples:
         if s.replicate == 1:
             page.figure(f"run_{s.sample}", f"{s.sample}: wall stresses and volumetric strain of the run.")
+    _speed_cost(page, samples, bench)
+
+
+def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str, Mapping[str, Any]]) -> None:
+    """What the study's settings cost in accuracy: its samples against the converged reference."""
+    page.h(3, "What the demo's speed costs")
+    reference = bench.get("reference")
+    if reference is None:
+        page.p("Not measured here: the converged reference (make reference, then python bench/reference.py, which "
+               "writes bench/results/reference.json) has not been run in this checkout, so the study's difference "
+               "from a converged answer is unknown.")
+        return
+    scatter = scatter_from(bench.get("clump_mechanics"))
+    rows = reference_rows(reference, group_replicates(samples), scatter)
+    page.p(f"This study minus the converged reference (bench/results/reference.md, commit "
+           f"{_e(str(reference['provenance']['commit'])[:10])}, {reference['replicates']} replicates), for the samples "
+           "both have; uncertainty: the reference's 95 % CI and the study's (its replicates', or with one replicate "
+           "the measured packing scatter) combined.")
+    page.raw(_table(["sample", "quantity", "this study", "minus the reference", "uncertainty", "within it"],
+                    [(s, q, _num(v), _num(d, "+.3g"), _num(u, ".2g"),
+                      "-" if w is None else "yes" if w else "no") for s, q, v, d, u, w in rows]))
 
 
 def _run_name(s: SampleSeries) -> str:

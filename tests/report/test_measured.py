@@ -2,7 +2,9 @@
 
 import json
 
-from gsmtools.report.measured import read_clump_mechanics, tolerance_cost_lines
+import pytest
+
+from gsmtools.report.measured import read_json, tolerance_cost_lines
 
 CLUMPS = {"max_ei_error_coarse": 0.03, "max_hausdorff_coarse": 0.05, "min_area_iou_coarse": 0.9,
           "max_ei_error_sand": 0.05, "max_hausdorff_sand": 0.08, "min_area_iou_sand": 0.85,
@@ -47,10 +49,32 @@ def test_a_second_packing_of_the_demo_is_stated_as_the_packing_scatter():
 def test_a_study_with_other_tolerances_is_told_the_figures_are_not_its_own(tmp_path):
     path = tmp_path / "clump_mechanics.json"
     path.write_text(json.dumps(RESULT))
-    lines = tolerance_cost_lines(read_clump_mechanics(path), {**CLUMPS, "max_ei_error_coarse": 0.02})
+    lines = tolerance_cost_lines(read_json(path), {**CLUMPS, "max_ei_error_coarse": 0.02})
     assert "not this study's" in lines[0]
 
 
 def test_no_demo_rows_no_sentences():
     assert tolerance_cost_lines({**RESULT, "rows": [r for r in RESULT["rows"] if r["tolerance"] != "demo"]},
                                 CLUMPS) == []
+
+
+def test_the_study_minus_the_reference_with_the_uncertainties_combined():
+    from types import SimpleNamespace
+
+    from gsmtools.analysis.replicates import SampleReplicates
+    from gsmtools.report.measured import reference_rows
+
+    summary = {"phi_p": 41.0, "phi_c": 24.0, "volumetric_strain_end": -0.09, "Z_cs": 3.1, "a_c_cs": 0.2,
+               "a_n_cs": 0.3, "a_t_cs": 0.1}
+    groups = [SampleReplicates("SC0B", "ballast", 0.0, [SimpleNamespace(summary=summary)]),
+              SampleReplicates("SC10B", "ballast", 10.0, [SimpleNamespace(summary=summary)])]
+    cell = {"mean": 0.0, "ci95": 0.3}
+    reference = {"rows": [{"sample": "SC0B", "phi_p_deg": {"mean": 40.0, "ci95": 0.3}, "phi_c_deg": cell,
+                           "eps_v_end_pct": {"mean": -8.0, "ci95": 0.5}, "Z_cs": cell, "a_c_cs": cell,
+                           "a_n_cs": cell, "a_t_cs": cell}]}
+    rows = {q: (d, u, w) for s, q, _, d, u, w in reference_rows(reference, groups, {"phi_p": 0.4})}
+    assert len(rows) == 7  # SC10B is not in the reference
+    d, u, w = rows["phi_p (deg)"]
+    assert d == pytest.approx(1.0) and u == pytest.approx(0.5) and w is False  # hypot(0.3, 0.4)
+    d, u, w = rows["eps_v end (%)"]
+    assert d == pytest.approx(-1.0) and w is None  # no packing scatter known for eps_v: not judged

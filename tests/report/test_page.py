@@ -99,7 +99,8 @@ def report(tmp_path_factory, repo_root):
     out = tmp / "report" / "index.html"
     write_report(cfg, paths, [tmp / "clumps" / "cobble.h5"], figures, tmp / "tables" / "study.csv", out)
     markup = out.read_text()
-    return {"markup": markup, "page": Page(markup), "series": series, "figures": figures, "out": out}
+    return {"markup": markup, "page": Page(markup), "series": series, "figures": figures, "out": out, "cfg": cfg,
+            "paths": paths}
 
 
 def test_study_table_carries_each_samples_values_and_marks_the_late_one(report):
@@ -156,3 +157,32 @@ def test_links_resolve_relative_to_the_page_and_a_missing_figure_is_named(report
     [clumps] = report["page"].table("material", "library", "bodies")
     assert (clumps["material"], clumps["library"], clumps["bodies"], clumps["discs per body (mean)"],
             clumps["single discs (%)"]) == ("cobble", "L_C", "1", "1.00", "100")
+
+
+def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
+    """With bench/results' reference and clump-mechanics files the page tables the study against the
+    reference and uses the second packing as the scatter; without them it says what is not measured."""
+    assert "Not measured here: the converged reference" in report["markup"]
+    s = report["series"]["SC0B"].summary
+    cell = {"mean": 0.0, "ci95": 0.1}
+    reference = {"replicates": 3, "provenance": {"commit": "abcdef1234567"},
+                 "rows": [{"sample": "SC0B", "phi_p_deg": {"mean": s["phi_p"] - 2.0, "ci95": 0.5}, "phi_c_deg": cell,
+                           "eps_v_end_pct": cell, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell, "a_t_cs": cell}]}
+    row = {"tolerance": "demo", "sample": "SC0B", "clumps": {}, "core_s": 1.0, "phi_p_deg": 40.0, "phi_c_deg": 20.0,
+           "eps_v_end": -0.05, "Z_cs": 3.0}
+    mechanics = {"box_m": {"width_m": 0.17, "height_m": 0.34}, "axial_strain_rate_per_s": 0.35,
+                 "final_axial_strain": 0.3, "provenance": {"commit": "c0ffee"},
+                 "rows": [{**row, "replicate": 1}, {**row, "replicate": 2, "phi_p_deg": 41.2}]}
+    for name, data in (("reference", reference), ("clump_mechanics", mechanics)):
+        (tmp_path / f"{name}.json").write_text(json.dumps(data))
+    out = tmp_path / "index.html"
+    study = report["out"].parents[1]
+    write_report(report["cfg"], report["paths"], [study / "clumps" / "cobble.h5"], report["figures"],
+                 study / "tables" / "study.csv", out, [tmp_path / "reference.json", tmp_path / "clump_mechanics.json"])
+    page = Page(out.read_text())
+    rows = page.table("sample", "quantity", "this study", "minus the reference", "uncertainty", "within it")
+    phi_p = next(r for r in rows if r["quantity"] == "phi_p (deg)")
+    assert phi_p["sample"] == "SC0B" and phi_p["minus the reference"] == "+2"
+    assert float(phi_p["uncertainty"]) == pytest.approx(np.hypot(0.5, 1.2), abs=0.01)  # the packing scatter
+    assert phi_p["within it"] == "no"
+    assert "commit abcdef1234" in out.read_text()
