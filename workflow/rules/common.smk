@@ -258,10 +258,14 @@ def get_clump_files(wildcards):
 
 def get_measured_files(wildcards):
     """What the project's benches measured that the report quotes: bench/results/clump_mechanics.json and
-    reference.json of this checkout, those it has (a rerun of either bench remakes the report)."""
+    reference.json of this checkout, those it has (a rerun of either bench remakes the report).
+    """
     folder = Path(workflow.basedir) / "bench" / "results"
-    return [str(folder / f"{name}.json") for name in ("clump_mechanics", "reference")
-            if (folder / f"{name}.json").exists()]
+    return [
+        str(folder / f"{name}.json")
+        for name in ("clump_mechanics", "reference")
+        if (folder / f"{name}.json").exists()
+    ]
 
 
 def get_study_figure_outputs():
