@@ -70,8 +70,8 @@ clumps:                          # multisphere bodies (DESIGN.md 5); bench/resul
   max_ei_error_sand: 0.05        # sand: looser, it is most of the discs of a sample
   max_hausdorff_sand: 0.08
   min_area_iou_sand: 0.85
-  sand_as_discs: true            # demo: every sand grain one disc (a simplification the report names): sand clumps make
-                                 # 4,800 rigid bodies of SC20 and cost ~2.5x per step (config/paper.yaml keeps them)
+  sand_as_discs: true            # demo: every sand grain one disc (a simplification the report names): sand clumps cost
+                                 # SC20C 3.2x the core-seconds and raise its phi_p by 5.2 deg (bench/results/clump_mechanics.md)
   max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units
