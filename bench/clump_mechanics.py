@@ -44,7 +44,7 @@ from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
 
 from bench_io import provenance, save
-from variant_runs import SAND_ONLY_SETS, TOLERANCE_SETS, clumps_config, run_variant
+from variant_runs import SAND_ONLY_SETS, TOLERANCE_SETS, clumps_config, run_variant, shrink_to_quick
 
 SUMMARY = (("phi_p_deg", "phi_p"), ("phi_c_deg", "phi_c"), ("eps_v_end", "eps_v end"), ("Z_cs", "Z_cs"))
 
@@ -129,9 +129,7 @@ def main() -> None:
     cfg = load_config(args.config)
     name = "clump_mechanics"
     if args.quick:
-        dem = cfg["dem"]
-        dem["boxes"][dem["scale"]] = {"width_m": 0.06, "height_m": 0.12}
-        dem.update(final_axial_strain=0.03, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
+        shrink_to_quick(cfg)
         name = "clump_mechanics_quick"
     lammps_env.preload_mpi()
     logging.basicConfig(level=logging.WARNING)

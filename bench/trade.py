@@ -63,7 +63,7 @@ from gsmtools.dem import lammps_env
 from gsmtools.dem.timestep import inertial_number
 
 from bench_io import provenance, save
-from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant
+from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant, shrink_to_quick
 
 #: Quantities compared with the reference: row field, column of bench/results/reference.json, factor, label.
 QUANTITIES = (("phi_p_deg", "phi_p_deg", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c_deg", 1.0, "phi_c (deg)"),
@@ -308,9 +308,7 @@ def main() -> None:
     cfg = load_config(args.config)
     name = "trade"
     if args.quick:
-        dem = cfg["dem"]
-        dem["boxes"][dem["scale"]] = {"width_m": 0.06, "height_m": 0.12}
-        dem.update(final_axial_strain=0.03, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
+        shrink_to_quick(cfg)
         name = "trade_quick"
     missing = [s for s in args.samples if s not in cfg["samples"]]
     if missing:

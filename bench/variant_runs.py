@@ -57,6 +57,14 @@ def clumps_config(cfg: dict, tolerance: dict) -> dict:
     return clumps
 
 
+def shrink_to_quick(cfg: dict) -> None:
+    """Make ``cfg`` the benches' ``--quick`` check in place: a 0.06 m x 0.12 m box sheared to 3 %
+    (a check that a script runs, not a measurement)."""
+    dem = cfg["dem"]
+    dem["boxes"][dem["scale"]] = {"width_m": 0.06, "height_m": 0.12}
+    dem.update(final_axial_strain=0.03, output_strain_interval=0.01, checkpoint_strain_interval=0.01)
+
+
 def digest(section: Mapping[str, Any]) -> str:
     """A short digest of a config section (names a folder of what depends on it alone)."""
     return hashlib.sha256(json.dumps(section, sort_keys=True).encode()).hexdigest()[:12]
