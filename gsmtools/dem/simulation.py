@@ -256,8 +256,6 @@ class Simulation:
         """The damping now: local damping coefficient, contact dashpots as a fraction of critical
         (:meth:`set_damping`)."""
         self._plugin = plugin
-        self.uses_plugin = plugin is not None
-        """Whether the compiled plugin damps the bodies, sums the wall forces and runs the lateral servo."""
         # per wall (WALLS order): the force reference wallmean averages, and (compute, index) of its contacts
         self._wall_sums = ([(f"c_walls[{i + 1}]", ("walls", i + 4)) for i in range(4)] if plugin else
                            [(f"c_f{name}[1]", (f"f{name}", 1)) for name in WALLS])
@@ -417,6 +415,11 @@ class Simulation:
         reach = min(2.0 * float(self.radius.max()) + self.physics.skin + travel, half)
         self.lmp.set_internal_variable("reach", reach)
         self.lmp.commands_string("group nearwall clear\ngroup nearwall region inner")
+
+    @property
+    def uses_plugin(self) -> bool:
+        """Whether the compiled plugin damps the bodies, sums the wall forces and runs the lateral servo."""
+        return self._plugin is not None
 
     @property
     def step(self) -> int:
