@@ -1,17 +1,27 @@
 # The converged reference of the speed/accuracy trade (issue 13): the demo study's SC0B, SC20B,
 # SC0C and SC20C in the demo box, each from 3 independent packings, at the slowest loading rate,
-# the finest clumps (sand grains as clumps too) and the smallest timestep factor affordable on
-# a 2-core machine. Everything else is the demo's (same seed, libraries and box), so that the
-# trade curves (bench/trade.py) measure the demo's choices against it, one knob at a time.
+# the finest coarse clumps and the smallest timestep factor affordable on a 2-core machine.
+# Everything else is the demo's (same seed, libraries and box), so that the trade curves
+# (bench/trade.py) measure the demo's choices against it, one knob at a time.
 #
 #   make reference        (= snakemake --cores 2 --directory reference --configfile config/reference.yaml)
 #
 # It runs in its own folder, reference/ (results/, logs/ and checkpoints there), so the demo's
 # results stay as they are; a stage stopped midway resumes from its checkpoint when the command
-# is run again. Its table (reference/results/analysis/table.csv, mean and 95 % CI of the three
-# replicates) is what bench/results/reference.* keep, with the commit and config digest.
-# Cost, estimated from bench/results/quasi_static.md (I = 1e-4 rows) and clump_mechanics.md (sand
-# clumps): about 2e4 core-seconds per replicate of the four samples, 6e4 (17 core-hours) in all.
+# is run again. Every finished run is kept in bench/results/reference_runs.json (its quantities,
+# core-seconds, commit and this config's digest: `python bench/reference.py`), so the reference
+# grows run by run across sessions; bench/results/reference.* hold mean and 95 % CI once all 12
+# runs are in.
+#
+# Sand grains stay one disc each, as in the demo. Sand clumps would cost 3.2x the core-seconds
+# of a sand-bearing run (bench/results/clump_mechanics.md): about 4 h on one core for SC20C
+# here, more than a session of this machine, whose run folders do not outlive a session. Their
+# effect is measured on its own there (SC20C at I = 3e-4: phi_p +5.2 deg, phi_c +1.9 deg, six
+# and two times the packing scatter), and the report quotes it: the reference is converged in
+# rate, timestep and coarse shapes, not in the shape of the sand.
+# Cost, from bench/results/clump_mechanics.md (tight set, scaled by 3x the steps for the rate
+# and 4/3 for the timestep): SC0B ~2,700, SC0C ~1,700, SC20B and SC20C ~5,000 core-seconds per
+# replicate; about 4 core-hours per replicate of the four samples, 12 in all.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: reference
@@ -78,10 +88,10 @@ clumps:                          # multisphere bodies (DESIGN.md 5); bench/resul
   max_ei_error_coarse: 0.02      # |EI(disc union) - EI(contour)|, dimensionless (demo 0.03)
   max_hausdorff_coarse: 0.035    # corner measure: Hausdorff distance of the outlines, in d_eq (demo 0.05)
   min_area_iou_coarse: 0.93      # area IoU of the disc union and the polygon (demo 0.90)
-  max_ei_error_sand: 0.02        # sand: as tight as the coarse bodies here
-  max_hausdorff_sand: 0.035
-  min_area_iou_sand: 0.93
-  sand_as_discs: false           # sand grains are clumps (the demo's one-disc sand is a simplification the trade measures)
+  max_ei_error_sand: 0.05        # the demo's (unused while sand grains are discs)
+  max_hausdorff_sand: 0.08
+  min_area_iou_sand: 0.85
+  sand_as_discs: true            # as the demo: sand clumps cost more than a session here (header)
   max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units
