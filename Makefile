@@ -26,7 +26,8 @@ weights: $(STAMP)
 	$(BIN)/snakemake --cores 2 --configfile config/config.yaml config/retrain.yaml -- weights
 	cp results/weights/*.pt gsmtools/recognition/weights/
 
-# The converged reference of the speed/accuracy trade (config/reference.yaml: hours; resumable),
+# The converged reference of the speed/accuracy trade (config/reference.yaml: hours; resumable;
+# python bench/reference.py keeps each finished run in bench/results/reference_runs.json),
 # in its own folder reference/, beside the demo's results.
 reference: $(STAMP)
 	$(BIN)/snakemake --cores 2 --directory reference --configfile config/reference.yaml

@@ -1,34 +1,46 @@
-"""The converged reference's result table, with its provenance: what the trade curves measure against.
+"""The converged reference, kept run by run with its provenance: what the trade curves measure against.
 
     make reference                     # the runs: config/reference.yaml in reference/ (hours, resumable)
     python bench/reference.py --study reference --config config/reference.yaml --out bench/results
 
-Reads the reference study's table (``{study}/results/analysis/table.csv``: per sample the mean
-and 95 % CI half width over its replicates, :mod:`gsmtools.analysis.table`) and the CPU time
-of its packing and shearing jobs (``{study}/benchmarks/{pack,shear}/*.tsv``, Snakemake's
-benchmark files), and writes ``reference.json`` and ``.md``: per sample the quantities the
-trade curves compare (phi_p, phi_c, eps_v at the end, Z_cs, a_c, a_n, a_t at the critical
-state) as mean +- CI, the replicates that finished and were quasi-static, and the core-hours;
-with the commit of this checkout and the SHA-256 of the validated config. Refuses a study
-whose replicates have not all finished, since its CIs would not be the reference's.
+A reference takes more machine time than one session has, and its run folders need not
+outlive the session; so every finished run is kept as it finishes. Each run's analysis file
+(``{study}/results/analysis/{run}.h5``) gives the quantities the trade curves compare (phi_p,
+phi_c, eps_v at the end, Z_cs, a_c, a_n, a_t at the critical state; the report's
+:data:`gsmtools.report.measured.REFERENCE_QUANTITIES`), its quasi-static verdict, and the CPU
+time of its packing and shearing jobs (``{study}/benchmarks/{pack,shear}/{run}.tsv``,
+Snakemake's benchmark files). They are added to the ledger ``reference_runs.json`` (and
+``.md``) with the commit that collected them (``--commit``: the commit that ran them, when
+another checkout did) and the SHA-256 of the validated config, which every run of a ledger must
+share: a run already there is kept as it is, a ledger of another config is refused.
+
+``reference.json`` (and ``.md``) then hold, per sample whose replicates are all in the ledger,
+the mean and 95 % CI half width (Student t, :func:`gsmtools.analysis.replicates.t_interval`)
+of each quantity, the replicates that were quasi-static, and the core-seconds; ``missing``
+lists the runs still to do. A sample with fewer replicates is left out, since its CI would not
+be the reference's.
 """
 
 from __future__ import annotations
 
 import argparse
 import csv
+import json
 import math
 import sys
+from datetime import date
 from pathlib import Path
 
+from gsmtools.analysis.replicates import t_interval
+from gsmtools.analysis.series import read_series
 from gsmtools.config import load_config, replicate_runs, run_sample
+from gsmtools.report.measured import REFERENCE_QUANTITIES
 
 from bench_io import provenance, save
 
-#: Columns of the study table the trade curves compare: column, label, Markdown format.
-QUANTITIES = (("phi_p_deg", "phi_p (deg)", ".2f"), ("phi_c_deg", "phi_c (deg)", ".2f"),
-              ("eps_v_end_pct", "eps_v end (%)", ".2f"), ("Z_cs", "Z_cs", ".3f"), ("a_c_cs", "a_c", ".3f"),
-              ("a_n_cs", "a_n", ".3f"), ("a_t_cs", "a_t", ".3f"))
+#: Markdown format of each quantity of :data:`REFERENCE_QUANTITIES`, by column.
+FORMATS = {"phi_p_deg": ".2f", "phi_c_deg": ".2f", "eps_v_end_pct": ".2f", "Z_cs": ".3f", "a_c_cs": ".3f",
+           "a_n_cs": ".3f", "a_t_cs": ".3f"}
 
 
 def core_seconds(study: Path, run: str) -> float:
@@ -43,44 +55,97 @@ def core_seconds(study: Path, run: str) -> float:
     return total
 
 
-def read_reference(study: Path, cfg: dict) -> dict:
-    """The reference rows of ``study`` (see the module docstring); SystemExit naming what is missing."""
-    table = study / "results" / "analysis" / "table.csv"
-    if not table.exists():
-        raise SystemExit(f"{table} does not exist: run `make reference` first (it resumes where it stopped)")
+def run_row(study: Path, run: str, commit: str) -> dict:
+    """The ledger's row of one finished run: its quantities, quasi-static verdict, core-seconds and commit."""
+    series = read_series(study / "results" / "analysis" / f"{run}.h5")
+    row = {"sample": series.sample, "replicate": series.replicate, "coarse": series.coarse,
+           "sand_content_percent": series.sand_content_percent,
+           "quasi_static": series.summary.get("qs_quasi_static", 0.0) == 1.0,
+           "core_s": core_seconds(study, run), "commit": commit, "collected": date.today().isoformat()}
+    for column, key, factor, _ in REFERENCE_QUANTITIES:
+        row[column] = factor * float(series.summary.get(key, math.nan))
+    return row
+
+
+def update_ledger(ledger: dict | None, study: Path, cfg: dict, commit: str) -> dict:
+    """``ledger`` (None: a new one) with every finished run of ``study`` it lacks added; SystemExit when it
+    was made with another config."""
+    digest = provenance(cfg)["config_sha256"]
+    if ledger is None:
+        ledger = {"config_sha256": digest, "runs": {}}
+    elif ledger["config_sha256"] != digest:
+        raise SystemExit(f"the run ledger was made with another config (SHA-256 {ledger['config_sha256'][:16]}, "
+                         f"this one {digest[:16]}): its runs are not this reference's; move "
+                         "bench/results/reference_runs.json aside to start a new reference")
+    for run in replicate_runs(cfg):
+        if run not in ledger["runs"] and (study / "results" / "analysis" / f"{run}.h5").exists():
+            ledger["runs"][run] = run_row(study, run, commit)
+            print(f"{run}: added to the ledger", file=sys.stderr)
+    return ledger
+
+
+def reference_table(ledger: dict, cfg: dict, commit: str) -> dict:
+    """Mean +- CI per sample whose replicates are all in ``ledger`` (see the module docstring)."""
     replicates = cfg["study"]["replicates"]
-    with table.open() as f:
-        rows = list(csv.DictReader(f))
-    short = [r["sample"] for r in rows if int(r["replicates"]) < replicates]
-    if short or {r["sample"] for r in rows} != set(cfg["samples"]):
-        raise SystemExit(f"{table}: not every sample has its {replicates} replicates ({', '.join(short) or 'samples'}"
-                         f" missing): run `make reference` again")
-    out = []
-    for r in rows:
-        runs = [run for run in replicate_runs(cfg) if run_sample(run)[0] == r["sample"]]
-        row = {"sample": r["sample"], "coarse": r["coarse"], "sand_content_percent": float(r["SC_pct"]),
-               "replicates": int(r["replicates"]), "quasi_static": int(r["quasi_static"]),
-               "core_s": sum(core_seconds(study, run) for run in runs)}
-        for column, _, _ in QUANTITIES:
-            row[column] = {"mean": float(r[column]), "ci95": float(r[f"{column}_ci95"])}
-        out.append(row)
-    return {"study": str(study), "replicates": replicates, "provenance": provenance(cfg), "rows": out}
+    runs = ledger["runs"]
+    missing = [run for run in replicate_runs(cfg) if run not in runs]
+    rows = []
+    for sample in cfg["samples"]:
+        mine = [runs[r] for r in replicate_runs(cfg) if run_sample(r)[0] == sample and r in runs]
+        if len(mine) < replicates:
+            continue
+        row = {"sample": sample, "coarse": mine[0]["coarse"], "sand_content_percent": mine[0]["sand_content_percent"],
+               "replicates": len(mine), "quasi_static": sum(r["quasi_static"] for r in mine),
+               "core_s": sum(r["core_s"] for r in mine)}
+        for column, _, _, _ in REFERENCE_QUANTITIES:
+            mean, half = t_interval([r[column] for r in mine])
+            row[column] = {"mean": mean, "ci95": half}
+        rows.append(row)
+    run_commits = sorted({r["commit"] for r in runs.values()})
+    return {"replicates": replicates, "complete": not missing, "missing": missing, "rows": rows,
+            "provenance": {"commit": commit, "config_sha256": ledger["config_sha256"], "run_commits": run_commits}}
+
+
+def _fmt(value: float, fmt: str) -> str:
+    return f"{value:{fmt}}" if math.isfinite(value) else "-"
+
+
+def ledger_markdown(ledger: dict, cfg: dict) -> str:
+    """The runs done so far, one row each, and those still to do."""
+    columns = [(c, label) for c, _, _, label in REFERENCE_QUANTITIES]
+    lines = ["# The converged reference, run by run (config/reference.yaml)", "",
+             f"Config SHA-256 {ledger['config_sha256'][:16]}; {len(ledger['runs'])} of {len(replicate_runs(cfg))} runs "
+             "done. QS: quasi-static by every criterion; core-s: CPU time of packing and shearing; commit: the code "
+             "that ran it.", "",
+             "| run | " + " | ".join(label for _, label in columns) + " | QS | core-s | commit | collected |",
+             "|---|" + "---:|" * (len(columns) + 2) + "---|---|"]
+    for run, r in ledger["runs"].items():
+        cells = [_fmt(r[c], FORMATS[c]) for c, _ in columns]
+        lines.append(f"| {run} | " + " | ".join(cells) + f" | {'yes' if r['quasi_static'] else 'no'} "
+                     f"| {_fmt(r['core_s'], '.0f')} | {r['commit'][:10]} | {r['collected']} |")
+    todo = [run for run in replicate_runs(cfg) if run not in ledger["runs"]]
+    lines += ["", f"Still to run: {', '.join(todo)}." if todo else "Every run is done.", ""]
+    return "\n".join(lines)
 
 
 def markdown(result: dict) -> str:
     prov = result["provenance"]
     lines = ["# The converged reference (config/reference.yaml)", "",
              f"Mean +- 95 % CI half width (Student t) over {result['replicates']} replicates from independent "
-             "packings; QS: replicates quasi-static by every criterion; core-hours: CPU time of packing and "
-             "shearing, all replicates.", "",
-             "| sample | " + " | ".join(label for _, label, _ in QUANTITIES) + " | QS | core-h |",
-             "|---|" + "---:|" * (len(QUANTITIES) + 2)]
+             "packings, per sample whose replicates are all done (bench/results/reference_runs.md has every run); "
+             "QS: replicates quasi-static by every criterion; core-hours: CPU time of packing and shearing, all "
+             "replicates.", "",
+             "| sample | " + " | ".join(label for _, _, _, label in REFERENCE_QUANTITIES) + " | QS | core-h |",
+             "|---|" + "---:|" * (len(REFERENCE_QUANTITIES) + 2)]
     for r in result["rows"]:
-        cells = [f"{r[c]['mean']:{fmt}} +- {r[c]['ci95']:{fmt}}" for c, _, fmt in QUANTITIES]
-        hours = r["core_s"] / 3600 if math.isfinite(r["core_s"]) else float("nan")
+        cells = [f"{_fmt(r[c]['mean'], FORMATS[c])} +- {_fmt(r[c]['ci95'], FORMATS[c])}"
+                 for c, _, _, _ in REFERENCE_QUANTITIES]
         lines.append(f"| {r['sample']} | " + " | ".join(cells) + f" | {r['quasi_static']}/{r['replicates']} "
-                     f"| {hours:.1f} |")
-    lines += ["", f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""]
+                     f"| {_fmt(r['core_s'] / 3600, '.1f')} |")
+    if result["missing"]:
+        lines += ["", f"Not yet in the reference (runs still to do): {', '.join(result['missing'])}."]
+    lines += ["", f"Tabled by commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}; runs made by "
+              f"{', '.join(c[:10] for c in prov['run_commits']) or '-'}.", ""]
     return "\n".join(lines)
 
 
@@ -89,10 +154,21 @@ def main() -> None:
     parser.add_argument("--study", type=Path, default=Path("reference"), help="the folder `make reference` ran in")
     parser.add_argument("--config", type=Path, default=Path("config/reference.yaml"))
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
+    parser.add_argument("--commit", help="the commit of the code that ran the new runs (default: this checkout's)")
     args = parser.parse_args()
     cfg = load_config(args.config)
-    result = read_reference(args.study, cfg)
+    commit = provenance(cfg)["commit"]
+    ledger_path = args.out / "reference_runs.json"
+    ledger = json.loads(ledger_path.read_text()) if ledger_path.exists() else None
+    ledger = update_ledger(ledger, args.study, cfg, args.commit or commit)
+    if not ledger["runs"]:
+        raise SystemExit(f"{args.study}/results/analysis holds no finished run of {args.config}: run `make reference` "
+                         "first (it resumes where it stopped)")
+    save(args.out, "reference_runs", ledger, ledger_markdown(ledger, cfg))
+    result = reference_table(ledger, cfg, commit)
     save(args.out, "reference", result, markdown(result))
+    if result["missing"]:
+        print(f"{len(result['missing'])} runs still to do: `make reference` runs them", file=sys.stderr)
 
 
 if __name__ == "__main__":

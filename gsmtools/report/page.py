@@ -267,6 +267,10 @@ def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str
            f"{_e(str(reference['provenance']['commit'])[:10])}, {reference['replicates']} replicates), for the samples "
            "both have; uncertainty: the reference's 95 % CI and the study's (its replicates', or with one replicate "
            "the measured packing scatter) combined.")
+    if reference.get("missing"):
+        done = ", ".join(r["sample"] for r in reference["rows"]) or "none"
+        page.p(f"The reference is not complete: its samples so far are {_e(done)}; runs still to do: "
+               f"{_e(', '.join(reference['missing']))} (make reference, then python bench/reference.py).")
     page.raw(_table(["sample", "quantity", "this study", "minus the reference", "uncertainty", "within it"],
                     [(s, q, _num(v), _num(d, "+.3g"), _num(u, ".2g"),
                       "-" if w is None else "yes" if w else "no") for s, q, v, d, u, w in rows]))

@@ -165,7 +165,7 @@ def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
     assert "Not measured here: the converged reference" in report["markup"]
     s = report["series"]["SC0B"].summary
     cell = {"mean": 0.0, "ci95": 0.1}
-    reference = {"replicates": 3, "provenance": {"commit": "abcdef1234567"},
+    reference = {"replicates": 3, "provenance": {"commit": "abcdef1234567"}, "missing": ["SC20B", "SC20B_r2"],
                  "rows": [{"sample": "SC0B", "phi_p_deg": {"mean": s["phi_p"] - 2.0, "ci95": 0.5}, "phi_c_deg": cell,
                            "eps_v_end_pct": cell, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell, "a_t_cs": cell}]}
     row = {"tolerance": "demo", "sample": "SC0B", "clumps": {}, "core_s": 1.0, "phi_p_deg": 40.0, "phi_c_deg": 20.0,
@@ -186,3 +186,4 @@ def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
     assert float(phi_p["uncertainty"]) == pytest.approx(np.hypot(0.5, 1.2), abs=0.01)  # the packing scatter
     assert phi_p["within it"] == "no"
     assert "commit abcdef1234" in out.read_text()
+    assert "its samples so far are SC0B; runs still to do: SC20B, SC20B_r2" in out.read_text()
