@@ -17,8 +17,11 @@ generated, packed, sheared and analysed as the rules do; resumable, the run fold
   of 0.3 of critical;
 * ``fines_mass_scaling``: the sand as heavy as the lightest coarse body in shearing (the
   demo) or its true mass;
-* ``clump_tolerance``: one disc per body, the demo's tolerances, the tight set of
-  ``bench/variant_runs.py`` (0.02 / 0.035 / 0.93, sand grains as clumps);
+* ``clump_tolerance``: one disc per body, the demo's tolerances, and the tight tolerances
+  of ``bench/variant_runs.py`` (0.02 / 0.035 / 0.93) with the sand as the config has it (the
+  reference's clumps: config/reference.yaml);
+* ``sand_shape``: sand grains one disc each (the demo) or clumps of the config's sand
+  tolerances; samples with sand only;
 * ``box_size``: 0.5, 1 and 2 times the demo box, the same aspect;
 * ``timestep_factor``: 0.1, 0.2 (the demo) and 0.35 of the critical timestep.
 
@@ -37,6 +40,10 @@ point's CI, the reference's CI as a band around 0) and ``trade_pareto.png`` (eve
 core-seconds against its mean error in units of the reference's CI, the settings no other
 beats on both marked). Without a reference the values themselves are tabled and drawn, and
 the Pareto plot is left out.
+
+Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
+that made it; a run's name holds the digest of its config), and a run found there is not run
+again: the trade, days on two cores, grows across sessions whose run folders are lost.
 
 ``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
 script runs, not a measurement.
@@ -86,7 +93,10 @@ def _box(cfg: dict, factor: float) -> dict:
 
 
 #: Knob -> levels: (label, function of the study config giving the changed ``dem`` values, or
-#: for the clump tolerance the name of a set of bench/clump_mechanics.py).
+#: for the clumps (:data:`CLUMP_KNOBS`) the changed values of a tolerance set of bench/variant_runs.py).
+CLUMP_KNOBS = ("clump_tolerance", "sand_shape")
+#: Knobs only samples with sand have.
+SAND_KNOBS = ("sand_shape",)
 KNOBS = {
     "loading_rate": [*((f"I = {i:g}", lambda c, i=i: _rate(c, i)) for i in (4e-3, 1e-3)),
                      ("the config's", lambda c: {}), ("I = 0.0001", lambda c: _rate(c, 1e-4))],
@@ -95,7 +105,9 @@ KNOBS = {
                 ("dashpots 0.3", lambda c: {"local_damping": 0.0, "contact_damping_ratio": 0.3})],
     "fines_mass_scaling": [("scaled", lambda c: {"shearing_fines_mass_scaling": True}),
                            ("true masses", lambda c: {"shearing_fines_mass_scaling": False})],
-    "clump_tolerance": [(name, name) for name in ("all discs", "demo", "tight")],
+    "clump_tolerance": [("all discs", TOLERANCE_SETS["all discs"]), ("demo", TOLERANCE_SETS["demo"]),
+                        ("tight", {k: v for k, v in TOLERANCE_SETS["tight"].items() if k != "sand_as_discs"})],
+    "sand_shape": [("discs", {"sand_as_discs": True}), ("clumps", {"sand_as_discs": False})],
     "box_size": [(f"{f:g} x", lambda c, f=f: _box(c, f)) for f in (0.5, 1.0, 2.0)],
     "timestep_factor": [(f"{f:g}", lambda c, f=f: {"timestep_factor": f}) for f in (0.1, 0.2, 0.35)],
 }
@@ -104,8 +116,8 @@ KNOBS = {
 def variant(cfg: dict, knob: str, level) -> dict:
     """The study config with one knob at one level."""
     out = copy.deepcopy(cfg)
-    if knob == "clump_tolerance":
-        out["clumps"] = clumps_config(cfg, TOLERANCE_SETS[level])
+    if knob in CLUMP_KNOBS:
+        out["clumps"] = clumps_config(cfg, level)
     else:
         out["dem"] = {**out["dem"], **level(cfg)}
     return out
@@ -113,7 +125,8 @@ def variant(cfg: dict, knob: str, level) -> dict:
 
 def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -> list[dict]:
     """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
-    variants (every knob's level that is the config's own) share their runs."""
+    variants (every knob's level that is the config's own) share their runs. A sample without sand
+    has no level of :data:`SAND_KNOBS`."""
     rows = []
     for knob in knobs:
         for label, level in KNOBS[knob]:
@@ -122,6 +135,8 @@ def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -
             changes = {f"{section}.{k}": v[section][k] for section in ("dem", "clumps")
                        for k in v[section] if v[section][k] != cfg[section][k]}
             for sample in samples:
+                if knob in SAND_KNOBS and cfg["samples"][sample]["sand_content_percent"] == 0:
+                    continue
                 for k in range(1, replicates + 1):
                     rows.append({"knob": knob, "level": label, "sample": sample, "replicate": k,
                                  "is_study": v == cfg, "setting": setting, "changes": changes,
@@ -183,14 +198,26 @@ def settings_error(pts: list[dict]) -> list[dict]:
     return sorted(out, key=lambda s: s["core_s"])
 
 
-def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path) -> list[dict]:
+def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path,
+        ledger: Path) -> list[dict]:
+    """Every run of the plan, each taken from the ledger ``ledger`` (JSON: run name -> result row with
+    the commit that made it) when there, else run and added to it at once; so a trade spread over
+    sessions whose run folders are lost keeps every run that finished."""
     from mpi4py import MPI
 
+    done = json.loads(ledger.read_text()) if ledger.exists() else {}
+    commit = provenance(cfg)["commit"]
     rows = []
     for p in plan(cfg, knobs, samples, replicates):
-        result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
-                             p["replicate"])
-        row = {k: v for k, v in p.items() if k != "config"} | {k: v for k, v in result.items() if k != "clumps"}
+        if p["run"] not in done:
+            result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
+                                 p["replicate"])
+            done[p["run"]] = {k: v for k, v in result.items() if k != "clumps"} | {"commit": commit}
+            ledger.parent.mkdir(parents=True, exist_ok=True)
+            part = ledger.with_suffix(".part")
+            part.write_text(json.dumps(done, indent=1, sort_keys=True))
+            part.replace(ledger)
+        row = {k: v for k, v in p.items() if k != "config"} | done[p["run"]]
         rows.append(row)
         print(json.dumps(row), flush=True)
     return rows
@@ -321,13 +348,14 @@ def main() -> None:
     reference = json.loads(ref_path.read_text()) if ref_path is not None and ref_path.exists() else None
     lammps_env.preload_mpi()
     logging.basicConfig(level=logging.WARNING)
-    rows = run(cfg, args.libraries, args.knobs, args.samples, args.replicates, args.work / name)
+    out = args.out if not args.quick else Path(tempfile.gettempdir())
+    rows = run(cfg, args.libraries, args.knobs, args.samples, args.replicates, args.work / name,
+               out / f"{name}_runs.json")
     pts = points(rows)
     compare(pts, reference)
     result = {"knobs": args.knobs, "samples": args.samples, "replicates": args.replicates,
               "reference": reference and {"provenance": reference["provenance"]}, "provenance": provenance(cfg),
               "rows": rows, "points": pts, "settings": settings_error(pts) if reference else []}
-    out = args.out if not args.quick else Path(tempfile.gettempdir())
     save(out, name, result, markdown(result))
     figures(result, out)
 

@@ -24,8 +24,9 @@ def test_every_knob_of_the_issue_has_its_levels(plan):
         levels.setdefault(p["knob"], []).append(p["level"])
     assert {k: len(set(v)) for k, v in levels.items()} == {
         "loading_rate": 4, "damping": 3, "fines_mass_scaling": 2, "clump_tolerance": 3, "box_size": 3,
-        "timestep_factor": 3}
-    assert len(plan) == 18 * 2 * 2  # levels x samples x replicates
+        "timestep_factor": 3, "sand_shape": 2}
+    assert {p["sample"] for p in plan if p["knob"] == "sand_shape"} == {"SC20C"}  # SC0B has no sand
+    assert len(plan) == 18 * 2 * 2 + 2 * 2  # levels x samples x replicates, the sand's levels SC20C's only
 
 
 def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_setting(plan, repo_root):
@@ -33,7 +34,7 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     dem = cfg["dem"]
     study = {p["setting"] for p in plan if p["is_study"]}
     assert len(study) == 1 and all(not p["changes"] for p in plan if p["is_study"])
-    assert sum(p["is_study"] for p in plan) == 6 * 2 * 2  # one level of each knob
+    assert sum(p["is_study"] for p in plan) == 6 * 2 * 2 + 2  # one level of each knob
     by = {(p["knob"], p["level"]): p["changes"] for p in plan}
     rate = by[("loading_rate", "I = 0.004")]["dem.axial_strain_rate_per_s"]
     assert inertial_number(rate, dem["coarse_size_m"], dem["density_kg_m3"],
@@ -45,6 +46,40 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     assert by[("box_size", "2 x")]["dem.boxes"][dem["scale"]] == {"width_m": 2 * box["width_m"],
                                                                     "height_m": 2 * box["height_m"]}
     assert by[("clump_tolerance", "all discs")]["clumps.max_discs"] == 1
+    # the tight level is the reference's clumps: tight tolerances, the sand as the config has it
+    reference = load_config(repo_root / "config" / "reference.yaml")["clumps"]
+    tight = by[("clump_tolerance", "tight")]
+    assert {k: tight.get(f"clumps.{k}", v) for k, v in cfg["clumps"].items() if k.endswith("_coarse")} == {
+        k: v for k, v in reference.items() if k.endswith("_coarse")}
+    assert "clumps.sand_as_discs" not in tight and reference["sand_as_discs"] == cfg["clumps"]["sand_as_discs"]
+    assert by[("sand_shape", "clumps")] == {"clumps.sand_as_discs": False}
     # replicates of a point: the same setting, their own run folders
     runs = [p["run"] for p in plan if p["knob"] == "damping" and p["level"] == "local 0.3" and p["sample"] == "SC0B"]
     assert len(set(runs)) == 2
+
+
+def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(repo_root, tmp_path, monkeypatch):
+    """The trade spans sessions whose run folders are lost: its finished runs live in the ledger."""
+    import types
+
+    monkeypatch.syspath_prepend(str(repo_root / "bench"))
+    monkeypatch.setitem(sys.modules, "mpi4py", types.SimpleNamespace(MPI=types.SimpleNamespace(COMM_WORLD=None)))
+    import trade
+
+    calls = []
+
+    def fake_run(comm, cfg, libraries, sample, run_dir, work, replicate):
+        calls.append(run_dir.name)
+        return {"phi_p_deg": 40.0 + len(calls), "core_s": 10.0, "quasi_static": True, "clumps": {"big": 1}}
+
+    monkeypatch.setattr(trade, "run_variant", fake_run)
+    cfg = load_config(repo_root / "config" / "config.yaml")
+    ledger = tmp_path / "trade_runs.json"
+    first = trade.run(cfg, tmp_path, ["damping"], ["SC0B"], 1, tmp_path / "work", ledger)
+    assert len(calls) == 3 and [r["phi_p_deg"] for r in first] == [41.0, 42.0, 43.0]
+    kept = json.loads(ledger.read_text())
+    assert set(kept) == set(calls) and all("clumps" not in r and r["commit"] for r in kept.values())
+    again = trade.run(cfg, tmp_path, ["damping", "timestep_factor"], ["SC0B"], 1, tmp_path / "work", ledger)
+    # damping's three and the config's timestep factor (its "local 0.7" run) come from the ledger
+    assert len(calls) == 3 + 2 and [r["phi_p_deg"] for r in again][:3] == [41.0, 42.0, 43.0]
+    assert len(json.loads(ledger.read_text())) == 5
