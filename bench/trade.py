@@ -43,7 +43,9 @@ the Pareto plot is left out.
 
 Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
 that made it; a run's name holds the digest of its config), and a run found there is not run
-again: the trade, days on two cores, grows across sessions whose run folders are lost.
+again: the trade, days on two cores, grows across sessions whose run folders are lost. Two
+processes, one per core with their own ``--samples`` and ``--work``, share it (it is written
+under a lock); a last run over every sample then finds all its runs there and tables them.
 
 ``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
 script runs, not a measurement.
@@ -58,6 +60,7 @@ for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
 
 import argparse
 import copy
+import fcntl
 import json
 import logging
 import math
@@ -198,6 +201,22 @@ def settings_error(pts: list[dict]) -> list[dict]:
     return sorted(out, key=lambda s: s["core_s"])
 
 
+def _ledger(path: Path, run: str | None = None, row: dict | None = None) -> dict:
+    """The run ledger at ``path`` ({} before the first run), with ``run``'s ``row`` added and written back
+    when given. Under a lock, read and written whole, so that one trade process per core (each
+    with its own ``--samples``) can share the ledger."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path.with_suffix(".lock"), "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        done = json.loads(path.read_text()) if path.exists() else {}
+        if run is not None:
+            done[run] = row
+            part = path.with_suffix(".part")
+            part.write_text(json.dumps(done, indent=1, sort_keys=True))
+            part.replace(path)
+    return done
+
+
 def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path,
         ledger: Path) -> list[dict]:
     """Every run of the plan, each taken from the ledger ``ledger`` (JSON: run name -> result row with
@@ -205,18 +224,14 @@ def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replic
     sessions whose run folders are lost keeps every run that finished."""
     from mpi4py import MPI
 
-    done = json.loads(ledger.read_text()) if ledger.exists() else {}
     commit = provenance(cfg)["commit"]
     rows = []
     for p in plan(cfg, knobs, samples, replicates):
+        done = _ledger(ledger)
         if p["run"] not in done:
             result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
                                  p["replicate"])
-            done[p["run"]] = {k: v for k, v in result.items() if k != "clumps"} | {"commit": commit}
-            ledger.parent.mkdir(parents=True, exist_ok=True)
-            part = ledger.with_suffix(".part")
-            part.write_text(json.dumps(done, indent=1, sort_keys=True))
-            part.replace(ledger)
+            done = _ledger(ledger, p["run"], {k: v for k, v in result.items() if k != "clumps"} | {"commit": commit})
         row = {k: v for k, v in p.items() if k != "config"} | done[p["run"]]
         rows.append(row)
         print(json.dumps(row), flush=True)
