@@ -34,7 +34,8 @@ as much as the knob.
 Against the reference (``bench/results/reference.json``: ``make reference``, then
 ``bench/reference.py``): per level and sample, the difference of phi_p, phi_c, eps_v at the
 end, Z_cs, a_c, a_n and a_t from the reference's mean, and whether it lies within the 95 %
-CIs of the reference and the point together. Writes ``trade.json`` and ``.md`` and the
+band of that difference (the two CIs combined; for a point of one run, the reference's
+prediction interval for one more run, its CI times sqrt(n + 1)). Writes ``trade.json`` and ``.md`` and the
 figures ``trade_{knob}.png`` (core-seconds of a run on x, the difference on y with the
 point's CI, the reference's CI as a band around 0) and ``trade_pareto.png`` (every setting:
 core-seconds against its mean error in units of the reference's CI, the settings no other
@@ -71,6 +72,7 @@ from gsmtools.analysis.replicates import t_interval
 from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
 from gsmtools.dem.timestep import inertial_number
+from gsmtools.report.measured import difference_band
 
 from bench_io import provenance, save
 from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant, shrink_to_quick
@@ -167,8 +169,9 @@ def points(rows: list[dict]) -> list[dict]:
 
 
 def compare(pts: list[dict], reference: dict | None) -> None:
-    """Add to each point its difference from the reference's mean and whether it lies within the
-    combined 95 % CI: sqrt(CI_reference^2 + CI_point^2), the point's own CI counted when it has one."""
+    """Add to each point its difference from the reference's mean and whether it lies within the 95 %
+    band of that difference (:func:`gsmtools.report.measured.difference_band`: the reference's and
+    the point's CIs combined, or for a point of one run the reference's prediction interval)."""
     ref = {r["sample"]: r for r in reference["rows"]} if reference else {}
     for p in pts:
         r = ref.get(p["sample"])
@@ -176,8 +179,8 @@ def compare(pts: list[dict], reference: dict | None) -> None:
         for key, column, factor, _ in QUANTITIES:
             if r is None:
                 continue
-            own = factor * p[f"{key}_ci95"] if math.isfinite(p[f"{key}_ci95"]) else 0.0
-            d, band = factor * p[key] - r[column]["mean"], math.hypot(r[column]["ci95"], own)
+            d = factor * p[key] - r[column]["mean"]
+            band = difference_band(r[column]["ci95"], r["replicates"], factor * p[f"{key}_ci95"])
             p["diff"][key], p["ci95"][key] = d, r[column]["ci95"]
             p["within_ci"][key] = bool(abs(d) <= band)
 
@@ -244,7 +247,8 @@ def markdown(result: dict) -> str:
              f"Each level: the study of the config with that knob changed; samples {', '.join(result['samples'])}, "
              f"{result['replicates']} replicate(s) each (mean; +- its 95 % CI with more than one). "
              + ("Differences from the reference's mean (bench/results/reference.md, its commit "
-                f"{ref['provenance']['commit'][:10]}); `*`: outside the 95 % CIs of the reference and the point."
+                f"{ref['provenance']['commit'][:10]}); `*`: outside the 95 % band of the difference (the CIs "
+                "combined; one run: the reference's prediction interval)."
                 if ref else "No reference yet (bench/results/reference.json: `make reference`, then "
                 "bench/reference.py): the values themselves."), ""]
     labels = [label for _, _, _, label in QUANTITIES]

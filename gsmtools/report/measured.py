@@ -109,14 +109,30 @@ REFERENCE_QUANTITIES = (("phi_p_deg", "phi_p", 1.0, "phi_p (deg)"), ("phi_c_deg"
                         ("a_n_cs", "a_n_cs", 1.0, "a_n"), ("a_t_cs", "a_t_cs", 1.0, "a_t"))
 
 
-def reference_rows(reference: Mapping[str, Any], groups: Sequence[Any],
-                   scatter: Mapping[str, float]) -> list[tuple[str, str, float, float, float, bool | None]]:
+def difference_band(ref_ci95: float, ref_runs: int, own_ci95: float) -> float:
+    """Half width of the 95 % band of (a setting's value - the reference's mean).
+
+    With the setting's own CI (several replicates), the two CIs combined, sqrt(ref^2 + own^2).
+    With one run of the setting its scatter is unknown, and the reference's replicates give
+    it: one more run of the reference would fall within t s sqrt(1 + 1/n) of their mean (the
+    prediction interval, s their standard deviation, t Student's for n - 1 degrees of
+    freedom), which is ``ref_ci95 * sqrt(n + 1)``; the setting is taken to scatter as the
+    reference does. NaN when neither is known.
+    """
+    if math.isfinite(own_ci95):
+        return math.hypot(ref_ci95, own_ci95)
+    return ref_ci95 * math.sqrt(ref_runs + 1) if ref_runs >= 2 else math.nan
+
+
+def reference_rows(reference: Mapping[str, Any],
+                   groups: Sequence[Any]) -> list[tuple[str, str, float, float, float, bool | None]]:
     """The study minus the reference, for each sample both have and each quantity.
 
     ``groups``: the study's samples (:class:`gsmtools.analysis.replicates.SampleReplicates`).
     Returns (sample, label, study value, difference, uncertainty, within) per row: the
-    uncertainty combines the reference's 95 % CI with the study's (its replicates' CI, or with
-    one replicate the packing ``scatter``); ``within`` is None when it is unknown.
+    uncertainty is :func:`difference_band` of the reference's CI and the study's (its
+    replicates'; with one replicate, the reference's prediction interval); ``within`` is None
+    when it is unknown.
     """
     ref = {r["sample"]: r for r in reference["rows"]}
     out = []
@@ -126,8 +142,7 @@ def reference_rows(reference: Mapping[str, Any], groups: Sequence[Any],
             continue
         for column, key, factor, label in REFERENCE_QUANTITIES:
             mean, half = g.summary(key)
-            own = half if math.isfinite(half) else scatter.get(key, math.nan)
             value, d = factor * mean, factor * mean - r[column]["mean"]
-            u = math.hypot(r[column]["ci95"], factor * own)
+            u = difference_band(r[column]["ci95"], int(r.get("replicates", 0)), factor * half)
             out.append((g.sample, label, value, d, u, bool(abs(d) <= u) if math.isfinite(u) else None))
     return out

@@ -261,12 +261,12 @@ def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str
                "writes bench/results/reference.json) has not been run in this checkout, so the study's difference "
                "from a converged answer is unknown.")
         return
-    scatter = scatter_from(bench.get("clump_mechanics"))
-    rows = reference_rows(reference, group_replicates(samples), scatter)
+    rows = reference_rows(reference, group_replicates(samples))
     page.p(f"This study minus the converged reference (bench/results/reference.md, commit "
            f"{_e(str(reference['provenance']['commit'])[:10])}, {reference['replicates']} replicates), for the samples "
-           "both have; uncertainty: the reference's 95 % CI and the study's (its replicates', or with one replicate "
-           "the measured packing scatter) combined.")
+           "both have; uncertainty: the 95 % band of the difference, the reference's CI and the study's combined, "
+           "or with one replicate of the study the reference's prediction interval for one run (its CI times "
+           "sqrt(n + 1): a run scatters as the reference's replicates do).")
     if reference.get("missing"):
         done = ", ".join(r["sample"] for r in reference["rows"]) or "none"
         page.p(f"The reference is not complete: its samples so far are {_e(done)}; runs still to do: "

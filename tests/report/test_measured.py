@@ -2,6 +2,7 @@
 
 import json
 
+import numpy as np
 import pytest
 
 from gsmtools.report.measured import read_json, tolerance_cost_lines
@@ -58,23 +59,29 @@ def test_no_demo_rows_no_sentences():
                                 CLUMPS) == []
 
 
-def test_the_study_minus_the_reference_with_the_uncertainties_combined():
+def test_the_study_minus_the_reference_within_the_band_of_the_difference():
     from types import SimpleNamespace
 
     from gsmtools.analysis.replicates import SampleReplicates
-    from gsmtools.report.measured import reference_rows
+    from gsmtools.report.measured import difference_band, reference_rows
 
-    summary = {"phi_p": 41.0, "phi_c": 24.0, "volumetric_strain_end": -0.09, "Z_cs": 3.1, "a_c_cs": 0.2,
-               "a_n_cs": 0.3, "a_t_cs": 0.1}
-    groups = [SampleReplicates("SC0B", "ballast", 0.0, [SimpleNamespace(summary=summary)]),
-              SampleReplicates("SC10B", "ballast", 10.0, [SimpleNamespace(summary=summary)])]
+    def runs(*phi_p):
+        return [SimpleNamespace(summary={"phi_p": v, "phi_c": 24.0, "volumetric_strain_end": -0.09, "Z_cs": 3.1,
+                                         "a_c_cs": 0.2, "a_n_cs": 0.3, "a_t_cs": 0.1}) for v in phi_p]
+
+    groups = [SampleReplicates("SC0B", "ballast", 0.0, runs(41.0)),
+              SampleReplicates("SC0C", "cobble", 0.0, runs(39.0, 41.0)),
+              SampleReplicates("SC10B", "ballast", 10.0, runs(41.0))]
     cell = {"mean": 0.0, "ci95": 0.3}
-    reference = {"rows": [{"sample": "SC0B", "phi_p_deg": {"mean": 40.0, "ci95": 0.3}, "phi_c_deg": cell,
-                           "eps_v_end_pct": {"mean": -8.0, "ci95": 0.5}, "Z_cs": cell, "a_c_cs": cell,
-                           "a_n_cs": cell, "a_t_cs": cell}]}
-    rows = {q: (d, u, w) for s, q, _, d, u, w in reference_rows(reference, groups, {"phi_p": 0.4})}
-    assert len(rows) == 7  # SC10B is not in the reference
-    d, u, w = rows["phi_p (deg)"]
-    assert d == pytest.approx(1.0) and u == pytest.approx(0.5) and w is False  # hypot(0.3, 0.4)
-    d, u, w = rows["eps_v end (%)"]
-    assert d == pytest.approx(-1.0) and w is None  # no packing scatter known for eps_v: not judged
+    row = {"replicates": 3, "phi_p_deg": {"mean": 40.0, "ci95": 0.3}, "phi_c_deg": cell,
+           "eps_v_end_pct": {"mean": -8.0, "ci95": 0.5}, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell, "a_t_cs": cell}
+    reference = {"rows": [{"sample": "SC0B", **row}, {"sample": "SC0C", **row}, {"sample": "SC10C", **row}]}
+    rows = {(s, q): (d, u, w) for s, q, _, d, u, w in reference_rows(reference, groups)}
+    assert len(rows) == 14  # SC10B is not in the reference, SC10C not in the study
+    # one run: the reference's prediction interval for one more run, t s sqrt(1 + 1/3) = CI sqrt(4)
+    assert rows[("SC0B", "phi_p (deg)")] == (pytest.approx(1.0), pytest.approx(0.6), False)
+    assert rows[("SC0B", "eps_v end (%)")] == (pytest.approx(-1.0), pytest.approx(1.0), True)
+    # two runs (39, 41): their own CI, t(0.975, 1) * sqrt(2) / sqrt(2) = 12.71, combined with the reference's
+    d, u, w = rows[("SC0C", "phi_p (deg)")]
+    assert d == pytest.approx(0.0) and u == pytest.approx(np.hypot(0.3, 12.706), rel=1e-3) and w is True
+    assert np.isnan(difference_band(0.3, 1, float("nan")))  # a one-run reference says nothing of the scatter

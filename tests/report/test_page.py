@@ -166,8 +166,9 @@ def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
     s = report["series"]["SC0B"].summary
     cell = {"mean": 0.0, "ci95": 0.1}
     reference = {"replicates": 3, "provenance": {"commit": "abcdef1234567"}, "missing": ["SC20B", "SC20B_r2"],
-                 "rows": [{"sample": "SC0B", "phi_p_deg": {"mean": s["phi_p"] - 2.0, "ci95": 0.5}, "phi_c_deg": cell,
-                           "eps_v_end_pct": cell, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell, "a_t_cs": cell}]}
+                 "rows": [{"sample": "SC0B", "replicates": 3, "phi_p_deg": {"mean": s["phi_p"] - 2.0, "ci95": 0.5},
+                           "phi_c_deg": cell, "eps_v_end_pct": cell, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell,
+                           "a_t_cs": cell}]}
     row = {"tolerance": "demo", "sample": "SC0B", "clumps": {}, "core_s": 1.0, "phi_p_deg": 40.0, "phi_c_deg": 20.0,
            "eps_v_end": -0.05, "Z_cs": 3.0}
     mechanics = {"box_m": {"width_m": 0.17, "height_m": 0.34}, "axial_strain_rate_per_s": 0.35,
@@ -183,7 +184,7 @@ def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
     rows = page.table("sample", "quantity", "this study", "minus the reference", "uncertainty", "within it")
     phi_p = next(r for r in rows if r["quantity"] == "phi_p (deg)")
     assert phi_p["sample"] == "SC0B" and phi_p["minus the reference"] == "+2"
-    assert float(phi_p["uncertainty"]) == pytest.approx(np.hypot(0.5, 1.2), abs=0.01)  # the packing scatter
+    assert float(phi_p["uncertainty"]) == pytest.approx(0.5 * 2.0, abs=0.01)  # one run: CI x sqrt(3 + 1)
     assert phi_p["within it"] == "no"
     assert "commit abcdef1234" in out.read_text()
     assert "its samples so far are SC0B; runs still to do: SC20B, SC20B_r2" in out.read_text()
