@@ -1,22 +1,36 @@
 """Shearing throughput at 1 and 2 ranks and growing sample sizes, and the paper-scale plan from it.
 
-    python bench/cluster_scaling.py --start results/runs/SC20B/pack.h5 --out bench/results
+    python bench/cluster_scaling.py --start results/runs/SC20B/pack.h5 --config config/paper.yaml --out bench/results
 
 Tiles a packed sample k x k (``packed_start.tiled``: k^2 times the discs at the same density)
-for each ``--tiles`` k and times shearing steps with the servo loop of the stages on 1 and 2
-MPI ranks (``dem_throughput.measure``: the same worker as bench/dem_throughput.py). From the
-largest size measured it estimates the wall time of one paper-scale sample (``--paper-atoms``
-discs; by default the start's disc count times the paper box's area over the start's) on N
-ranks:
+for each ``--tiles`` k and times the shearing loop (the plugin's servo, the driver between
+servo intervals: ``dem_throughput.measure``, the worker of bench/dem_throughput.py) on 1 and 2
+MPI ranks, wall-clock, the faster of two repeats. The start should be a sample of the preset
+planned: ``config/paper.yaml`` packed in the demo box (its clumps, sand clumps included, and
+timestep; the demo box so that it packs here in minutes).
 
-    time(N) = steps * atoms / (rate_1 * N * efficiency(N)),
+The model (``paper_plan``), per shearing step of N discs on P ranks:
 
-with rate_1 the 1-rank servo throughput at the largest size and the parallel efficiency
-bracketed by ``EFFICIENCIES`` (the 2-rank efficiency measured on this shared 2-core machine is
-reported, not extrapolated).
-Steps: shearing to ``dem.final_axial_strain`` at ``dem.axial_strain_rate_per_s`` with the
-shearing timestep of the start; packing, the steps the start's packing took (``--pack-steps``)
-times the ratio of box widths (a packing front must cross the wider box), stated as an estimate.
+    T(P) = k N / P + a m(P) + b sqrt(N) h(P)
+
+* ``k``: seconds per disc-step on one rank, measured at the largest size;
+* the 2-rank overhead ``c(N) = T_2 - T_1 / 2`` (communication, and the wait for the slower
+  rank) is fitted over the sizes as ``a + b sqrt(N)``: ``a`` per step whatever the size (message
+  latency), ``b sqrt(N)`` growing with the halo, which is the length of the interface between the
+  two halves of the 1:2 box (two squares of side sqrt(A / 2): proportional to sqrt(N) at the same
+  density);
+* on P >= 8 ranks each interior rank holds a square of side sqrt(A / P) with halo on all four
+  sides: ``h(P) = 4 sqrt(2 / P)`` times the 2-rank interface, an upper bound for ranks along the
+  walls; and the messages per step grow from 2 neighbour swaps and 1 reduction stage at P = 2
+  to 4 swaps and log2 P stages: ``m(P) = (4 + log2 P) / 3``.
+
+Measured on this machine's two cores through shared memory: a cluster node's cores (16-64 a node)
+talk the same way, so it stands for one node; across nodes ``a`` and ``b`` would be the network's.
+The plan gives wall and core hours of one paper-scale sample (``--paper-atoms`` discs; by default
+the start's disc density times the paper box's area) for shearing to ``dem.final_axial_strain``
+at the preset's ``dem.axial_strain_rate_per_s`` with the start's shearing timestep, and packing,
+estimated as the start's packing steps times the ratio of box widths (a packing front must cross
+the wider box) at the same cost per step.
 
 Writes ``cluster_scaling.json`` and ``.md``.
 """
@@ -25,78 +39,125 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 
 import h5py
-import yaml
+import numpy as np
 from dem_throughput import measure
 from packed_start import shearing_start
 
-STEPS = 3000
-RANKS_PLANNED = (8, 16, 32, 64)
-EFFICIENCIES = (0.5, 0.9)  # parallel efficiencies assumed for N ranks (2 cores here cannot measure beyond 2)
+from gsmtools.config import load_config
+from gsmtools.dem.timestep import inertial_number
+
+STEPS = 2000
+RANKS_PLANNED = (1, 8, 16, 32, 64)
+
+
+def overhead_fit(rows: list[dict]) -> tuple[float, float]:
+    """(a, b) of the 2-rank overhead per step, c(N) = T_2 - T_1 / 2 = a + b sqrt(N), least squares
+    over the sizes measured on both rank counts, neither negative (one size: b alone)."""
+    sizes = sorted({r["atoms"] for r in rows if r["ranks"] == 2})
+    t = {(r["atoms"], r["ranks"]): r["servo_s"] / r["steps"] for r in rows}
+    n = np.array(sizes, dtype=float)
+    c = np.array([t[(s, 2)] - t[(s, 1)] / 2 for s in sizes])
+    root = np.sqrt(n)
+    if len(sizes) >= 2:
+        a, b = np.linalg.lstsq(np.column_stack([np.ones_like(root), root]), c, rcond=None)[0]
+        if a >= 0 and b >= 0:
+            return float(a), float(b)
+        if a < 0:
+            return 0.0, max(0.0, float(c @ root / (root @ root)))
+        return max(0.0, float(c.mean())), 0.0
+    return 0.0, max(0.0, float(c[0] / root[0]))
+
+
+def step_time(k: float, a: float, b: float, atoms: float, ranks: int) -> float:
+    """Seconds per shearing step of ``atoms`` discs on ``ranks`` ranks (the module docstring's T(P))."""
+    if ranks == 1:
+        return k * atoms
+    if ranks == 2:  # what a and b were fitted to
+        halo, messages = 1.0, 1.0
+    else:
+        halo, messages = 4.0 * math.sqrt(2.0 / ranks), (4.0 + math.log2(ranks)) / 3.0
+    return k * atoms / ranks + a * messages + b * math.sqrt(atoms) * halo
 
 
 def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float,
                width_ratio: float) -> dict:
-    """Estimated hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks,
-    at each parallel efficiency of ``EFFICIENCIES``."""
+    """Hours of a paper-scale packing and shearing on each of ``RANKS_PLANNED`` ranks, from the model."""
     largest = max(r["atoms"] for r in rows)
     one = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 1)
     two = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 2)
-    rate_1 = one["servo_atom_steps_per_s"]
+    k = one["servo_s"] / (one["steps"] * largest)
+    a, b = overhead_fit(rows)
     dem = cfg["dem"]
     shear_steps = dem["final_axial_strain"] / (dem["axial_strain_rate_per_s"] * timestep)
     pack_steps_paper = pack_steps * width_ratio
-    plan = [{"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": e,
-             "shear_h": shear_steps * paper_atoms / (rate_1 * n * e) / 3600,
-             "pack_h": pack_steps_paper * paper_atoms / (rate_1 * n * e) / 3600}
-            for n in RANKS_PLANNED for e in EFFICIENCIES]
-    return {"rate_1_rank": rate_1, "efficiency_2_ranks": two["servo_atom_steps_per_s"] / (2 * rate_1),
-            "largest_atoms": largest, "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
-            "pack_steps_demo": pack_steps, "pack_steps_paper": pack_steps_paper, "ranks": plan}
+    plan = []
+    for n in RANKS_PLANNED:
+        t = step_time(k, a, b, paper_atoms, n)
+        plan.append({"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": k * paper_atoms / (n * t),
+                     "shear_h": shear_steps * t / 3600, "pack_h": pack_steps_paper * t / 3600,
+                     "core_h": n * (shear_steps + pack_steps_paper) * t / 3600})
+    measured_2 = (one["servo_s"] / one["steps"]) / (2 * two["servo_s"] / two["steps"])
+    return {"k_s_per_atom_step": k, "overhead_a_s": a, "overhead_b_s": b, "largest_atoms": largest,
+            "efficiency_2_ranks": measured_2,
+            "efficiency_2_ranks_model": k * largest / (2 * step_time(k, a, b, largest, 2)),
+            "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
+            "pack_steps_start": pack_steps, "pack_steps_paper": pack_steps_paper,
+            "inertial_number": inertial_number(dem["axial_strain_rate_per_s"], dem["coarse_size_m"],
+                                               dem["density_kg_m3"], dem["confining_stress_Pa"]),
+            "ranks": plan}
 
 
 def markdown(result: dict) -> str:
     p = result["plan"]
     lines = ["# Shearing throughput and the paper-scale plan", "",
-             f"Start: `{result['start']}` tiled k x k; {result['steps']} servo-loop steps per run; "
-             f"load average {result['load_average']:.2f} on {result['cpus']} CPUs while measuring.", "",
-             "| tiles | discs | ranks | atom-steps/s (servo loop) | parallel efficiency |",
+             f"Start: `{result['start']}` ({result['config']}, packed in the demo box) tiled k x k; {result['steps']} "
+             f"shearing-loop steps per run, the faster of two; load average {result['load_average']:.2f} on "
+             f"{result['cpus']} CPUs while measuring. Commit {result['provenance']['commit'][:10]}.", "",
+             "| tiles | discs | ranks | atom-steps/s (shearing loop) | parallel efficiency |",
              "|---:|---:|---:|---:|---:|"]
     for r in result["rows"]:
         base = next(o for o in result["rows"] if o["atoms"] == r["atoms"] and o["ranks"] == 1)
         lines.append(f"| {r['tiles']} | {r['atoms']} | {r['ranks']} | {r['servo_atom_steps_per_s']:.3g} | "
                      f"{base['servo_s'] / r['servo_s'] / r['ranks']:.2f} |")
-    lines += ["", f"Paper scale: {p['paper_atoms']:.3g} discs, timestep {p['timestep_s']:.3g} s; shearing "
-              f"{p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} at {result['rate']:g} /s); packing "
-              f"~{p['pack_steps_paper']:.3g} steps (the start's {p['pack_steps_demo']:.3g} times the box-width ratio, "
-              "an estimate).", "",
-              f"Cost from the 1-rank rate at the largest size ({p['largest_atoms']} discs, "
-              f"{p['rate_1_rank']:.3g} atom-steps/s) at parallel efficiencies "
-              f"{' and '.join(f'{e:g}' for e in EFFICIENCIES)} (assumed: the 2-rank efficiency measured here, "
-              f"{p['efficiency_2_ranks']:.2f}, is that of two ranks on two shared, busy cores).", "",
-              "| ranks | discs per rank | efficiency | packing, h | shearing, h |", "|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['atoms_per_rank']:.3g} | {r['efficiency']:g} | {r['pack_h']:.1f} | "
-              f"{r['shear_h']:.1f} |" for r in p["ranks"]]
+    lines += ["", "Model (bench/cluster_scaling.py): T(P) = k N / P + a m(P) + b sqrt(N) h(P) seconds a step, "
+              f"k = {p['k_s_per_atom_step']:.3g} s per disc-step (one rank, {p['largest_atoms']} discs); the 2-rank "
+              f"overhead fitted as a + b sqrt(N): a = {p['overhead_a_s']:.3g} s, b = {p['overhead_b_s']:.3g} s; "
+              "h(P) = 4 sqrt(2 / P) (halo on four sides of a square sub-domain), m(P) = (4 + log2 P) / 3 (message "
+              f"stages). At the largest size the model gives a 2-rank efficiency of {p['efficiency_2_ranks_model']:.2f}"
+              f" (measured {p['efficiency_2_ranks']:.2f}).", "",
+              f"Paper scale: {p['paper_atoms']:.3g} discs (the start's density in the 0.6 m x 1.2 m box), timestep "
+              f"{p['timestep_s']:.3g} s; shearing {p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} "
+              f"at {result['rate']:g} /s, I = {p['inertial_number']:.2g}); packing ~{p['pack_steps_paper']:.3g} steps "
+              f"(the start's {p['pack_steps_start']:.3g} times the box-width ratio, an estimate).", "",
+              "| ranks | discs per rank | efficiency | packing, h | shearing, h | core-hours |",
+              "|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['atoms_per_rank']:.3g} | {r['efficiency']:.2f} | {r['pack_h']:.1f} | "
+              f"{r['shear_h']:.1f} | {r['core_h']:.0f} |" for r in p["ranks"]]
     return "\n".join(lines) + "\n"
 
 
 def main() -> None:
+    from bench_io import provenance
+
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--start", type=Path, default=Path("results/runs/SC20B/pack.h5"))
     parser.add_argument("--out", type=Path, default=Path("bench/results"))
     parser.add_argument("--config", type=Path, default=Path("config/paper.yaml"))
-    parser.add_argument("--tiles", type=int, nargs="+", default=[1, 2, 3])
+    parser.add_argument("--tiles", type=int, nargs="+", default=[1, 2])
     parser.add_argument("--steps", type=int, default=STEPS)
     parser.add_argument("--paper-atoms", type=float, help="discs of a paper-scale sample (default: the start's "
                         "disc count times the paper box's area over the start's)")
-    parser.add_argument("--pack-steps", type=float, help="steps the demo packing took (default: the start's)")
+    parser.add_argument("--pack-steps", type=float, help="steps the start's packing took (default: its own record)")
     args = parser.parse_args()
     if not args.start.exists():
-        raise SystemExit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
-    cfg = yaml.safe_load(args.config.read_text())
+        raise SystemExit(f"{args.start} does not exist: pack a sample of {args.config} first (see the docstring), "
+                         "or pass --start PACK.h5")
+    cfg = load_config(args.config)
     with h5py.File(args.start) as f:
         pack_steps = args.pack_steps or json.loads(f.attrs["summary"])["steps"]
     state, _, physics = shearing_start(args.start)
@@ -106,13 +167,13 @@ def main() -> None:
     rows = []
     for tiles in args.tiles:
         for ranks in (1, 2):
-            row = measure(args.start, ranks, args.steps, tiles)
+            row = measure(args.start, ranks, args.steps, tiles, loop_only=True)
             row["tiles"] = tiles
             rows.append(row)
             print(json.dumps(row), flush=True)
-    result = {"start": str(args.start), "steps": args.steps, "rows": rows, "cpus": os.cpu_count(),
-              "load_average": os.getloadavg()[0], "final_axial_strain": cfg["dem"]["final_axial_strain"],
-              "rate": cfg["dem"]["axial_strain_rate_per_s"],
+    result = {"start": str(args.start), "config": str(args.config), "steps": args.steps, "rows": rows,
+              "cpus": os.cpu_count(), "load_average": os.getloadavg()[0], "provenance": provenance(cfg),
+              "final_axial_strain": cfg["dem"]["final_axial_strain"], "rate": cfg["dem"]["axial_strain_rate_per_s"],
               "plan": paper_plan(rows, cfg, physics.timestep, paper_atoms, pack_steps, paper["width_m"] / (xhi - xlo))}
     args.out.mkdir(parents=True, exist_ok=True)
     (args.out / "cluster_scaling.json").write_text(json.dumps(result, indent=2))

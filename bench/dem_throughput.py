@@ -38,8 +38,10 @@ STEPS = 6000
 REPEATS = 2  # each mode and law timed twice, alternating, the faster kept (CPU time)
 
 
-def worker(start: Path, steps: int, tiles: int = 1) -> None:
-    """Run under mpirun: time both modes on ``start`` (tiled ``tiles`` x ``tiles``), print one JSON line on rank 0."""
+def worker(start: Path, steps: int, tiles: int = 1, loop_only: bool = False) -> None:
+    """Run under mpirun: time every mode and law on ``start`` (tiled ``tiles`` x ``tiles``; ``loop_only``:
+    the shearing loop with the plugin's law alone, as bench/cluster_scaling.py needs), print one
+    JSON line on rank 0."""
     import numpy as np
 
     from gsmtools.dem import lammps_env
@@ -104,20 +106,22 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
         if not sim.uses_plugin:
             raise SystemExit("the gsmtools LAMMPS plugin did not build (see the log): nothing to compare")
         sim.commands(fill("wall_forces.lmp", {}))  # the reductions, beside the plugin's compute
-        for _ in range(REPEATS):
-            for impl in ("plugin", "fallback"):
+        laws = ("plugin",) if loop_only else ("plugin", "fallback")
+        for _ in range(0 if loop_only else REPEATS):
+            for impl in laws:
                 wall_sums(impl)
                 keep(times, f"plain_{impl}", timed(lambda: sim.run(steps)))
         sim.servo_lateral_walls(rate)  # the plugin's law
         set_gains()
         law = "plugin"
         for _ in range(REPEATS):
-            for impl in ("plugin", "fallback"):
+            for impl in laws:
                 if impl != law:
                     servo_law(impl)
                     law = impl
                 wall_sums(impl)
-                keep(times, f"lammps_{impl}", timed(lambda: sim.run(steps)))
+                if not loop_only:
+                    keep(times, f"lammps_{impl}", timed(lambda: sim.run(steps)))
                 keep(times, f"servo_{impl}", timed(shearing_loop))
     if comm.Get_rank() == 0:
         row = {"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps, "servo_interval_steps": interval}
@@ -131,11 +135,16 @@ def worker(start: Path, steps: int, tiles: int = 1) -> None:
 MODES = ("plain", "lammps", "servo")
 
 
-def measure(start: Path, ranks: int, steps: int, tiles: int = 1) -> dict:
-    """One worker run on ``ranks`` ranks through the environment's mpirun: its row, rates added."""
+def measure(start: Path, ranks: int, steps: int, tiles: int = 1, loop_only: bool = False) -> dict:
+    """One worker run on ``ranks`` ranks through the environment's mpirun: its row, rates added
+    (``loop_only``: the shearing loop's with the plugin, alone)."""
     from packed_start import worker_row
 
-    row = worker_row(__file__, ranks, ["--start", str(start), "--steps", str(steps), "--tiles", str(tiles)])
+    row = worker_row(__file__, ranks, ["--start", str(start), "--steps", str(steps), "--tiles", str(tiles)]
+                     + (["--loop-only"] if loop_only else []))
+    if loop_only:
+        row["servo_atom_steps_per_s"] = row["atoms"] * row["steps"] / row["servo_s"]
+        return row
     for mode in MODES:
         for suffix in ("", "_fallback"):
             row[f"{mode}{suffix}_atom_steps_per_s"] = row["atoms"] * row["steps"] / row[f"{mode}{suffix}_s"]
@@ -183,9 +192,10 @@ def main() -> None:
     parser.add_argument("--note", default="", help="a line for the Markdown (e.g. what else ran on the machine)")
     parser.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--tiles", type=int, default=1, help=argparse.SUPPRESS)  # bench/cluster_scaling.py
+    parser.add_argument("--loop-only", action="store_true", help=argparse.SUPPRESS)  # bench/cluster_scaling.py
     args = parser.parse_args()
     if args.worker:
-        worker(args.start, args.steps, args.tiles)
+        worker(args.start, args.steps, args.tiles, args.loop_only)
         return
     if not args.start.exists():
         sys.exit(f"{args.start} does not exist: run `snakemake --cores 2` first, or pass --start PACK.h5")
