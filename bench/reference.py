@@ -43,6 +43,11 @@ FORMATS = {"phi_p_deg": ".2f", "phi_c_deg": ".2f", "eps_v_end_pct": ".2f", "Z_cs
            "a_n_cs": ".3f", "a_t_cs": ".3f"}
 
 
+#: The reviewer's checks of a run, kept in the ledger (%): ledger column -> analysis summary key.
+CHECKS = {"stress_gap_max_pct": "max_stress_difference", "walls_diff_pct": "qs_walls_worst_1pct",
+          "unbalanced_median_pct": "qs_unbalanced_median"}
+
+
 def core_seconds(study: Path, run: str) -> float:
     """CPU seconds of the packing and shearing jobs of run ``run`` (Snakemake benchmark files), NaN if missing."""
     total = 0.0
@@ -64,6 +69,8 @@ def run_row(study: Path, run: str, commit: str) -> dict:
            "core_s": core_seconds(study, run), "commit": commit, "collected": date.today().isoformat()}
     for column, key, factor, _ in REFERENCE_QUANTITIES:
         row[column] = factor * float(series.summary.get(key, math.nan))
+    for column, key in CHECKS.items():
+        row[column] = 100.0 * float(series.summary.get(key, math.nan))
     return row
 
 
@@ -115,12 +122,14 @@ def ledger_markdown(ledger: dict, cfg: dict) -> str:
     columns = [(c, label) for c, _, _, label in REFERENCE_QUANTITIES]
     lines = ["# The converged reference, run by run (config/reference.yaml)", "",
              f"Config SHA-256 {ledger['config_sha256'][:16]}; {len(ledger['runs'])} of {len(replicate_runs(cfg))} runs "
-             "done. QS: quasi-static by every criterion; core-s: CPU time of packing and shearing; commit: the code "
-             "that ran it.", "",
-             "| run | " + " | ".join(label for _, label in columns) + " | QS | core-s | commit | collected |",
-             "|---|" + "---:|" * (len(columns) + 2) + "---|---|"]
+             "done. QS: quasi-static by every criterion; gap: largest |contact / wall stress - 1| over the frames; "
+             "walls: largest difference of opposite walls' stress over 1 % of strain; unbalanced: median unbalanced-"
+             "force ratio (all in %); core-s: CPU time of packing and shearing; commit: the code that ran it.", "",
+             "| run | " + " | ".join(label for _, label in columns) + " | gap | walls | unbalanced | QS | core-s "
+             "| commit | collected |",
+             "|---|" + "---:|" * (len(columns) + 5) + "---|---|"]
     for run, r in ledger["runs"].items():
-        cells = [_fmt(r[c], FORMATS[c]) for c, _ in columns]
+        cells = [_fmt(r[c], FORMATS[c]) for c, _ in columns] + [_fmt(r.get(c, math.nan), ".2f") for c in CHECKS]
         lines.append(f"| {run} | " + " | ".join(cells) + f" | {'yes' if r['quasi_static'] else 'no'} "
                      f"| {_fmt(r['core_s'], '.0f')} | {r['commit'][:10]} | {r['collected']} |")
     todo = [run for run in replicate_runs(cfg) if run not in ledger["runs"]]
