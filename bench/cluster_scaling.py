@@ -11,13 +11,16 @@ timestep; the demo box so that it packs here in minutes).
 
 The model (``paper_plan``), per shearing step of N discs on P ranks:
 
-    T(P) = k N / P + a m(P) + b sqrt(N) h(P)
+    T(P) = k(N / P) N / P + a m(P) + b sqrt(N) h(P)
 
-* ``k``: seconds per disc-step on one rank, measured at the largest size;
-* the 2-rank overhead ``c(N) = T_2 - T_1 / 2`` (communication, and the wait for the slower
-  rank) is fitted over the sizes as ``a + b sqrt(N)``: ``a`` per step whatever the size (message
-  latency), ``b sqrt(N)`` growing with the halo, which is the length of the interface between the
-  two halves of the 1:2 box (two squares of side sqrt(A / 2): proportional to sqrt(N) at the same
+* ``k(n)``: seconds per disc-step of the computation (loop time less LAMMPS's Comm section) on one
+  rank holding n discs, measured at each size and interpolated in log n: a rank's share of a
+  bigger sample runs faster per disc when it fits the caches better, which is why two ranks
+  here can beat twice one;
+* the communication time per step on 2 ranks (LAMMPS's timer breakdown, Comm: halo exchange and
+  the wait for the slower rank), fitted over the sizes as ``a + b sqrt(N)``: ``a`` whatever the
+  size (message latency), ``b sqrt(N)`` growing with the halo, the interface between the two
+  halves of the 1:2 box (two squares of side sqrt(A / 2): proportional to sqrt(N) at the same
   density);
 * on P >= 8 ranks each interior rank holds a square of side sqrt(A / P) with halo on all four
   sides: ``h(P) = 4 sqrt(2 / P)`` times the 2-rank interface, an upper bound for ranks along the
@@ -41,6 +44,7 @@ import argparse
 import json
 import math
 import os
+from collections.abc import Callable
 from pathlib import Path
 
 import h5py
@@ -55,15 +59,24 @@ STEPS = 2000
 RANKS_PLANNED = (1, 8, 16, 32, 64)
 
 
+def compute_cost(rows: list[dict]) -> Callable[[float], float]:
+    """k(n): seconds per disc-step on one rank holding n discs, from the 1-rank rows, linear in log n
+    between the sizes measured and constant beyond them (a smaller share of a sample runs faster
+    per disc, as its neighbour lists fit the caches better)."""
+    one = sorted((r["atoms"], r["servo_s"] * (1.0 - r["comm_share"]) / (r["steps"] * r["atoms"]))
+                 for r in rows if r["ranks"] == 1)
+    logs, ks = np.log([n for n, _ in one]), np.array([k for _, k in one])
+    return lambda n: float(np.interp(math.log(n), logs, ks))
+
+
 def overhead_fit(rows: list[dict]) -> tuple[float, float]:
-    """(a, b) of the 2-rank overhead per step, c(N) = T_2 - T_1 / 2 = a + b sqrt(N), least squares
-    over the sizes measured on both rank counts, neither negative (one size: b alone)."""
-    sizes = sorted({r["atoms"] for r in rows if r["ranks"] == 2})
-    t = {(r["atoms"], r["ranks"]): r["servo_s"] / r["steps"] for r in rows}
-    n = np.array(sizes, dtype=float)
-    c = np.array([t[(s, 2)] - t[(s, 1)] / 2 for s in sizes])
-    root = np.sqrt(n)
-    if len(sizes) >= 2:
+    """(a, b) of the communication time per step on 2 ranks, c(N) = comm share x T_2 = a + b sqrt(N)
+    (LAMMPS's Comm section: halo exchange and the wait for the slower rank), least squares over the
+    sizes, neither negative (one size: b alone)."""
+    two = sorted((r["atoms"], r["comm_share"] * r["servo_s"] / r["steps"]) for r in rows if r["ranks"] == 2)
+    root = np.sqrt([n for n, _ in two])
+    c = np.array([t for _, t in two])
+    if len(two) >= 2:
         a, b = np.linalg.lstsq(np.column_stack([np.ones_like(root), root]), c, rcond=None)[0]
         if a >= 0 and b >= 0:
             return float(a), float(b)
@@ -73,15 +86,16 @@ def overhead_fit(rows: list[dict]) -> tuple[float, float]:
     return 0.0, max(0.0, float(c[0] / root[0]))
 
 
-def step_time(k: float, a: float, b: float, atoms: float, ranks: int) -> float:
+def step_time(k: Callable[[float], float], a: float, b: float, atoms: float, ranks: int) -> float:
     """Seconds per shearing step of ``atoms`` discs on ``ranks`` ranks (the module docstring's T(P))."""
+    share = atoms / ranks
     if ranks == 1:
-        return k * atoms
+        return k(share) * share
     if ranks == 2:  # what a and b were fitted to
         halo, messages = 1.0, 1.0
     else:
         halo, messages = 4.0 * math.sqrt(2.0 / ranks), (4.0 + math.log2(ranks)) / 3.0
-    return k * atoms / ranks + a * messages + b * math.sqrt(atoms) * halo
+    return k(share) * share + a * messages + b * math.sqrt(atoms) * halo
 
 
 def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float, pack_steps: float,
@@ -90,21 +104,23 @@ def paper_plan(rows: list[dict], cfg: dict, timestep: float, paper_atoms: float,
     largest = max(r["atoms"] for r in rows)
     one = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 1)
     two = next(r for r in rows if r["atoms"] == largest and r["ranks"] == 2)
-    k = one["servo_s"] / (one["steps"] * largest)
+    k = compute_cost(rows)
     a, b = overhead_fit(rows)
     dem = cfg["dem"]
     shear_steps = dem["final_axial_strain"] / (dem["axial_strain_rate_per_s"] * timestep)
     pack_steps_paper = pack_steps * width_ratio
+    serial = step_time(k, a, b, paper_atoms, 1)
     plan = []
     for n in RANKS_PLANNED:
         t = step_time(k, a, b, paper_atoms, n)
-        plan.append({"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": k * paper_atoms / (n * t),
+        plan.append({"ranks": n, "atoms_per_rank": paper_atoms / n, "efficiency": serial / (n * t),
+                     "comm_share": 1.0 - k(paper_atoms / n) * paper_atoms / n / t,
                      "shear_h": shear_steps * t / 3600, "pack_h": pack_steps_paper * t / 3600,
                      "core_h": n * (shear_steps + pack_steps_paper) * t / 3600})
-    measured_2 = (one["servo_s"] / one["steps"]) / (2 * two["servo_s"] / two["steps"])
-    return {"k_s_per_atom_step": k, "overhead_a_s": a, "overhead_b_s": b, "largest_atoms": largest,
-            "efficiency_2_ranks": measured_2,
-            "efficiency_2_ranks_model": k * largest / (2 * step_time(k, a, b, largest, 2)),
+    return {"k_s_per_atom_step": {str(r["atoms"]): k(r["atoms"]) for r in rows if r["ranks"] == 1},
+            "overhead_a_s": a, "overhead_b_s": b, "largest_atoms": largest,
+            "efficiency_2_ranks": one["servo_s"] / (2 * two["servo_s"]) * two["steps"] / one["steps"],
+            "comm_share_2_ranks": two["comm_share"],
             "paper_atoms": paper_atoms, "timestep_s": timestep, "shear_steps": shear_steps,
             "pack_steps_start": pack_steps, "pack_steps_paper": pack_steps_paper,
             "inertial_number": inertial_number(dem["axial_strain_rate_per_s"], dem["coarse_size_m"],
@@ -124,20 +140,23 @@ def markdown(result: dict) -> str:
         base = next(o for o in result["rows"] if o["atoms"] == r["atoms"] and o["ranks"] == 1)
         lines.append(f"| {r['tiles']} | {r['atoms']} | {r['ranks']} | {r['servo_atom_steps_per_s']:.3g} | "
                      f"{base['servo_s'] / r['servo_s'] / r['ranks']:.2f} |")
-    lines += ["", "Model (bench/cluster_scaling.py): T(P) = k N / P + a m(P) + b sqrt(N) h(P) seconds a step, "
-              f"k = {p['k_s_per_atom_step']:.3g} s per disc-step (one rank, {p['largest_atoms']} discs); the 2-rank "
-              f"overhead fitted as a + b sqrt(N): a = {p['overhead_a_s']:.3g} s, b = {p['overhead_b_s']:.3g} s; "
-              "h(P) = 4 sqrt(2 / P) (halo on four sides of a square sub-domain), m(P) = (4 + log2 P) / 3 (message "
-              f"stages). At the largest size the model gives a 2-rank efficiency of {p['efficiency_2_ranks_model']:.2f}"
-              f" (measured {p['efficiency_2_ranks']:.2f}).", "",
+    ks = ", ".join(f"{float(v):.3g} s at {n}" for n, v in p["k_s_per_atom_step"].items())
+    lines += ["", "Model (bench/cluster_scaling.py): T(P) = k(N / P) N / P + a m(P) + b sqrt(N) h(P) seconds a step; "
+              f"k(n), the computation per disc-step on one rank holding n discs: {ks} discs; the communication "
+              f"time on 2 ranks (LAMMPS's Comm section, {100 * p['comm_share_2_ranks']:.1f} % of the loop at "
+              f"{p['largest_atoms']} discs) fitted as a + b sqrt(N): a = {p['overhead_a_s']:.3g} s, "
+              f"b = {p['overhead_b_s']:.3g} s; h(P) = 4 sqrt(2 / P) (halo on four sides of a square sub-domain), "
+              f"m(P) = (4 + log2 P) / 3 (message stages). Measured 2-rank efficiency at the largest size: "
+              f"{p['efficiency_2_ranks']:.2f} (above 1 where half a sample fits the caches better than the whole).",
+              "",
               f"Paper scale: {p['paper_atoms']:.3g} discs (the start's density in the 0.6 m x 1.2 m box), timestep "
               f"{p['timestep_s']:.3g} s; shearing {p['shear_steps']:.3g} steps (to {result['final_axial_strain']:.0%} "
               f"at {result['rate']:g} /s, I = {p['inertial_number']:.2g}); packing ~{p['pack_steps_paper']:.3g} steps "
               f"(the start's {p['pack_steps_start']:.3g} times the box-width ratio, an estimate).", "",
-              "| ranks | discs per rank | efficiency | packing, h | shearing, h | core-hours |",
-              "|---:|---:|---:|---:|---:|---:|"]
-    lines += [f"| {r['ranks']} | {r['atoms_per_rank']:.3g} | {r['efficiency']:.2f} | {r['pack_h']:.1f} | "
-              f"{r['shear_h']:.1f} | {r['core_h']:.0f} |" for r in p["ranks"]]
+              "| ranks | discs per rank | efficiency | communication | packing, h | shearing, h | core-hours |",
+              "|---:|---:|---:|---:|---:|---:|---:|"]
+    lines += [f"| {r['ranks']} | {r['atoms_per_rank']:.3g} | {r['efficiency']:.2f} | {100 * r['comm_share']:.1f} % "
+              f"| {r['pack_h']:.1f} | {r['shear_h']:.1f} | {r['core_h']:.0f} |" for r in p["ranks"]]
     return "\n".join(lines) + "\n"
 
 

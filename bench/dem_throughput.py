@@ -123,8 +123,13 @@ def worker(start: Path, steps: int, tiles: int = 1, loop_only: bool = False) -> 
                 if not loop_only:
                     keep(times, f"lammps_{impl}", timed(lambda: sim.run(steps)))
                 keep(times, f"servo_{impl}", timed(shearing_loop))
+        if loop_only:  # one more run with LAMMPS's timer breakdown (the loop's runs skip it), for the Comm share
+            sim.commands(f"log {workdir / 'timing.log'}")
+            sim.lmp.command(f"run {steps} pre no post yes")
     if comm.Get_rank() == 0:
         row = {"ranks": comm.Get_size(), "atoms": state.n_atoms, "steps": steps, "servo_interval_steps": interval}
+        if loop_only:
+            row.update(timer_shares((workdir / "timing.log").read_text()))
         for key, (wall, cpu) in times.items():
             mode, impl = key.split("_")
             suffix = "" if impl == "plugin" else "_fallback"
@@ -133,6 +138,26 @@ def worker(start: Path, steps: int, tiles: int = 1, loop_only: bool = False) -> 
 
 
 MODES = ("plain", "lammps", "servo")
+
+
+def timer_shares(log: str) -> dict:
+    """Shares of LAMMPS's loop time spent in communication and in the fixes, summed over every run of a
+    LAMMPS log that printed its timer breakdown (``post yes``): ``comm_share`` = the Comm section's
+    time averaged over the ranks / the loop time (halo exchange, and the wait for the slowest rank);
+    ``modify_share`` the same of Modify."""
+    loop = comm_t = modify_t = 0.0
+    for line in log.splitlines():
+        if line.startswith("Loop time of "):
+            loop += float(line.split()[3])
+        elif "|" in line and line.split("|")[0].strip() in ("Comm", "Modify"):
+            avg = float(line.split("|")[2])
+            if line.startswith("Comm"):
+                comm_t += avg
+            else:
+                modify_t += avg
+    if loop <= 0.0:
+        raise ValueError("no run's timing breakdown in the LAMMPS log")
+    return {"comm_share": comm_t / loop, "modify_share": modify_t / loop, "loop_s": loop}
 
 
 def measure(start: Path, ranks: int, steps: int, tiles: int = 1, loop_only: bool = False) -> dict:
