@@ -100,8 +100,8 @@ def _box(cfg: dict, factor: float) -> dict:
 #: Knob -> levels: (label, function of the study config giving the changed ``dem`` values, or
 #: for the clumps (:data:`CLUMP_KNOBS`) the changed values of a tolerance set of bench/variant_runs.py).
 CLUMP_KNOBS = ("clump_tolerance", "sand_shape")
-#: Knobs only samples with sand have.
-SAND_KNOBS = ("sand_shape",)
+#: Knobs only samples with sand have (the others' runs would repeat the config's).
+SAND_KNOBS = ("fines_mass_scaling", "sand_shape")
 KNOBS = {
     "loading_rate": [*((f"I = {i:g}", lambda c, i=i: _rate(c, i)) for i in (4e-3, 1e-3)),
                      ("the config's", lambda c: {}), ("I = 0.0001", lambda c: _rate(c, 1e-4))],

@@ -25,8 +25,9 @@ def test_every_knob_of_the_issue_has_its_levels(plan):
     assert {k: len(set(v)) for k, v in levels.items()} == {
         "loading_rate": 4, "damping": 3, "fines_mass_scaling": 2, "clump_tolerance": 3, "box_size": 3,
         "timestep_factor": 3, "sand_shape": 2}
-    assert {p["sample"] for p in plan if p["knob"] == "sand_shape"} == {"SC20C"}  # SC0B has no sand
-    assert len(plan) == 18 * 2 * 2 + 2 * 2  # levels x samples x replicates, the sand's levels SC20C's only
+    for knob in ("sand_shape", "fines_mass_scaling"):
+        assert {p["sample"] for p in plan if p["knob"] == knob} == {"SC20C"}  # SC0B has no sand
+    assert len(plan) == 16 * 2 * 2 + 4 * 2  # levels x samples x replicates, the sand's levels SC20C's only
 
 
 def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_setting(plan, repo_root):
@@ -34,7 +35,7 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     dem = cfg["dem"]
     study = {p["setting"] for p in plan if p["is_study"]}
     assert len(study) == 1 and all(not p["changes"] for p in plan if p["is_study"])
-    assert sum(p["is_study"] for p in plan) == 6 * 2 * 2 + 2  # one level of each knob
+    assert sum(p["is_study"] for p in plan) == 5 * 2 * 2 + 2 * 2  # one level of each knob
     by = {(p["knob"], p["level"]): p["changes"] for p in plan}
     rate = by[("loading_rate", "I = 0.004")]["dem.axial_strain_rate_per_s"]
     assert inertial_number(rate, dem["coarse_size_m"], dem["density_kg_m3"],
