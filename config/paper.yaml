@@ -103,10 +103,10 @@ dem:                             # paper Tables 1-2, SI units
   timestep_factor: 0.2
   output_strain_interval: 0.01
   checkpoint_strain_interval: 0.05
-  mpi_tasks: 16                  # ranks per LAMMPS run, ~1e4 discs each: docs/cluster.md (bench/cluster_scaling.py)
+  mpi_tasks: 16                  # ranks per LAMMPS run, ~1e4 discs each, ~1.5 h and 24-33 core-hours a sample: docs/cluster.md
   packed_solid_fraction: 0.80
   loose_factor: 1.8
-  max_stage_steps: 30000000      # shearing takes 3.5e5 steps at 1 /s, packing ~3e5 (docs/cluster.md): room for 100x
+  max_stage_steps: 30000000      # shearing takes 8.4e5 steps at 0.0833 /s, packing ~2.4e5 (docs/cluster.md): room for 30x
   packing_fines_mass_scaling: true   # packing: fines as heavy as the lightest gravel body, 5x larger timestep
   shearing_fines_mass_scaling: true  # shearing too (a simplification; bench/results/quasi_static.md measures it)
 

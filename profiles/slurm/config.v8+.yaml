@@ -47,14 +47,14 @@ set-resources:
     mpi: "srun --mpi=pmi2 --kill-on-bad-exit=1"
     cpus_per_task: 1         # one CPU per rank (the rule's `threads` count ranks on a workstation)
     mem_mb: 4000             # a paper-scale sample (1.4e5-1.6e5 discs) needs well under 1 GB; head room for the run file
-    runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.35-0.6 h (docs/cluster.md,
-                             # bench/results/cluster_scaling.md); its step count is an estimate, hence 3x.
+    runtime: 180             # minutes: paper-scale packing on 16 ranks estimated at 0.3 h (docs/cluster.md,
+                             # bench/results/cluster_scaling.md); its step count is an estimate, hence the room.
                              # A job cut off at its limit resumes from its checkpoint (restart-times above)
   shear:
     mpi: "srun --mpi=pmi2 --kill-on-bad-exit=1"
     cpus_per_task: 1
     mem_mb: 4000
-    runtime: 180             # minutes: paper-scale shearing to 30 % at 1 /s on 16 ranks estimated at 0.45-0.8 h
+    runtime: 180             # minutes: paper-scale shearing to 30 % at 0.0833 /s on 16 ranks estimated at 1.1 h
   # A threaded rule (recognition training, when it lands) gets its CPUs here, e.g.
   #   train_detector: {cpus_per_task: 8, mem_mb: 16000, runtime: 240}
 
