@@ -11,8 +11,9 @@ phi_c, eps_v at the end, Z_cs, a_c, a_n, a_t at the critical state; the report's
 time of its packing and shearing jobs (``{study}/benchmarks/{pack,shear}/{run}.tsv``,
 Snakemake's benchmark files). They are added to the ledger ``reference_runs.json`` (and
 ``.md``) with the commit that collected them (``--commit``: the commit that ran them, when
-another checkout did) and the SHA-256 of the validated config, which every run of a ledger must
-share: a run already there is kept as it is, a ledger of another config is refused.
+another checkout did) and the SHA-256 of the settings the run depends on (``run_digest``): a
+run already there is kept as it is while those settings stay the same, and is to be run again
+when they change (a change of the sand's clumps leaves the runs of samples without sand valid).
 
 ``reference.json`` (and ``.md``) then hold, per sample whose replicates are all in the ledger,
 the mean and 95 % CI half width (Student t, :func:`gsmtools.analysis.replicates.t_interval`)
@@ -25,6 +26,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import json
 import math
 import sys
@@ -60,13 +62,30 @@ def core_seconds(study: Path, run: str) -> float:
     return total
 
 
-def run_row(study: Path, run: str, commit: str) -> dict:
-    """The ledger's row of one finished run: its quantities, quasi-static verdict, core-seconds and commit."""
+def run_digest(cfg: dict, sample: str) -> str:
+    """SHA-256 of what a run of ``sample`` depends on: the root seed, the sample, its materials, and
+    the recognition, shape, clump, DEM and analysis settings, the sand's clump settings only for
+    a sample with sand. A run stays valid when a setting it never used changes (the sand's clumps
+    for SC0B), and is to be run again when one it used does."""
+    spec = cfg["samples"][sample]
+    sand = spec["sand_content_percent"] > 0
+    used = {spec["coarse"]} | ({m for m, v in cfg["materials"].items() if v["class"] == "sand"} if sand else set())
+    clumps = {k: v for k, v in cfg["clumps"].items() if sand or not (k.endswith("_sand") or k == "sand_as_discs")}
+    relevant = {"seed": cfg["study"]["seed"], "sample": spec, "materials": {m: cfg["materials"][m] for m in used},
+                "clumps": clumps, **{k: cfg[k] for k in ("contours", "recognition", "shapes", "library", "dem",
+                                                        "analysis")}}
+    return hashlib.sha256(json.dumps(relevant, sort_keys=True, default=str).encode()).hexdigest()
+
+
+def run_row(study: Path, run: str, commit: str, digest: str) -> dict:
+    """The ledger's row of one finished run: its quantities, quasi-static verdict, checks, core-seconds,
+    the commit that ran it and the digest of the settings it used (:func:`run_digest`)."""
     series = read_series(study / "results" / "analysis" / f"{run}.h5")
     row = {"sample": series.sample, "replicate": series.replicate, "coarse": series.coarse,
            "sand_content_percent": series.sand_content_percent,
            "quasi_static": series.summary.get("qs_quasi_static", 0.0) == 1.0,
-           "core_s": core_seconds(study, run), "commit": commit, "collected": date.today().isoformat()}
+           "core_s": core_seconds(study, run), "commit": commit, "config_sha256": digest,
+           "collected": date.today().isoformat()}
     for column, key, factor, _ in REFERENCE_QUANTITIES:
         row[column] = factor * float(series.summary.get(key, math.nan))
     for column, key in CHECKS.items():
@@ -75,20 +94,23 @@ def run_row(study: Path, run: str, commit: str) -> dict:
 
 
 def update_ledger(ledger: dict | None, study: Path, cfg: dict, commit: str) -> dict:
-    """``ledger`` (None: a new one) with every finished run of ``study`` it lacks added; SystemExit when it
-    was made with another config."""
-    digest = provenance(cfg)["config_sha256"]
-    if ledger is None:
-        ledger = {"config_sha256": digest, "runs": {}}
-    elif ledger["config_sha256"] != digest:
-        raise SystemExit(f"the run ledger was made with another config (SHA-256 {ledger['config_sha256'][:16]}, "
-                         f"this one {digest[:16]}): its runs are not this reference's; move "
-                         "bench/results/reference_runs.json aside to start a new reference")
+    """``ledger`` (None: a new one) holding the runs of ``cfg``: each finished run of ``study`` that the
+    ledger lacks, or holds made with other settings (:func:`run_digest`), added; a run of other
+    settings with no new one in ``study`` dropped, with a message (it is to be run again)."""
+    runs = {} if ledger is None else dict(ledger["runs"])
     for run in replicate_runs(cfg):
-        if run not in ledger["runs"] and (study / "results" / "analysis" / f"{run}.h5").exists():
-            ledger["runs"][run] = run_row(study, run, commit)
+        digest = run_digest(cfg, run_sample(run)[0])
+        kept = runs.get(run)
+        if kept is not None and kept["config_sha256"] == digest:
+            continue
+        if (study / "results" / "analysis" / f"{run}.h5").exists():
+            runs[run] = run_row(study, run, commit, digest)
             print(f"{run}: added to the ledger", file=sys.stderr)
-    return ledger
+        elif kept is not None:
+            del runs[run]
+            print(f"{run}: dropped from the ledger, made with other settings than {cfg['study']['name']}'s: "
+                  "`make reference` runs it again", file=sys.stderr)
+    return {"runs": {run: runs[run] for run in replicate_runs(cfg) if run in runs}}
 
 
 def reference_table(ledger: dict, cfg: dict, commit: str) -> dict:
@@ -110,7 +132,8 @@ def reference_table(ledger: dict, cfg: dict, commit: str) -> dict:
         rows.append(row)
     run_commits = sorted({r["commit"] for r in runs.values()})
     return {"replicates": replicates, "complete": not missing, "missing": missing, "rows": rows,
-            "provenance": {"commit": commit, "config_sha256": ledger["config_sha256"], "run_commits": run_commits}}
+            "provenance": {"commit": commit, "config_sha256": provenance(cfg)["config_sha256"],
+                           "run_commits": run_commits}}
 
 
 def _fmt(value: float, fmt: str) -> str:
@@ -121,17 +144,19 @@ def ledger_markdown(ledger: dict, cfg: dict) -> str:
     """The runs done so far, one row each, and those still to do."""
     columns = [(c, label) for c, _, _, label in REFERENCE_QUANTITIES]
     lines = ["# The converged reference, run by run (config/reference.yaml)", "",
-             f"Config SHA-256 {ledger['config_sha256'][:16]}; {len(ledger['runs'])} of {len(replicate_runs(cfg))} runs "
-             "done. QS: quasi-static by every criterion; gap: largest |contact / wall stress - 1| over the frames; "
+             f"{len(ledger['runs'])} of {len(replicate_runs(cfg))} runs done. QS: quasi-static by every criterion; "
+             "gap: largest |contact / wall stress - 1| over the frames; "
              "walls: largest difference of opposite walls' stress over 1 % of strain; unbalanced: median unbalanced-"
-             "force ratio (all in %); core-s: CPU time of packing and shearing; commit: the code that ran it.", "",
+             "force ratio (all in %); core-s: CPU time of packing and shearing; commit: the code that ran it; "
+             "settings: SHA-256 of the settings the run used (bench/reference.py, run_digest).", "",
              "| run | " + " | ".join(label for _, label in columns) + " | gap | walls | unbalanced | QS | core-s "
-             "| commit | collected |",
-             "|---|" + "---:|" * (len(columns) + 5) + "---|---|"]
+             "| commit | settings | collected |",
+             "|---|" + "---:|" * (len(columns) + 5) + "---|---|---|"]
     for run, r in ledger["runs"].items():
         cells = [_fmt(r[c], FORMATS[c]) for c, _ in columns] + [_fmt(r.get(c, math.nan), ".2f") for c in CHECKS]
         lines.append(f"| {run} | " + " | ".join(cells) + f" | {'yes' if r['quasi_static'] else 'no'} "
-                     f"| {_fmt(r['core_s'], '.0f')} | {r['commit'][:10]} | {r['collected']} |")
+                     f"| {_fmt(r['core_s'], '.0f')} | {r['commit'][:10]} | {r['config_sha256'][:10]} "
+                     f"| {r['collected']} |")
     todo = [run for run in replicate_runs(cfg) if run not in ledger["runs"]]
     lines += ["", f"Still to run: {', '.join(todo)}." if todo else "Every run is done.", ""]
     return "\n".join(lines)

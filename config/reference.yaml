@@ -1,6 +1,6 @@
 # The converged reference of the speed/accuracy trade (issue 13): the demo study's SC0B, SC20B,
 # SC0C and SC20C in the demo box, each from 3 independent packings, at the slowest loading rate,
-# the finest coarse clumps and the smallest timestep factor affordable on a 2-core machine.
+# the finest clumps and the smallest timestep factor affordable on a 2-core machine.
 # Everything else is the demo's (same seed, libraries and box), so that the trade curves
 # (bench/trade.py) measure the demo's choices against it, one knob at a time.
 #
@@ -9,19 +9,17 @@
 # It runs in its own folder, reference/ (results/, logs/ and checkpoints there), so the demo's
 # results stay as they are; a stage stopped midway resumes from its checkpoint when the command
 # is run again. Every finished run is kept in bench/results/reference_runs.json (its quantities,
-# core-seconds, commit and this config's digest: `python bench/reference.py`), so the reference
+# core-seconds, commit and the digest of the settings it used: `python bench/reference.py`), so the reference
 # grows run by run across sessions; bench/results/reference.* hold mean and 95 % CI once all 12
 # runs are in.
 #
-# Sand grains stay one disc each, as in the demo. Sand clumps would cost 3.2x the core-seconds
-# of a sand-bearing run (bench/results/clump_mechanics.md): about 4 h on one core for SC20C
-# here, more than a session of this machine, whose run folders do not outlive a session. Their
-# effect is measured on its own there (SC20C at I = 3e-4: phi_p +5.2 deg, phi_c +1.9 deg, six
-# and two times the packing scatter), and the report quotes it: the reference is converged in
-# rate, timestep and coarse shapes, not in the shape of the sand.
-# Cost, from bench/results/clump_mechanics.md (tight set, scaled by 3x the steps for the rate
-# and 4/3 for the timestep): SC0B ~2,700, SC0C ~1,700, SC20B and SC20C ~5,000 core-seconds per
-# replicate; about 4 core-hours per replicate of the four samples, 12 in all.
+# Sand grains are clumps too, as tight as the coarse bodies: the demo's one-disc sand lowers
+# SC20C's phi_p by 5.2 deg (bench/results/clump_mechanics.md), a bias no reference may carry.
+# Cost, measured (bench/results/reference_runs.md, one core a run): SC0B about 950, SC0C about
+# 650 core-seconds a replicate; SC20B and SC20C, estimated from the demo's ratios with sand clumps
+# (bench/results/clump_mechanics.md), about 2 h each: some 13 core-hours for all 12 runs, two
+# sand-bearing runs at a time in a session of this machine. Each run is kept as it finishes
+# (bench/reference.py), and a change of the sand's settings leaves the sand-free runs valid.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: reference
@@ -88,10 +86,10 @@ clumps:                          # multisphere bodies (DESIGN.md 5); bench/resul
   max_ei_error_coarse: 0.02      # |EI(disc union) - EI(contour)|, dimensionless (demo 0.03)
   max_hausdorff_coarse: 0.035    # corner measure: Hausdorff distance of the outlines, in d_eq (demo 0.05)
   min_area_iou_coarse: 0.93      # area IoU of the disc union and the polygon (demo 0.90)
-  max_ei_error_sand: 0.05        # the demo's (unused while sand grains are discs)
-  max_hausdorff_sand: 0.08
-  min_area_iou_sand: 0.85
-  sand_as_discs: true            # as the demo: sand clumps cost more than a session here (header)
+  max_ei_error_sand: 0.02        # sand: as tight as the coarse bodies here
+  max_hausdorff_sand: 0.035
+  min_area_iou_sand: 0.93
+  sand_as_discs: false           # sand grains are clumps (the demo's one-disc sand is a simplification the trade measures)
   max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units

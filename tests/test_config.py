@@ -228,8 +228,9 @@ def test_the_reference_is_the_demo_with_only_its_stated_knobs_changed(repo_root)
     ref = load_config(repo_root / "config" / "reference.yaml")
     assert ref["study"] == {**demo["study"], "name": "reference", "replicates": 3}
     assert ref["samples"] == {k: demo["samples"][k] for k in ("SC0B", "SC20B", "SC0C", "SC20C")}
-    assert ref["clumps"] == {**demo["clumps"], "max_ei_error_coarse": 0.02, "max_hausdorff_coarse": 0.035,
-                             "min_area_iou_coarse": 0.93}
+    assert ref["clumps"] == {**demo["clumps"], "sand_as_discs": False, "max_ei_error_coarse": 0.02,
+                             "max_hausdorff_coarse": 0.035, "min_area_iou_coarse": 0.93, "max_ei_error_sand": 0.02,
+                             "max_hausdorff_sand": 0.035, "min_area_iou_sand": 0.93}
     assert ref["dem"] == {**demo["dem"], "axial_strain_rate_per_s": 0.117, "timestep_factor": 0.15}
     assert inertial_number(0.117, demo["dem"]["coarse_size_m"], demo["dem"]["density_kg_m3"],
                            demo["dem"]["confining_stress_Pa"]) == pytest.approx(1.0e-4, rel=0.01)

@@ -71,14 +71,24 @@ def test_runs_accumulate_and_a_sample_is_tabled_when_its_replicates_are_all_in(t
     assert f"3 of {len(replicate_runs(cfg))} runs done" in (out / "reference_runs.md").read_text()
 
 
-def test_a_ledger_of_another_config_or_a_study_with_no_run_is_refused(tmp_path, repo_root, cfg):
+def test_a_run_is_kept_while_the_settings_it_used_stay_and_dropped_when_they_change(tmp_path, repo_root, cfg):
+    """The sand's clump settings leave a sample without sand valid; a change of a DEM setting drops every run."""
     out = tmp_path / "out"
     empty = _run(repo_root, tmp_path / "nothing", out)
     assert empty.returncode != 0 and "make reference" in empty.stderr and not (out / "reference.json").exists()
-    run = replicate_runs(cfg)[0]
-    _finish(tmp_path / "s", cfg, run, 40.0)
+    sand_free = next(r for r in replicate_runs(cfg) if cfg["samples"][run_sample(r)[0]]["sand_content_percent"] == 0)
+    sandy = next(r for r in replicate_runs(cfg) if cfg["samples"][run_sample(r)[0]]["sand_content_percent"] > 0)
+    for run in (sand_free, sandy):
+        _finish(tmp_path / "s", cfg, run, 40.0)
     assert _run(repo_root, tmp_path / "s", out).returncode == 0
-    other = tmp_path / "other.yaml"
-    other.write_text((repo_root / "config" / "reference.yaml").read_text().replace("replicates: 3", "replicates: 4"))
-    refused = _run(repo_root, tmp_path / "s", out, str(other))
-    assert refused.returncode != 0 and "another config" in refused.stderr
+    text = (repo_root / "config" / "reference.yaml").read_text()
+    sand = tmp_path / "sand.yaml"
+    sand.write_text(text.replace("min_area_iou_sand: ", "min_area_iou_sand: 0.9  # was "))
+    kept = _run(repo_root, tmp_path / "nothing", out, str(sand))
+    assert kept.returncode == 0, kept.stderr[-2000:]
+    assert set(json.loads((out / "reference_runs.json").read_text())["runs"]) == {sand_free}
+    assert f"{sandy}: dropped" in kept.stderr
+    dem = tmp_path / "dem.yaml"
+    dem.write_text(text.replace("friction_shearing: 0.5", "friction_shearing: 0.4"))
+    gone = _run(repo_root, tmp_path / "nothing", out, str(dem))
+    assert gone.returncode != 0 and f"{sand_free}: dropped" in gone.stderr  # nothing left: run it again
