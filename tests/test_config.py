@@ -236,3 +236,14 @@ def test_the_reference_is_the_demo_with_only_its_stated_knobs_changed(repo_root)
                            demo["dem"]["confining_stress_Pa"]) == pytest.approx(1.0e-4, rel=0.01)
     rest = set(demo) - {"study", "samples", "clumps", "dem"}
     assert {k: ref[k] for k in rest} == {k: demo[k] for k in rest}
+
+
+def test_the_accurate_preset_is_the_reference_settings_on_the_demo_samples(repo_root):
+    """config/accurate.yaml (issue 13's preset): the reference's physics, the demo's eight samples, one packing."""
+    demo = load_config(repo_root / "config" / "config.yaml")
+    ref = load_config(repo_root / "config" / "reference.yaml")
+    acc = load_config(repo_root / "config" / "accurate.yaml")
+    assert acc["study"] == {**ref["study"], "name": "accurate", "replicates": 1}
+    assert acc["samples"] == demo["samples"]
+    rest = set(ref) - {"study", "samples"}
+    assert {k: acc[k] for k in rest} == {k: ref[k] for k in rest}
