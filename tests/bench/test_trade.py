@@ -47,12 +47,12 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     assert by[("box_size", "2 x")]["dem.boxes"][dem["scale"]] == {"width_m": 2 * box["width_m"],
                                                                     "height_m": 2 * box["height_m"]}
     assert by[("clump_tolerance", "all discs")]["clumps.max_discs"] == 1
-    # the tight level is the reference's clumps: tight tolerances, the sand as the config has it
+    # the tight level: the reference's coarse tolerances, the sand as the config has it (sand_shape is its own knob)
     reference = load_config(repo_root / "config" / "reference.yaml")["clumps"]
     tight = by[("clump_tolerance", "tight")]
     assert {k: tight.get(f"clumps.{k}", v) for k, v in cfg["clumps"].items() if k.endswith("_coarse")} == {
         k: v for k, v in reference.items() if k.endswith("_coarse")}
-    assert "clumps.sand_as_discs" not in tight and reference["sand_as_discs"] == cfg["clumps"]["sand_as_discs"]
+    assert "clumps.sand_as_discs" not in tight
     assert by[("sand_shape", "clumps")] == {"clumps.sand_as_discs": False}
     # replicates of a point: the same setting, their own run folders
     runs = [p["run"] for p in plan if p["knob"] == "damping" and p["level"] == "local 0.3" and p["sample"] == "SC0B"]
