@@ -65,6 +65,7 @@ import fcntl
 import json
 import logging
 import math
+import sys
 import tempfile
 from pathlib import Path
 
@@ -221,16 +222,20 @@ def _ledger(path: Path, run: str | None = None, row: dict | None = None) -> dict
 
 
 def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path,
-        ledger: Path) -> list[dict]:
+        ledger: Path, collect: bool = False) -> list[dict]:
     """Every run of the plan, each taken from the ledger ``ledger`` (JSON: run name -> result row with
     the commit that made it) when there, else run and added to it at once; so a trade spread over
-    sessions whose run folders are lost keeps every run that finished."""
+    sessions whose run folders are lost keeps every run that finished. ``collect``: the runs of
+    the ledger only, nothing run (the others are named on stderr)."""
     from mpi4py import MPI
 
     commit = provenance(cfg)["commit"]
-    rows = []
+    rows, missing = [], []
     for p in plan(cfg, knobs, samples, replicates):
         done = _ledger(ledger)
+        if p["run"] not in done and collect:
+            missing.append(f"{p['knob']} {p['level']} {p['sample']} r{p['replicate']}")
+            continue
         if p["run"] not in done:
             result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
                                  p["replicate"])
@@ -238,6 +243,8 @@ def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replic
         row = {k: v for k, v in p.items() if k != "config"} | done[p["run"]]
         rows.append(row)
         print(json.dumps(row), flush=True)
+    if missing:
+        print(f"{len(missing)} runs of the plan not yet in {ledger}: {'; '.join(missing)}", file=sys.stderr)
     return rows
 
 
@@ -349,6 +356,7 @@ def main() -> None:
     parser.add_argument("--replicates", type=int, default=1,
                         help="runs per level and sample from independent packings (3 for CIs of the points)")
     parser.add_argument("--plan", action="store_true", help="print what would run (JSON lines) and stop")
+    parser.add_argument("--collect", action="store_true", help="table the runs of the ledger only, running none")
     parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
     args = parser.parse_args()
     cfg = load_config(args.config)
@@ -369,7 +377,10 @@ def main() -> None:
     logging.basicConfig(level=logging.WARNING)
     out = args.out if not args.quick else Path(tempfile.gettempdir())
     rows = run(cfg, args.libraries, args.knobs, args.samples, args.replicates, args.work / name,
-               out / f"{name}_runs.json")
+               out / f"{name}_runs.json", args.collect)
+    if not rows:
+        raise SystemExit(f"no run of the plan is in {out / f'{name}_runs.json'} yet: run bench/trade.py "
+                         "without --collect")
     pts = points(rows)
     compare(pts, reference)
     result = {"knobs": args.knobs, "samples": args.samples, "replicates": args.replicates,
