@@ -88,8 +88,9 @@ def test_row19_a_killed_shearing_resumes_as_if_never_stopped_on_1_and_2_ranks(ti
 def test_row20_sigterm_checkpoints_and_stops_and_the_rerun_resumes(tiny_stage, sheared):
     folder, out = tiny_stage.folder / "ck-term", tiny_stage.folder / "term.h5"
     proc = start_shearing(tiny_stage, out, folder)
-    wait_for(folder / "shear.lammps" / "assembly.data", proc)  # the stage has started
-    time.sleep(1.0)
+    # mid-run: its first checkpoint is written (the tiny stage shears for about a second, so a fixed wait
+    # after its start could outlast it), three quarters of the run still to go
+    wait_for(folder / CKPT, proc)
     os.killpg(proc.pid, signal.SIGTERM)  # as SLURM signals every process of a job step at its time limit
     _, err = proc.communicate(timeout=60)
     assert proc.returncode == 143, err[-3000:]
