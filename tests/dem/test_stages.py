@@ -208,7 +208,7 @@ def test_killed_run_resumes_from_its_checkpoint(tiny, sheared):
                             start_new_session=True)
     deadline = time.time() + 300
     while not (ckpt / "shear.ckpt.h5").exists() and time.time() < deadline and proc.poll() is None:
-        time.sleep(0.2)
+        time.sleep(0.02)  # poll often: what is left of the run after the checkpoint takes well under a second
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     assert (ckpt / "shear.ckpt.h5").exists() and not (tmp / "killed.h5").exists()
