@@ -44,7 +44,9 @@ the Pareto plot is left out.
 
 Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
 that made it; a run's name holds the digest of its config), and a run found there is not run
-again: the trade, days on two cores, grows across sessions whose run folders are lost. Two
+again: the trade, days on two cores, grows across sessions whose run folders are lost. A run
+that fails (the stability guards stop an unstable integration) is kept as the result of its
+level, with its message, and tabled as failed. Two
 processes, one per core with their own ``--samples`` and ``--work``, share it (it is written
 under a lock); a last run over every sample then finds all its runs there and tables them.
 
@@ -67,11 +69,13 @@ import logging
 import math
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from gsmtools.analysis.replicates import t_interval
 from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
+from gsmtools.dem.simulation import StageError
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.report.measured import difference_band
 
@@ -162,7 +166,8 @@ def points(rows: list[dict]) -> list[dict]:
         point = {"knob": knob, "level": level, "sample": sample, "setting": runs[0]["setting"],
                  "is_study": runs[0]["is_study"], "runs": len(runs),
                  "core_s": sum(r["core_s"] for r in runs) / len(runs),
-                 "quasi_static": sum(bool(r["quasi_static"]) for r in runs)}
+                 "quasi_static": sum(bool(r["quasi_static"]) for r in runs),
+                 "failed": [r["failed"] for r in runs if "failed" in r]}
         for key, _, _, _ in QUANTITIES:
             point[key], point[f"{key}_ci95"] = t_interval([r[key] for r in runs])
         out.append(point)
@@ -178,7 +183,7 @@ def compare(pts: list[dict], reference: dict | None) -> None:
         r = ref.get(p["sample"])
         p["diff"], p["within_ci"], p["ci95"] = {}, {}, {}
         for key, column, factor, _ in QUANTITIES:
-            if r is None:
+            if r is None or not math.isfinite(p[key]):  # no reference, or every run of the point failed
                 continue
             d = factor * p[key] - r[column]["mean"]
             band = difference_band(r[column]["ci95"], r["replicates"], factor * p[f"{key}_ci95"])
@@ -237,10 +242,17 @@ def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replic
             missing.append(f"{p['knob']} {p['level']} {p['sample']} r{p['replicate']}")
             continue
         if p["run"] not in done:
-            result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
-                                 p["replicate"])
-            done = _ledger(ledger, p["run"], {k: v for k, v in result.items() if k != "clumps"} | {"commit": commit})
-        row = {k: v for k, v in p.items() if k != "config"} | done[p["run"]]
+            t0 = time.process_time()
+            try:
+                result = run_variant(MPI.COMM_WORLD, p["config"], libraries, p["sample"], work / p["run"], work,
+                                     p["replicate"])
+                kept = {k: v for k, v in result.items() if k != "clumps"}
+            except StageError as exc:  # an unstable or crashed run is a result of its level: kept, not rerun
+                print(f"{p['run']} ({p['knob']} {p['level']}, {p['sample']}) failed: {exc}", file=sys.stderr)
+                kept = {"failed": str(exc), "core_s": time.process_time() - t0, "quasi_static": False}
+            done = _ledger(ledger, p["run"], kept | {"commit": commit})
+        row = {k: v for k, v in p.items() if k != "config"} | {key: math.nan for key, _, _, _ in QUANTITIES}
+        row |= done[p["run"]]
         rows.append(row)
         print(json.dumps(row), flush=True)
     if missing:
@@ -271,9 +283,15 @@ def markdown(result: dict) -> str:
                                  else "-")
                 else:
                     cells.append(f"{f * p[k]:.3g}{ci}")
+            if len(p["failed"]) == p["runs"]:
+                cells = ["failed"] * len(QUANTITIES)
             lines.append(f"| {p['level']} | {p['sample']} | {p['core_s']:.0f} | " + " | ".join(cells)
                          + f" | {p['quasi_static']}/{p['runs']} |")
         lines.append("")
+        lines += [f"Failed: {p['level']}, {p['sample']}: {message}" for p in result["points"]
+                  if p["knob"] == knob for message in p["failed"]]
+        if lines[-1] != "":
+            lines.append("")
     if ref:
         lines += ["## Every setting: cost and error", "", "core-s: one run of each sample; error: mean |difference| "
                   "over samples and quantities, "

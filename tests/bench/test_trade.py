@@ -4,6 +4,7 @@ import json
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 
 from gsmtools.config import load_config
@@ -84,3 +85,35 @@ def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(rep
     # damping's three and the config's timestep factor (its "local 0.7" run) come from the ledger
     assert len(calls) == 3 + 2 and [r["phi_p_deg"] for r in again][:3] == [41.0, 42.0, 43.0]
     assert len(json.loads(ledger.read_text())) == 5
+
+
+def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(repo_root, tmp_path, monkeypatch):
+    import types
+
+    monkeypatch.syspath_prepend(str(repo_root / "bench"))
+    monkeypatch.setitem(sys.modules, "mpi4py", types.SimpleNamespace(MPI=types.SimpleNamespace(COMM_WORLD=None)))
+    import trade
+
+    from gsmtools.dem.simulation import StageError
+
+    calls = []
+
+    def fake_run(comm, cfg, libraries, sample, run_dir, work, replicate):
+        calls.append(run_dir.name)
+        if cfg["dem"]["timestep_factor"] == 0.35:
+            raise StageError("discs shake at step 137200: the integration is unstable")
+        return {key: 1.0 for key, _, _, _ in trade.QUANTITIES} | {"core_s": 10.0, "quasi_static": True}
+
+    monkeypatch.setattr(trade, "run_variant", fake_run)
+    cfg = load_config(repo_root / "config" / "config.yaml")
+    ledger = tmp_path / "trade_runs.json"
+    for _ in range(2):  # the second time every run, the failed one too, comes from the ledger
+        rows = trade.run(cfg, tmp_path, ["timestep_factor"], ["SC0B"], 1, tmp_path / "work", ledger)
+    assert len(calls) == 3
+    failed = [r for r in rows if r["level"] == "0.35"]
+    assert len(failed) == 1 and "unstable" in failed[0]["failed"] and np.isnan(failed[0]["phi_p_deg"])
+    pts = trade.points(rows)
+    trade.compare(pts, None)
+    md = trade.markdown({"knobs": ["timestep_factor"], "samples": ["SC0B"], "replicates": 1, "reference": None,
+                         "provenance": {"commit": "c", "config_sha256": "0" * 64}, "points": pts, "settings": []})
+    assert "| 0.35 | SC0B |" in md and "| failed |" in md and "Failed: 0.35, SC0B: discs shake" in md
