@@ -60,8 +60,10 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     assert len(set(runs)) == 2
 
 
-def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(repo_root, tmp_path, monkeypatch):
-    """The trade spans sessions whose run folders are lost: its finished runs live in the ledger."""
+@pytest.fixture
+def faked(repo_root, monkeypatch):
+    """bench/trade.py imported with MPI faked, and a function that puts ``result(cfg, calls)`` in place of
+    a run: returns the module, the list of the runs made and the demo config."""
     import types
 
     monkeypatch.syspath_prepend(str(repo_root / "bench"))
@@ -70,12 +72,21 @@ def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(rep
 
     calls = []
 
-    def fake_run(comm, cfg, libraries, sample, run_dir, work, replicate):
-        calls.append(run_dir.name)
-        return {"phi_p_deg": 40.0 + len(calls), "core_s": 10.0, "quasi_static": True, "clumps": {"big": 1}}
+    def install(result):
+        def fake_run(comm, cfg, libraries, sample, run_dir, work, replicate):
+            calls.append(run_dir.name)
+            return result(cfg, calls)
 
-    monkeypatch.setattr(trade, "run_variant", fake_run)
-    cfg = load_config(repo_root / "config" / "config.yaml")
+        monkeypatch.setattr(trade, "run_variant", fake_run)
+
+    return trade, calls, install, load_config(repo_root / "config" / "config.yaml")
+
+
+def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(tmp_path, faked):
+    """The trade spans sessions whose run folders are lost: its finished runs live in the ledger."""
+    trade, calls, install, cfg = faked
+    install(lambda cfg, calls: {"phi_p_deg": 40.0 + len(calls), "core_s": 10.0, "quasi_static": True,
+                                "clumps": {"big": 1}})
     ledger = tmp_path / "trade_runs.json"
     first = trade.run(cfg, tmp_path, ["damping"], ["SC0B"], 1, tmp_path / "work", ledger)
     assert len(calls) == 3 and [r["phi_p_deg"] for r in first] == [41.0, 42.0, 43.0]
@@ -87,25 +98,17 @@ def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(rep
     assert len(json.loads(ledger.read_text())) == 5
 
 
-def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(repo_root, tmp_path, monkeypatch):
-    import types
-
-    monkeypatch.syspath_prepend(str(repo_root / "bench"))
-    monkeypatch.setitem(sys.modules, "mpi4py", types.SimpleNamespace(MPI=types.SimpleNamespace(COMM_WORLD=None)))
-    import trade
-
+def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(tmp_path, faked):
     from gsmtools.dem.simulation import StageError
 
-    calls = []
+    trade, calls, install, cfg = faked
 
-    def fake_run(comm, cfg, libraries, sample, run_dir, work, replicate):
-        calls.append(run_dir.name)
+    def result(cfg, calls):
         if cfg["dem"]["timestep_factor"] == 0.35:
             raise StageError("discs shake at step 137200: the integration is unstable")
         return {key: 1.0 for key, _, _, _ in trade.QUANTITIES} | {"core_s": 10.0, "quasi_static": True}
 
-    monkeypatch.setattr(trade, "run_variant", fake_run)
-    cfg = load_config(repo_root / "config" / "config.yaml")
+    install(result)
     ledger = tmp_path / "trade_runs.json"
     for _ in range(2):  # the second time every run, the failed one too, comes from the ledger
         rows = trade.run(cfg, tmp_path, ["timestep_factor"], ["SC0B"], 1, tmp_path / "work", ledger)
