@@ -203,11 +203,11 @@ def settings_error(pts: list[dict]) -> list[dict]:
         s["errors"] += [abs(d) / p["ci95"][k] for k, d in p["diff"].items() if p["ci95"][k] > 0]
     every = max(len(s["core_s"]) for s in by.values()) if by else 0
     out = [{"setting": " / ".join(sorted(s["labels"])), "core_s": sum(s["core_s"].values()),
-            "samples": sorted(s["core_s"]),
+            "samples": sorted(s["core_s"]), "compared": len(s["core_s"]) == every,
             "error_ci": sum(s["errors"]) / len(s["errors"]) if s["errors"] else float("nan")} for s in by.values()]
     for s in out:  # a setting with runs of only some samples is neither cheaper nor closer: not compared
-        s["pareto"] = len(s["samples"]) == every and math.isfinite(s["error_ci"]) and not any(
-            o is not s and len(o["samples"]) == every and o["core_s"] <= s["core_s"] and o["error_ci"] <= s["error_ci"]
+        s["pareto"] = s["compared"] and math.isfinite(s["error_ci"]) and not any(
+            o is not s and o["compared"] and o["core_s"] <= s["core_s"] and o["error_ci"] <= s["error_ci"]
             and (o["core_s"] < s["core_s"] or o["error_ci"] < s["error_ci"]) for o in out)
     return sorted(out, key=lambda s: s["core_s"])
 
@@ -299,9 +299,8 @@ def markdown(result: dict) -> str:
                   "over samples and quantities, "
                   "in units of the reference's 95 % CI; Pareto: no other setting is both cheaper and closer.", "",
                   "| setting | core-s | error (CIs) | Pareto |", "|---|---:|---:|---|"]
-        every = max(len(s["samples"]) for s in result["settings"]) if result["settings"] else 0
         lines += [f"| {s['setting']} | {s['core_s']:.0f} | {s['error_ci']:.2f} | "
-                  + ("yes" if s["pareto"] else "" if len(s["samples"]) == every else
+                  + ("yes" if s["pareto"] else "" if s["compared"] else
                      f"not compared: {', '.join(s['samples'])} only") + " |" for s in result["settings"]]
         lines.append("")
     lines += [f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""]
