@@ -146,7 +146,7 @@ def _recipe_of(grains: dict) -> dict:
 def fold_weights(cfg: dict, real: Path, work: Path, test: Path, others: list[Path]) -> Path:
     """Weights of the fold that holds ``test`` out (trained here unless ``work`` has them)."""
     from gsmtools.config import derived_seed
-    from gsmtools.pipeline import train_grain_segmenter
+    from gsmtools.pipeline import grain_state_path, train_grain_segmenter
     from gsmtools.recognition.checkpoint import save_weights
     from gsmtools.recognition.segmenter import SegmenterArch, load_segmenter
 
@@ -160,7 +160,8 @@ def fold_weights(cfg: dict, real: Path, work: Path, test: Path, others: list[Pat
             if _recipe_of(payload.get("config", {})) == _recipe_of(grains) and trained & fh == {p.stem for p in others}:
                 return candidate
     print(f"training the fold without {test.name} ...", flush=True)
-    model, history, extra = train_grain_segmenter(grains, cfg["materials"], derived_seed(cfg, "recognition", "grains"))
+    model, history, extra = train_grain_segmenter(grains, cfg["materials"], derived_seed(cfg, "recognition", "grains"),
+                                                  grain_state_path(path))
     assert test.stem not in {Path(n).stem for n in extra["train_photos"]}
     save_weights(path, "grains", SegmenterArch(**grains["arch"]), model.state_dict(), history, extra)
     return path

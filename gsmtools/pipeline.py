@@ -271,9 +271,11 @@ def make_unet_weights(material: str, material_cfg: Mapping[str, Any], recognitio
     log.info("best median validation IoU %.4f; wrote %s", max(history["val_iou"]), out_weights)
 
 
-def train_grain_segmenter(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int):
+def train_grain_segmenter(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int,
+                          state_path: PathLike | None = None):
     """The grain segmenter trained as ``recognition.grains`` says; returns the model, its
-    history and the extra entries of its weights file (gsmtools.recognition.grain_training)."""
+    history and the extra entries of its weights file (gsmtools.recognition.grain_training).
+    With ``state_path``, a training stopped midway resumes from its saved state."""
     from gsmtools.recognition.grain_training import GrainRecipe, median_view_px, train_segmenter, training_views
     from gsmtools.recognition.segmenter import SegmenterArch
 
@@ -288,7 +290,7 @@ def train_grain_segmenter(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[
     arch = SegmenterArch(**grains_cfg["arch"])
     train, val = training_views(grains_cfg["sets"], synthetic, settings, grains_cfg["min_grain_px"], seed)
     model, history = train_segmenter([(views, wt) for _, views, wt in train], val, arch, recipe,
-                                     grains_cfg["min_grain_px"], seed)
+                                     grains_cfg["min_grain_px"], seed, state_path)
     full = [v for _, views, _ in train for v in views if not v.partial] or [v for _, views, _ in train for v in views]
     extra = {"min_grain_px": float(grains_cfg["min_grain_px"]), "boundary_px": recipe.boundary_px,
              "median_view_px": median_view_px(full, grains_cfg["min_grain_px"]), "seed": seed,
@@ -307,15 +309,23 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def grain_state_path(weights: PathLike) -> Path:
+    """Where the training of the weights file ``weights`` keeps its state until it ends: ``<stem>.training.pt``."""
+    weights = Path(weights)
+    return weights.with_name(weights.stem + ".training.pt")
+
+
 def make_grain_weights(grains_cfg: Mapping[str, Any], materials_cfg: Mapping[str, Any], seed: int,
                        out_weights: PathLike, out_png: PathLike) -> None:
-    """Rule ``train_grains``: train the grain segmenter; weights and training curves."""
+    """Rule ``train_grains``: train the grain segmenter; weights and training curves. A
+    training stopped midway (a lost session, a killed job) resumes from the state it left
+    beside the weights (:func:`grain_state_path`) when the rule runs again."""
     _progress()
     from gsmtools.recognition.checkpoint import save_weights
     from gsmtools.recognition.grain_training import plot_training
     from gsmtools.recognition.segmenter import SegmenterArch
 
-    model, history, extra = train_grain_segmenter(grains_cfg, materials_cfg, seed)
+    model, history, extra = train_grain_segmenter(grains_cfg, materials_cfg, seed, grain_state_path(out_weights))
     save_weights(out_weights, "grains", SegmenterArch(**grains_cfg["arch"]), model.state_dict(), history, extra)
     plot_training(history, out_png)
     log.info("wrote %s (%d training photos)", out_weights, len(extra["train_photos"]))

@@ -32,15 +32,23 @@ the ``steps`` and a cosine decay to zero; the weights kept are an exponential mo
 average (``ema_decay`` per step, batch-norm statistics included) of the last step, not
 a best epoch: the validation sets are other domains than a user's photos (another
 camera; synthetic scenes) and picking by them would be noise. One CPU thread.
+
+A long training (a larger network, more steps) may outlast a session: given a state file,
+:func:`train_segmenter` saves its state every few minutes and a training started again
+resumes where it stopped, to the same weights as an unbroken run.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import logging
+import os
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 
 import cv2
 import numpy as np
@@ -50,6 +58,7 @@ from scipy import ndimage
 from torch import nn
 
 from gsmtools.io.atomic import atomic_path
+from gsmtools.recognition.checkpoint import load_training_state, save_training_state
 from gsmtools.recognition.grains import split_grains
 from gsmtools.recognition.realdata import LabelledPhoto
 from gsmtools.recognition.scoring import labels_to_masks, score_grains
@@ -68,6 +77,8 @@ log = logging.getLogger("gsmtools")
 
 IGNORE = -1
 _WARMUP = 0.05
+STATE_EVERY_S = 300.0
+"""Seconds of training between two saves of a training's state (:func:`train_segmenter`)."""
 
 
 @dataclass(frozen=True)
@@ -277,8 +288,28 @@ def validate(model: GrainNet, views: Sequence[View], min_grain_px: float, bounda
             "mean_iou": float(np.mean(ious)) if ious else np.nan}
 
 
+def training_fingerprint(train: Sequence[tuple[Sequence[View], float]], val: Mapping[str, Sequence[View]],
+                         arch: SegmenterArch, recipe: GrainRecipe, min_grain_px: float, seed: int) -> str:
+    """SHA-256 (hex) of everything a training's outcome depends on: the architecture, the
+    recipe, ``min_grain_px``, the seed, and every training and validation view's name, set
+    weight, pixels, labels and known mask."""
+    h = hashlib.sha256()
+    h.update(json.dumps([dataclasses.asdict(arch), dataclasses.asdict(recipe), float(min_grain_px), int(seed)],
+                        sort_keys=True).encode())
+    sets = [(f"train {k} weight {wt!r}", views) for k, (views, wt) in enumerate(train)]
+    sets += [(f"val {name}", views) for name, views in val.items()]
+    for tag, views in sets:
+        h.update(tag.encode())
+        for v in views:
+            h.update(f"{v.name} {v.partial} {v.zoom!r} {v.image.shape}".encode())
+            for a in (v.image, v.labels, v.known):
+                h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
+
+
 def train_segmenter(train: Sequence[tuple[Sequence[View], float]], val: Mapping[str, Sequence[View]],
-                    arch: SegmenterArch, recipe: GrainRecipe, min_grain_px: float, seed: int
+                    arch: SegmenterArch, recipe: GrainRecipe, min_grain_px: float, seed: int,
+                    state_path: str | os.PathLike | None = None, state_every_s: float = STATE_EVERY_S
                     ) -> tuple[GrainNet, dict[str, list[float]]]:
     """Train the grain segmenter (module docstring).
 
@@ -293,6 +324,14 @@ def train_segmenter(train: Sequence[tuple[Sequence[View], float]], val: Mapping[
     min_grain_px : float
         The views' smallest grain, pixels (only scores grains at least this size).
     seed : int
+    state_path : path-like, optional
+        Training state file (:func:`gsmtools.recognition.checkpoint.save_training_state`):
+        written every ``state_every_s`` seconds of training (at the end of a step), resumed
+        from when it holds this training (:func:`training_fingerprint`), removed when the
+        training ends. A training stopped and started again ends with the same weights and
+        history (``seconds`` aside) as one never stopped.
+    state_every_s : float
+        Seconds of training between two saves of the state.
 
     Returns
     -------
@@ -317,8 +356,24 @@ def train_segmenter(train: Sequence[tuple[Sequence[View], float]], val: Mapping[
     average = WeightAverage(model, recipe.ema_decay)
     loss_fn = nn.CrossEntropyLoss(weight=torch.tensor([1.0, 1.0, recipe.boundary_weight]), ignore_index=IGNORE)
     history: dict[str, list[float]] = {"step": [], "train_loss": [], "seconds": []}
-    losses, t0 = [], time.perf_counter()
-    for step in range(1, recipe.steps + 1):
+    losses: list[float] = []
+    first, spent = 1, 0.0
+    fingerprint = training_fingerprint(train, val, arch, recipe, min_grain_px, seed) if state_path else ""
+    state = load_training_state(state_path, fingerprint) if state_path else None
+    if state is not None:
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimiser"])
+        sched.load_state_dict(state["schedule"])
+        average.model.load_state_dict(state["average"])
+        average.steps = int(state["average_steps"])
+        rng.bit_generator.state = state["rng"]
+        torch.set_rng_state(state["torch_rng"])
+        history, losses, spent = state["history"], list(state["losses"]), float(state["seconds"])
+        first = int(state["step"]) + 1
+        log.info("grain segmenter: resuming at step %d/%d from %s", first, recipe.steps, os.fspath(state_path))
+    t0 = time.perf_counter() - spent
+    saved = time.perf_counter()
+    for step in range(first, recipe.steps + 1):
         model.train()
         x, y = _batch(rng, train, recipe)
         if (y != IGNORE).any():
@@ -341,6 +396,15 @@ def train_segmenter(train: Sequence[tuple[Sequence[View], float]], val: Mapping[
             log.info("grain segmenter step %d/%d: train loss %.4f; %s (%.0f s)", step, recipe.steps,
                      history["train_loss"][-1], ", ".join(scores) or "no validation set", history["seconds"][-1])
             losses = []
+        if state_path and step < recipe.steps and time.perf_counter() - saved >= state_every_s:
+            save_training_state(state_path, fingerprint, {
+                "step": step, "model": model.state_dict(), "optimiser": opt.state_dict(),
+                "schedule": sched.state_dict(), "average": average.model.state_dict(),
+                "average_steps": average.steps, "rng": rng.bit_generator.state, "torch_rng": torch.get_rng_state(),
+                "history": history, "losses": losses, "seconds": time.perf_counter() - t0})
+            saved = time.perf_counter()
+    if state_path:
+        Path(state_path).unlink(missing_ok=True)
     return average.model.eval(), history
 
 

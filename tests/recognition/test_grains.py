@@ -343,3 +343,48 @@ def test_rule_train_grains_end_to_end(tmp_path):
     again = torch.load(tmp_path / "again.pt", weights_only=True)["state_dict"]
     assert again.keys() == payload["state_dict"].keys()
     assert all(torch.equal(again[k], v) for k, v in payload["state_dict"].items())
+
+
+def test_training_stopped_midway_resumes_to_the_same_weights(tmp_path, monkeypatch):
+    """A training killed after step 7 of 12 and started again ends bitwise where an unbroken one does, with
+    the same history; its state file is gone at the end; a state of another training is not resumed."""
+    from gsmtools.recognition import grain_training as gt
+    from gsmtools.recognition.checkpoint import load_training_state, save_training_state
+
+    recipe = gt.GrainRecipe(steps=12, batch=2, crop_px=32, lr=5e-3, weight_decay=1e-4, boundary_px=2,
+                            boundary_weight=3.0, zoom_jitter=1.1, colour_jitter=0.05, grey_fraction=0.2,
+                            ema_decay=0.9, val_every=5)
+    views = [View.of(_disc_photo(s, n=64, count=4), 20.0, False) for s in range(2)]
+    val = {"test": [View.of(_disc_photo(9, n=64), 20.0, False)]}
+    arch = SegmenterArch(base=4, depth=2)
+    unbroken, history = gt.train_segmenter([(views, 1.0)], val, arch, recipe, 20.0, seed=3)
+
+    state = tmp_path / "g.training.pt"
+    batch, calls = gt._batch, []
+
+    def dies_at_step_8(*args):
+        calls.append(1)
+        if len(calls) == 8:
+            raise KeyboardInterrupt("killed")
+        return batch(*args)
+
+    monkeypatch.setattr(gt, "_batch", dies_at_step_8)
+    with pytest.raises(KeyboardInterrupt):
+        gt.train_segmenter([(views, 1.0)], val, arch, recipe, 20.0, seed=3, state_path=state, state_every_s=0.0)
+    monkeypatch.setattr(gt, "_batch", batch)
+    fingerprint = gt.training_fingerprint([(views, 1.0)], val, arch, recipe, 20.0, 3)
+    assert load_training_state(state, fingerprint)["step"] == 7
+    assert load_training_state(state, gt.training_fingerprint([(views, 1.0)], val, arch, recipe, 20.0, 4)) is None
+    resumed, history2 = gt.train_segmenter([(views, 1.0)], val, arch, recipe, 20.0, seed=3, state_path=state,
+                                           state_every_s=0.0)
+    assert not state.exists()
+    for (name, a), b in zip(unbroken.state_dict().items(), resumed.state_dict().values()):
+        assert torch.equal(a, b), name
+    assert history2["step"] == [5, 10, 12] and history2.keys() == history.keys()
+    np.testing.assert_equal({k: v for k, v in history2.items() if k != "seconds"},  # NaN scores equal too
+                            {k: v for k, v in history.items() if k != "seconds"})
+    # an unreadable state file, or one of another kind, is ignored, not trusted
+    state.write_bytes(b"not a torch file")
+    assert load_training_state(state, fingerprint) is None
+    save_training_state(state, fingerprint, {"step": 1})
+    assert load_training_state(state, fingerprint) == {"kind": "training state", "fingerprint": fingerprint, "step": 1}
