@@ -16,9 +16,9 @@
 # Sand grains are clumps too, as tight as the coarse bodies: the demo's one-disc sand lowers
 # SC20C's phi_p by 5.2 deg (bench/results/clump_mechanics.md), a bias no reference may carry.
 # Cost, measured (bench/results/reference_runs.md, one core a run): SC0B about 950, SC0C about
-# 650 and SC20B about 4550 core-seconds (76 min) a replicate; SC20C, not yet measured, about as
-# much as SC20B: some 9 core-hours for all 12 runs, two sand-bearing runs at a time in a
-# session of this machine. Each run is kept as it finishes
+# 650, SC20B about 4550 and SC20C about 4300 core-seconds (72-76 min) a replicate: some 9
+# core-hours for all 12 runs, two sand-bearing runs at a time in a session of this machine.
+# Each run is kept as it finishes
 # (bench/reference.py), and a change of the sand's settings leaves the sand-free runs valid.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
