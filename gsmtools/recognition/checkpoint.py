@@ -58,8 +58,6 @@ def load_weights(path: str | os.PathLike, kind: str) -> dict[str, Any]:
     return payload
 
 
-
-
 def save_training_state(path: str | os.PathLike, fingerprint: str, state: dict[str, Any]) -> None:
     """Save a training's state (plain types and tensors, full precision) atomically; numpy
     scalars (a learning rate from a schedule's lambda) are stored as Python numbers."""
