@@ -98,12 +98,14 @@ def _start(stage: str, path: Path) -> tuple:
 
 def speed_scale(state, body_class: np.ndarray, params: StageParams, height0: float) -> float:
     """The speed guard's scale, m/s: :func:`~gsmtools.dem.guards.contact_speed` of the stage's
-    lightest body as integrated (fines mass scaling included) and smallest body, or the axial
-    walls' speed (``height0`` m the sample's height at the start of shearing) if faster."""
+    lightest body as integrated (fines mass scaling included) under the skeleton's contact force
+    (the smallest coarse body's size; the smallest body's where there is no coarse body), or the
+    axial walls' speed (``height0`` m the sample's height at the start of shearing) if faster."""
     bodies = frame_bodies(state, body_class)
     mass = bodies["mass"] * np.where(bodies["class"] == "sand", params.fines_mass_scale, 1.0)
+    coarse = np.asarray(body_class) != "sand"
     v_c = contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, float(mass.min()),
-                        2.0 * smallest_body_radius(state))
+                        2.0 * smallest_body_radius(state, coarse if coarse.any() else None))
     rate = params.axial_strain_rate_per_s if isinstance(params, ShearParams) else 0.0
     return max(v_c, 0.5 * rate * height0)
 

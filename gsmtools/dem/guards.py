@@ -6,14 +6,24 @@
 Speeds. A quasi-static shearing moves its bodies at about the walls' speed; what shakes them
 faster is the integration. The scale of a contact's vibration is its overlap ``sigma d / kn``
 times its frequency ``sqrt(kn / m)``: ``v_c = sigma d / sqrt(kn m)`` for the lightest body
-(``m``, per metre, as integrated: fines mass scaling included) and the smallest body size
-``d``. The tiny sample sheared at 1 /s (``v_c`` = 0.089 m/s): the largest disc speed at most
-1.2 ``v_c`` at ``dem.timestep_factor`` 0.2; at 0.6 it was 8 ``v_c`` after 20 steps, 30 after
-370 and 270 after 720, and the run finished with the lateral stress 98 % off the target; at
-0.3 and 0.4 1.3 ``v_c`` again, and at 0.5 the stage tripped the guard after 1,030 steps. A
-largest speed above :data:`SPEED_LIMIT` times ``v_c``, or times the axial walls' speed where
-that is faster (stiff contacts make ``v_c`` small, not the bodies' rearrangements slow),
-stops a shearing stage; not packing, whose walls sweep a loose sample at several m/s.
+(``m``, per metre, as integrated: fines mass scaling included) under the force of the
+skeleton's contacts, ``sigma d`` with ``d`` the smallest coarse body's size (the smallest
+body's where there is no coarse body). Not the sand's size: a sand grain caught in a chain
+of gravel carries the gravel's force, and with fines mass scaling it is as heavy as the
+lightest gravel body. Measured on the converged reference (bench/results/reference_runs.md,
+I = 1e-4, 8,249 intervals a run): the largest disc speed over an interval had its median at
+0.3-0.6 ``v_c``, its 99th percentile at 1.7-3.3 ``v_c`` and its maximum at 3.5-15 ``v_c``
+(1.1-4.6 m/s) in every sample, with sand or without; on the sand's size instead, the
+sand-bearing samples' were 4.2 times higher (maximum 15-31), and SC20B_r3 tripped the guard
+at 19 % strain on a grain moving at 2.3 m/s, slower than the coarse-only SC0B_r3's 4.6 m/s.
+The tiny sample sheared at 1 /s (``v_c`` = 0.28 m/s): the largest disc speed at most 0.4
+``v_c`` at ``dem.timestep_factor`` 0.2; at 0.6 it was 1.3-14 ``v_c`` throughout (median 3.8) and the run
+finished with the lateral stress 98 % off the target (which the quasi-static check reports);
+at 0.8 the stage tripped the guard after 30 steps, and at 1.2 and 2.0 LAMMPS lost atoms
+after 14 and 7. A largest speed above :data:`SPEED_LIMIT` times ``v_c``, or times the axial
+walls' speed where that is faster (stiff contacts make ``v_c`` small, not the bodies'
+rearrangements slow), stops a shearing stage; not packing, whose walls sweep a loose sample at
+several m/s.
 
 Overlaps are no guard: at 0.8 the largest overlap over the smaller disc's radius was 42 times
 ``sigma / kn`` twenty steps into shearing (10-17 in sound runs), and LAMMPS lost an atom 80

@@ -221,16 +221,20 @@ def current_balance(sim: Simulation, recorder: Recorder, mu: float) -> dict[str,
     return frame_balance_of(recorder, frame, mu)
 
 
-def smallest_body_radius(state: AssemblyState) -> float:
+def smallest_body_radius(state: AssemblyState, among: np.ndarray | None = None) -> float:
     """Radius of the largest disc of the smallest body, m: lone discs and rigid bodies alike.
 
     The wall speeds are set from it, not from the smallest disc (a clump's small corner
-    discs, down to a tenth of its size, do not make it any easier to overlap).
+    discs, down to a tenth of its size, do not make it any easier to overlap). ``among``
+    (bodies,) bool by body id - 1: the smallest of those bodies only.
     """
     a = state.atoms
     largest = np.zeros(int(a["atom_body"].max()) + 1)
     np.maximum.at(largest, a["atom_body"].astype(np.int64), a["radius"])
-    return float(largest[np.unique(a["atom_body"].astype(np.int64))].min())
+    ids = np.unique(a["atom_body"].astype(np.int64))
+    if among is not None:
+        ids = ids[np.asarray(among)[ids - 1]]
+    return float(largest[ids].min())
 
 
 def servo_interval_steps(params: StageParams) -> int:

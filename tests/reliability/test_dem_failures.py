@@ -11,7 +11,9 @@ import time
 import numpy as np
 import pytest
 
-from gsmtools.dem.guards import SPEED_LIMIT, check_speed
+from gsmtools.dem.driver import StageParams, speed_scale
+from gsmtools.dem.guards import SPEED_LIMIT, check_speed, contact_speed
+from gsmtools.dem.runfile import read_final_state
 from gsmtools.dem.simulation import StageError
 
 from cli_run import files_in
@@ -45,11 +47,12 @@ def test_row22_a_nan_velocity_is_caught_after_the_run_it_appears_in(tiny_stage):
 
 
 def test_row23_an_unstable_timestep_stops_shearing_early_naming_the_knob(tiny_stage):
-    """At dem.timestep_factor 0.6 (three times the config's 0.2) the tiny shearing ran to its end with the
-    lateral stress 98 % off target and discs at 10-270 times the contact speed; the speed guard stops it
-    within a few hundred steps."""
+    """At dem.timestep_factor 0.8 (four times the config's 0.2) the tiny shearing shakes its discs at 24
+    times the contact speed 30 steps in (at 0.6 it ran to its end, the lateral stress 98 % off target,
+    which the quasi-static check reports; at 1.2 LAMMPS lost atoms after 14 steps): the speed guard
+    stops it within a few hundred steps."""
     params = json.loads(tiny_stage.shear_params.read_text())
-    params["timestep_s"] *= 3.0
+    params["timestep_s"] *= 4.0
     (tiny_stage.folder / "fast.json").write_text(json.dumps(params))
     out, folder = tiny_stage.folder / "fast.h5", tiny_stage.folder / "ck-fast"
     run = driver("shear", tiny_stage.pack, out, tiny_stage.folder / "fast.json", folder)
@@ -57,8 +60,31 @@ def test_row23_an_unstable_timestep_stops_shearing_early_naming_the_knob(tiny_st
     assert "failed on rank 0: discs shake at step" in run.stderr
     assert "the integration is unstable; lower dem.timestep_factor" in run.stderr
     step = int(run.stderr.split("discs shake at step ")[1].split(":")[0])
-    assert step < 1000  # of the ~1,300 steps the whole run would take at this timestep
+    assert step < 300  # of the ~1,000 steps the whole run would take at this timestep
     assert not out.exists() and not list(folder.glob("*.h5"))
+
+
+def test_the_speed_scale_is_the_skeletons_not_the_sands(tiny_stage):
+    """A sand grain in a chain of gravel carries the gravel's force: the guard's contact speed is that of
+    the lightest body as integrated under the smallest coarse body's force, whatever the sand's size."""
+    state, body_class = read_final_state(tiny_stage.pack)
+    params = StageParams.from_json(tiny_stage.shear_params.read_text())
+    height0 = state.walls[3] - state.walls[2]
+    body = state.atoms["atom_body"].astype(np.int64) - 1
+    coarse = body_class[body] != "sand"
+    assert 0 < coarse.sum() < len(body)
+    scaled = np.where(body_class == "sand", params.fines_mass_scale, 1.0)
+    lightest = min(float((state.bodies["mass"] * scaled[state.bodies["body_id"].astype(np.int64) - 1]).min()),
+                   float((state.atoms["mass"] * scaled[body])[state.atoms["atom_type"] == 2].min()))
+    largest_disc = {}
+    for b, r in zip(body[coarse], state.atoms["radius"][coarse]):
+        largest_disc[b] = max(largest_disc.get(b, 0.0), r)
+    expected = contact_speed(params.confining_stress_Pa, params.kn_particle_N_m, lightest,
+                             2.0 * min(largest_disc.values()))
+    v = speed_scale(state, body_class, params, height0)
+    assert v == pytest.approx(max(expected, 0.5 * params.axial_strain_rate_per_s * height0), rel=1e-12)
+    state.atoms["radius"][~coarse] *= 0.5  # smaller sand, same masses: the same scale
+    assert speed_scale(state, body_class, params, height0) == v
 
 
 def test_row23_the_speed_guards_limit():
