@@ -17,10 +17,10 @@ I = 1e-4, 8,249 intervals a run): the largest disc speed over an interval had it
 sand-bearing samples' were 4.2 times higher (maximum 15-31), and SC20B_r3 tripped the guard
 at 19 % strain on a grain moving at 2.3 m/s, slower than the coarse-only SC0B_r3's 4.6 m/s.
 The tiny sample sheared at 1 /s (``v_c`` = 0.28 m/s): the largest disc speed at most 0.4
-``v_c`` at ``dem.timestep_factor`` 0.2; at 0.6 it was 1.3-14 ``v_c`` throughout (median 3.8) and the run
-finished with the lateral stress 98 % off the target (which the quasi-static check reports);
-at 0.8 the stage tripped the guard after 30 steps, and at 1.2 and 2.0 LAMMPS lost atoms
-after 14 and 7. A largest speed above :data:`SPEED_LIMIT` times ``v_c``, or times the axial
+``v_c`` at ``dem.timestep_factor`` 0.2; at 0.6 it was 1.3-14 ``v_c`` throughout (median 3.8)
+and the run finished with the lateral stress 98 % off the target (which the quasi-static
+check reports); at 0.8 the stage tripped the guard after 30 steps, and at 1.2 and 2.0 LAMMPS
+lost atoms after 14 and 7. A largest speed above :data:`SPEED_LIMIT` times ``v_c``, or times the axial
 walls' speed where that is faster (stiff contacts make ``v_c`` small, not the bodies'
 rearrangements slow), stops a shearing stage; not packing, whose walls sweep a loose sample at
 several m/s.

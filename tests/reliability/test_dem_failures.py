@@ -11,10 +11,11 @@ import time
 import numpy as np
 import pytest
 
-from gsmtools.dem.driver import StageParams, speed_scale
+from gsmtools.dem.driver import speed_scale
 from gsmtools.dem.guards import SPEED_LIMIT, check_speed, contact_speed
 from gsmtools.dem.runfile import read_final_state
 from gsmtools.dem.simulation import StageError
+from gsmtools.dem.stages import StageParams
 
 from cli_run import files_in
 from dem_stage import driver
