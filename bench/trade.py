@@ -313,7 +313,15 @@ def figures(result: dict, out: Path) -> list[Path]:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.ticker import NullFormatter
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    def log_cost_axis(ax, label: str) -> None:
+        """Core-seconds on a log axis labelled at 1, 2 and 5 of each decade (the runs span less than one)."""
+        ax.set_xscale("log")
+        ax.xaxis.set_major_locator(LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        ax.xaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        ax.xaxis.set_minor_formatter(NullFormatter())
+        ax.set_xlabel(label)
 
     ref = result["reference"]
     paths = []
@@ -333,9 +341,7 @@ def figures(result: dict, out: Path) -> list[Path]:
                     ax.axhspan(-mine[0]["ci95"][key], mine[0]["ci95"][key], color=colour, alpha=0.12)
             if ref:
                 ax.axhline(0.0, color="k", lw=0.6)
-            ax.set_xscale("log")
-            ax.xaxis.set_minor_formatter(NullFormatter())  # the minor ticks' labels overlap over a decade or two
-            ax.set_xlabel("core-seconds")
+            log_cost_axis(ax, "core-seconds")
             ax.set_ylabel(("difference of " if ref else "") + label)
         axes.flat[-1].axis("off")
         axes.flat[0].legend(fontsize=7)
@@ -354,8 +360,7 @@ def figures(result: dict, out: Path) -> list[Path]:
         front = [s for s in result["settings"] if s["pareto"]]
         ax.plot([s["core_s"] for s in front], [s["error_ci"] for s in front], "-", color="C3", label="Pareto front")
         ax.axhline(1.0, color="k", lw=0.6, ls="--", label="within the reference's CI on average")
-        ax.set_xscale("log")
-        ax.set_xlabel("core-seconds (all samples)")
+        log_cost_axis(ax, "core-seconds (all samples)")
         ax.set_ylabel("mean |difference| / reference CI")
         ax.legend(fontsize=7)
         fig.tight_layout()
