@@ -6,17 +6,19 @@
 #
 # Its settings are the reference's, so what separates a result from the converged answer is the
 # packing alone: one packing lands within the reference's 95 % prediction interval for one run
-# (its CI times sqrt(4), bench/results/reference.md), measured so far (deg; eps_v in %):
-#   SC0B: phi_p +-2.4, phi_c +-2.0, eps_v end +-2.7, Z_cs +-0.10, a_c +-0.10
-#   SC0C: phi_p +-10.4 (one of its three packings peaked 3.6 deg above the other two), phi_c +-1.3,
-#         eps_v end +-2.9, Z_cs +-0.22, a_c +-0.04
-# the sand-bearing samples' when their reference runs are in. Three replicates (study.replicates: 3)
-# give the mean instead, within the two CIs combined, at three times the cost.
-# Cost, measured on one core: SC0B about 950, SC0C about 650 core-seconds; the sand-bearing
-# samples estimated at 1-3 h each (sand clumps, bench/results/clump_mechanics.md), about 12
-# core-hours for the eight, some 6 h on two cores. This preset is the reference's settings
-# until the trade curves (bench/trade.py, bench/results/trade.md) show a cheaper setting whose
-# every quantity stays within those intervals.
+# (its CI times sqrt(4), bench/results/reference.md, all 12 runs; deg, eps_v in %):
+#   SC0B:  phi_p +-2.4, phi_c +-2.0, eps_v end +-2.7, Z_cs +-0.10, a_c +-0.10
+#   SC20B: phi_p +-3.5, phi_c +-3.4, eps_v end +-1.1, Z_cs +-0.08, a_c +-0.11
+#   SC0C:  phi_p +-10.4 (one of its three packings peaked 3.6 deg above the other two), phi_c +-1.3,
+#          eps_v end +-2.9, Z_cs +-0.22, a_c +-0.04
+#   SC20C: phi_p +-2.2, phi_c +-3.1, eps_v end +-2.0, Z_cs +-0.25, a_c +-0.02
+# Three replicates (study.replicates: 3) give the mean instead, within the two CIs combined, at
+# three times the cost.
+# Cost, measured on one core (bench/results/reference_runs.md): SC0B about 950, SC0C about 650,
+# SC20B about 4550 and SC20C about 4480 core-seconds; SC10 and SC30 not run (scaled by their
+# bodies: some 2500 and 6800 each), about 8 core-hours for the eight, some 4-5 h on two cores.
+# This preset is the reference's settings until the trade curves (bench/trade.py,
+# bench/results/trade.md) show a cheaper setting whose every quantity stays within those intervals.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: accurate

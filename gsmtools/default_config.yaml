@@ -1,10 +1,13 @@
 # The demo study of gsmtools: `snakemake --cores 2` runs it on a laptop, no downloads.
 # Its error, measured against the converged reference (bench/results/trade.md, the config's own
 # level; reference: config/reference.yaml), one packing each, demo minus reference (the 95 % band):
-#   SC0B: phi_p -1.4 (+-2.4) deg, phi_c +1.5 (+-2.0) deg, eps_v end +0.7 (+-2.7) %, Z_cs +0.00 (+-0.10)
-#   SC0C: phi_p -0.7 (+-10.4) deg, phi_c +3.0 (+-1.3) deg: outside, eps_v end +2.2 (+-2.9) %, Z_cs +0.13 (+-0.22)
-# at 217 and 157 core-seconds a run, 4.4 and 4.1 times less than the reference's; the sand-bearing
-# samples' error when their reference runs are in. For results within the reference's bands use
+#   SC0B:  phi_p -1.4 (+-2.4) deg, phi_c +1.5 (+-2.0) deg, eps_v end +0.7 (+-2.7) %, Z_cs +0.00 (+-0.10)
+#   SC20B: phi_p -3.7 (+-3.5) deg: outside, phi_c -0.5 (+-3.4) deg, eps_v end -0.5 (+-1.1) %, Z_cs -0.05 (+-0.08)
+#   SC0C:  phi_p -0.7 (+-10.4) deg, phi_c +3.0 (+-1.3) deg: outside, eps_v end +2.2 (+-2.9) %, Z_cs +0.13 (+-0.22)
+#   SC20C: phi_p -4.4 (+-2.2) deg: outside, phi_c -1.1 (+-3.1) deg, eps_v end -0.3 (+-2.0) %, Z_cs -0.00 (+-0.25)
+# at 217, 504, 157 and 537 core-seconds a run, 4.4, 9.0, 4.1 and 8.3 times less than the reference's.
+# The sand-bearing samples' peak falls 4 deg short: one-disc sand grains (clumps.sand_as_discs) lowered
+# SC20C's by 5.2 deg in bench/results/clump_mechanics.md. For results within the reference's bands use
 # config/accurate.yaml (overnight); for the paper's box, config/paper.yaml (a cluster).
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 # Runtime settings (cores, partitions, accounts) live in profiles/, not here.
