@@ -1,7 +1,15 @@
 # The paper-scale study (Li et al., Tables 1-2): the demo study of config/config.yaml in the
 # paper's 0.60 m x 1.20 m box (about 1e5 bodies per sample at SC = 30 %), sheared quasi-statically.
 # Meant for a cluster:  snakemake --profile profiles/slurm --configfile config/paper.yaml
-# docs/cluster.md gives the measured cost and what the profile requests for it.
+# Cost, measured on a sample of this preset at 1 and 2 ranks and carried to more by a stated model
+# of its communication (bench/results/cluster_scaling.md, docs/cluster.md): a sample of 1.7e5 discs
+# and 8.4e5 shearing steps takes about 1.5 h on 16 ranks, 24-33 core-hours; the eight 190-260.
+# Its error cannot be measured against the converged reference here (that is in the demo box,
+# config/reference.yaml); what is measured of its departures from it (bench/results/trade.md, one
+# run a point, SC0B and SC0C): a box twice the demo's moved no quantity out of the reference's
+# band (phi_p +0.9 and -0.1 deg), so the paper's box should differ from the demo box by less than
+# the packing scatter; the demo's clump tolerances, kept here, gave SC0C a phi_c 3.0 deg above the
+# reference (outside), the tight ones +1.0; the sand grains are clumps, as in the reference.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 
 study:
