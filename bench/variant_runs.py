@@ -6,7 +6,10 @@ clumps section, so variants with the same clumps share them), generates the samp
 shears it on one rank in this process (``gsmtools.dem.driver.run_stage``, checkpointed: a
 stage killed midway resumes), analyses it, and keeps the row as ``row.json`` in the run
 folder: a rerun after an interruption computes only what is missing. The core-seconds are the
-CPU time of this process in packing and shearing.
+CPU time spent packing and shearing, summed over every attempt: a stage killed midway leaves
+its time so far in ``{stage}.core_s.partial`` (:class:`StageClock`, written every
+``StageClock.every_s``), which its resumption adds to (the steps redone from the last
+checkpoint counted too: what the interruption cost).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
+import threading
 import time
 from collections.abc import Mapping
 from pathlib import Path
@@ -44,6 +48,48 @@ TOLERANCE_SETS = {
     "tight": {"max_ei_error": 0.02, "max_hausdorff": 0.035, "min_area_iou": 0.93, "sand_as_discs": False},
 }
 SAND_ONLY_SETS = ("demo + sand clumps",)
+
+
+class StageClock:
+    """CPU seconds of one stage over every attempt at it, kept on disk while it runs.
+
+    ``partial`` (JSON float) holds the seconds of the attempts so far; :meth:`__enter__` reads it,
+    a daemon thread rewrites it every ``every_s`` seconds of wall time with this attempt's CPU
+    time added, and :meth:`stop` returns the total and removes the file. A kill (even SIGKILL)
+    loses at most ``every_s`` of CPU time.
+    """
+
+    every_s = 15.0
+
+    def __init__(self, partial: Path) -> None:
+        self.partial = partial
+        self._halt = threading.Event()
+
+    def seconds(self) -> float:
+        return self._before + time.process_time() - self._t0
+
+    def _tick(self) -> None:
+        while not self._halt.wait(self.every_s):
+            self.partial.write_text(json.dumps(self.seconds()))
+
+    def __enter__(self) -> StageClock:
+        self._before = json.loads(self.partial.read_text()) if self.partial.exists() else 0.0
+        self._t0 = time.process_time()
+        self._thread = threading.Thread(target=self._tick, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self._halt.set()
+        self._thread.join()
+        if exc[0] is not None:  # failed: keep the time spent for the next attempt
+            self.partial.write_text(json.dumps(self.seconds()))
+
+    def stop(self) -> float:
+        """The stage's total CPU seconds; the partial file is removed."""
+        total = self.seconds()
+        self.partial.unlink(missing_ok=True)
+        return total
 
 
 def clumps_config(cfg: dict, tolerance: dict) -> dict:
@@ -118,11 +164,11 @@ def run_variant(comm, cfg: Mapping[str, Any], libraries: Path, sample: str, run_
         if (run_dir / f"{stage}.h5").exists():
             core_s += json.loads(spent_file.read_text())
             continue
-        t0 = time.process_time()
-        params, _ = stage_params(stage, dem_knobs(dem, stage), start)
-        (run_dir / f"{stage}.json").write_text(json.dumps(params))
-        run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
-        spent = time.process_time() - t0
+        with StageClock(run_dir / f"{stage}.core_s.partial") as clock:
+            params, _ = stage_params(stage, dem_knobs(dem, stage), start)
+            (run_dir / f"{stage}.json").write_text(json.dumps(params))
+            run_stage(comm, stage, begin, run_dir / f"{stage}.h5", run_dir / f"{stage}.json", run_dir / "ckpt")
+        spent = clock.stop()
         spent_file.write_text(json.dumps(spent))
         core_s += spent
     make_analysis(run_dir / "shear.h5", run_dir / "pack.h5", sample, s, cfg["analysis"], run_dir / "analysis.h5")
