@@ -27,3 +27,18 @@ def provenance(cfg: dict) -> dict:
         commit += "+dirty"
     digest = hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
     return {"commit": commit, "config_sha256": digest}
+
+
+def run_digest(cfg: dict, sample: str) -> str:
+    """SHA-256 of what a run of ``sample`` depends on: the root seed, the sample, its materials, and
+    the recognition, shape, clump, DEM and analysis settings, the sand's clump settings only for
+    a sample with sand. A run stays valid when a setting it never used changes (the sand's clumps
+    for SC0B), and is to be run again when one it used does."""
+    spec = cfg["samples"][sample]
+    sand = spec["sand_content_percent"] > 0
+    used = {spec["coarse"]} | ({m for m, v in cfg["materials"].items() if v["class"] == "sand"} if sand else set())
+    clumps = {k: v for k, v in cfg["clumps"].items() if sand or not (k.endswith("_sand") or k == "sand_as_discs")}
+    relevant = {"seed": cfg["study"]["seed"], "sample": spec, "materials": {m: cfg["materials"][m] for m in used},
+                "clumps": clumps, **{k: cfg[k] for k in ("contours", "recognition", "shapes", "library", "dem",
+                                                        "analysis")}}
+    return hashlib.sha256(json.dumps(relevant, sort_keys=True, default=str).encode()).hexdigest()

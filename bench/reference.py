@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import hashlib
 import json
 import math
 import sys
@@ -38,7 +37,7 @@ from gsmtools.analysis.series import read_series
 from gsmtools.config import load_config, replicate_runs, run_sample
 from gsmtools.report.measured import REFERENCE_QUANTITIES
 
-from bench_io import provenance, save
+from bench_io import provenance, run_digest, save
 
 #: Markdown format of each quantity of :data:`REFERENCE_QUANTITIES`, by column.
 FORMATS = {"phi_p_deg": ".2f", "phi_c_deg": ".2f", "eps_v_end_pct": ".2f", "Z_cs": ".3f", "a_c_cs": ".3f",
@@ -60,21 +59,6 @@ def core_seconds(study: Path, run: str) -> float:
         with path.open() as f:
             total += sum(float(row["cpu_time"]) for row in csv.DictReader(f, delimiter="\t"))
     return total
-
-
-def run_digest(cfg: dict, sample: str) -> str:
-    """SHA-256 of what a run of ``sample`` depends on: the root seed, the sample, its materials, and
-    the recognition, shape, clump, DEM and analysis settings, the sand's clump settings only for
-    a sample with sand. A run stays valid when a setting it never used changes (the sand's clumps
-    for SC0B), and is to be run again when one it used does."""
-    spec = cfg["samples"][sample]
-    sand = spec["sand_content_percent"] > 0
-    used = {spec["coarse"]} | ({m for m, v in cfg["materials"].items() if v["class"] == "sand"} if sand else set())
-    clumps = {k: v for k, v in cfg["clumps"].items() if sand or not (k.endswith("_sand") or k == "sand_as_discs")}
-    relevant = {"seed": cfg["study"]["seed"], "sample": spec, "materials": {m: cfg["materials"][m] for m in used},
-                "clumps": clumps, **{k: cfg[k] for k in ("contours", "recognition", "shapes", "library", "dem",
-                                                        "analysis")}}
-    return hashlib.sha256(json.dumps(relevant, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def run_row(study: Path, run: str, commit: str, digest: str) -> dict:

@@ -43,12 +43,13 @@ beats on both marked). Without a reference the values themselves are tabled and 
 the Pareto plot is left out.
 
 Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
-that made it; a run's name holds the digest of its config), and a run found there is not run
-again: the trade, days on two cores, grows across sessions whose run folders are lost. A run
-that fails (the stability guards stop an unstable integration) is kept as the result of its
-level, with its message, and tabled as failed. Two
-processes, one per core with their own ``--samples`` and ``--work``, share it (it is written
-under a lock); a last run over every sample then finds all its runs there and tables them.
+that made it; a run's name holds the digest of what the sample's run depends on,
+``bench_io.run_digest``: a change of the sand's settings leaves SC0B's runs valid), and a run
+found there is not run again: the trade, days on two cores, grows across sessions whose run
+folders are lost. A run that fails (the stability guards stop an unstable integration) is kept
+as the result of its level, with its message, and tabled as failed. Two processes, one per
+core with their own ``--samples`` and ``--work``, share it (it is written under a lock); a last
+run over every sample then finds all its runs there and tables them.
 
 ``--quick`` shrinks the box to 0.06 m x 0.12 m and shears to 3 % only: a check that the
 script runs, not a measurement.
@@ -79,7 +80,7 @@ from gsmtools.dem.simulation import StageError
 from gsmtools.dem.timestep import inertial_number
 from gsmtools.report.measured import difference_band
 
-from bench_io import provenance, save
+from bench_io import provenance, run_digest, save
 from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant, shrink_to_quick
 
 #: Quantities compared with the reference: row field, column of bench/results/reference.json, factor, label.
@@ -135,8 +136,10 @@ def variant(cfg: dict, knob: str, level) -> dict:
 
 def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -> list[dict]:
     """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
-    variants (every knob's level that is the config's own) share their runs. A sample without sand
-    has no level of :data:`SAND_KNOBS`."""
+    variants (every knob's level that is the config's own) share their runs, and ``run`` names the
+    run by the settings the sample depends on (:func:`bench_io.run_digest`), so that a sample keeps
+    its runs when a setting it never uses changes. A sample without sand has no level of
+    :data:`SAND_KNOBS`."""
     rows = []
     for knob in knobs:
         for label, level in KNOBS[knob]:
@@ -150,7 +153,8 @@ def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -
                 for k in range(1, replicates + 1):
                     rows.append({"knob": knob, "level": label, "sample": sample, "replicate": k,
                                  "is_study": v == cfg, "setting": setting, "changes": changes,
-                                 "run": f"{sample}-{setting}" + (f"-r{k}" if k > 1 else ""), "config": v})
+                                 "run": f"{sample}-{run_digest(v, sample)[:12]}" + (f"-r{k}" if k > 1 else ""),
+                                 "config": v})
     return rows
 
 

@@ -60,6 +60,21 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     assert len(set(runs)) == 2
 
 
+def test_a_sand_setting_changed_keeps_the_sand_free_samples_runs_and_renames_the_others(faked):
+    """A run is named by what its sample depends on: the sand's clumps are nothing to SC0B."""
+    trade, _, _, cfg = faked
+    changed = {**cfg, "clumps": {**cfg["clumps"], "sand_as_discs": not cfg["clumps"]["sand_as_discs"]}}
+    coarse = {**cfg, "clumps": {**cfg["clumps"], "max_ei_error_coarse": 0.5 * cfg["clumps"]["max_ei_error_coarse"]}}
+
+    def runs(c):
+        return {(p["knob"], p["level"], p["sample"]): p["run"] for p in trade.plan(c, ["damping"], ["SC0B", "SC20C"])}
+
+    before, after, other = runs(cfg), runs(changed), runs(coarse)
+    for key, name in before.items():
+        assert (after[key] == name) == (key[2] == "SC0B"), key  # SC20C's sand is now another
+        assert other[key] != name, key  # the coarse bodies' clumps are every sample's
+
+
 @pytest.fixture
 def faked(repo_root, monkeypatch):
     """bench/trade.py imported with MPI faked, and a function that puts ``result(cfg, calls)`` in place of
