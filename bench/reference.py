@@ -132,7 +132,7 @@ def ledger_markdown(ledger: dict, cfg: dict) -> str:
              "gap: largest |contact / wall stress - 1| over the frames; "
              "walls: largest difference of opposite walls' stress over 1 % of strain; unbalanced: median unbalanced-"
              "force ratio (all in %); core-s: CPU time of packing and shearing; commit: the code that ran it; "
-             "settings: SHA-256 of the settings the run used (bench/reference.py, run_digest).", "",
+             "settings: SHA-256 of the settings the run used (bench/bench_io.py, run_digest).", "",
              "| run | " + " | ".join(label for _, label in columns) + " | gap | walls | unbalanced | QS | core-s "
              "| commit | settings | collected |",
              "|---|" + "---:|" * (len(columns) + 5) + "---|---|---|"]
