@@ -270,7 +270,8 @@ def markdown(result: dict) -> str:
     ref, prov = result["reference"], result["provenance"]
     lines = ["# The speed/accuracy trade, one knob at a time (one core, one rank)", "",
              f"Each level: the study of the config with that knob changed; samples {', '.join(result['samples'])}, "
-             f"{result['replicates']} replicate(s) each (mean; +- its 95 % CI with more than one). "
+             f"up to {result['replicates']} replicate(s) each, the runs done of a point counted under QS runs (mean; "
+             "+- its 95 % CI with more than one). "
              + ("Differences from the reference's mean (bench/results/reference.md, its commit "
                 f"{ref['provenance']['commit'][:10]}); `*`: outside the 95 % band of the difference (the CIs "
                 "combined; one run: the reference's prediction interval)."
