@@ -150,11 +150,11 @@ def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -
             for sample in samples:
                 if knob in SAND_KNOBS and cfg["samples"][sample]["sand_content_percent"] == 0:
                     continue
+                run = f"{sample}-{run_digest(v, sample)[:12]}"
                 for k in range(1, replicates + 1):
                     rows.append({"knob": knob, "level": label, "sample": sample, "replicate": k,
                                  "is_study": v == cfg, "setting": setting, "changes": changes,
-                                 "run": f"{sample}-{run_digest(v, sample)[:12]}" + (f"-r{k}" if k > 1 else ""),
-                                 "config": v})
+                                 "run": run + (f"-r{k}" if k > 1 else ""), "config": v})
     return rows
 
 
