@@ -20,8 +20,8 @@ generated, packed, sheared and analysed as the rules do; resumable, the run fold
 * ``clump_tolerance``: one disc per body, the demo's tolerances, and the tight tolerances
   of ``bench/variant_runs.py`` (0.02 / 0.035 / 0.93, the reference's) with the sand as the
   config has it;
-* ``sand_shape``: sand grains one disc each (the demo) or clumps of the config's sand
-  tolerances; samples with sand only;
+* ``sand_shape``: sand grains one disc each or clumps of the config's sand tolerances (the
+  demo); samples with sand only;
 * ``box_size``: 0.5, 1 and 2 times the demo box, the same aspect;
 * ``timestep_factor``: 0.1, 0.2 (the demo) and 0.35 of the critical timestep.
 

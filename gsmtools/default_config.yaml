@@ -2,14 +2,14 @@
 # Its error, measured against the converged reference (bench/results/trade.md, the config's own
 # level; reference: config/reference.yaml), one packing each, demo minus reference (the 95 % band):
 #   SC0B:  phi_p -1.4 (+-2.4) deg, phi_c +1.5 (+-2.0) deg, eps_v end +0.7 (+-2.7) %, Z_cs +0.00 (+-0.10)
-#   SC20B: phi_p -3.7 (+-3.5) deg: outside, phi_c -0.5 (+-3.4) deg, eps_v end -0.5 (+-1.1) %, Z_cs -0.05 (+-0.08)
+#   SC20B: phi_p -0.3 (+-3.5) deg, phi_c +0.4 (+-3.4) deg, eps_v end -0.6 (+-1.1) %, Z_cs -0.00 (+-0.08)
 #   SC0C:  phi_p -0.7 (+-10.4) deg, phi_c +3.0 (+-1.3) deg: outside, eps_v end +2.2 (+-2.9) %, Z_cs +0.13 (+-0.22)
 #          (three packings: phi_p -0.4 +- 3.2, phi_c +1.6 +- 3.3 deg, within)
-#   SC20C: phi_p -4.4 (+-2.2) deg: outside, phi_c -1.1 (+-3.1) deg, eps_v end -0.3 (+-2.0) %, Z_cs -0.00 (+-0.25)
-# at 217, 504, 157 and 537 core-seconds a run, 4.4, 9.0, 4.1 and 8.3 times less than the reference's.
-# The sand-bearing samples' peak falls 4 deg short: their sand grains are one disc each (clumps.sand_as_discs);
-# as clumps, SC20B and SC20C land within every band (phi_p -0.3 and -1.2 deg) at 2.8 and 2.6 times the
-# cost (bench/results/trade.md, sand_shape). For results within the reference's bands use
+#   SC20C: phi_p -1.2 (+-2.2) deg, phi_c -0.5 (+-3.1) deg, eps_v end -0.9 (+-2.0) %, Z_cs +0.03 (+-0.25)
+# at 217, 1401, 157 and 1391 core-seconds a run, 4.4, 3.2, 4.1 and 3.2 times less than the reference's.
+# Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
+# SC20B and SC20C ran 2.8 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
+# (bench/results/trade.md, sand_shape). For results within the reference's bands use
 # config/accurate.yaml (overnight); for the paper's box, config/paper.yaml (a cluster).
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 # Runtime settings (cores, partitions, accounts) live in profiles/, not here.
@@ -82,8 +82,7 @@ clumps:                          # multisphere bodies (DESIGN.md 5); bench/resul
   max_ei_error_sand: 0.05        # sand: looser, it is most of the discs of a sample
   max_hausdorff_sand: 0.08
   min_area_iou_sand: 0.85
-  sand_as_discs: true            # demo: every sand grain one disc (a simplification the report names): sand clumps cost
-                                 # SC20C 3.2x the core-seconds and raise its phi_p by 5.2 deg (bench/results/clump_mechanics.md)
+  sand_as_discs: false           # true: every sand grain one disc (2.6-2.8x faster; phi_p 4 deg short, bench/results/trade.md)
   max_discs: 24                  # a body that needs more keeps the best 24 found, with a warning
 
 dem:                             # paper Tables 1-2, SI units
