@@ -55,7 +55,7 @@ def tolerance_cost_lines(result: Mapping[str, Any], clumps_cfg: Mapping[str, Any
              f"{result['box_m']['height_m']} m, {result['axial_strain_rate_per_s']:g} /s to "
              f"{result['final_axial_strain']:.0%}): "
              + ("the tolerances of this study" if same else
-                "the demo's tolerances, not this study's (its clumps section differs)")
+                "its base tolerances (\"demo\"), not this study's (its clumps section differs)")
              + ", minus each other set, over " + ", ".join(sorted(base)) + ":"]
     sets = dict.fromkeys(r["tolerance"] for r in rows if r["tolerance"] != BASE)
     for name in sets:

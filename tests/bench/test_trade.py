@@ -54,7 +54,8 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     assert {k: tight.get(f"clumps.{k}", v) for k, v in cfg["clumps"].items() if k.endswith("_coarse")} == {
         k: v for k, v in reference.items() if k.endswith("_coarse")}
     assert "clumps.sand_as_discs" not in tight
-    assert by[("sand_shape", "clumps")] == {"clumps.sand_as_discs": False}
+    assert by[("sand_shape", "discs")] == {"clumps.sand_as_discs": True}  # the demo's sand grains are clumps
+    assert by[("sand_shape", "clumps")] == {}
     # replicates of a point: the same setting, their own run folders
     runs = [p["run"] for p in plan if p["knob"] == "damping" and p["level"] == "local 0.3" and p["sample"] == "SC0B"]
     assert len(set(runs)) == 2
