@@ -2,6 +2,7 @@
 
     python bench/trade.py --config config/config.yaml --libraries results/library --out bench/results
     python bench/trade.py --knobs loading_rate timestep_factor --samples SC0B SC20C   # a part of it
+    python bench/trade.py --knobs damping --levels "local 0.3" --replicates 3        # one level's runs
     python bench/trade.py --plan                                                      # what it would run
 
 Each level of a knob of ``KNOBS`` is the study of ``--config`` with that one knob changed, the
@@ -233,16 +234,19 @@ def _ledger(path: Path, run: str | None = None, row: dict | None = None) -> dict
 
 
 def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replicates: int, work: Path,
-        ledger: Path, collect: bool = False) -> list[dict]:
+        ledger: Path, collect: bool = False, levels: list[str] | None = None) -> list[dict]:
     """Every run of the plan, each taken from the ledger ``ledger`` (JSON: run name -> result row with
     the commit that made it) when there, else run and added to it at once; so a trade spread over
     sessions whose run folders are lost keeps every run that finished. ``collect``: the runs of
-    the ledger only, nothing run (the others are named on stderr)."""
+    the ledger only, nothing run (the others are named on stderr). ``levels``: only the plan's
+    runs at these levels (their labels, e.g. "the config's"), all when None."""
     from mpi4py import MPI
 
     commit = provenance(cfg)["commit"]
     rows, missing = [], []
     for p in plan(cfg, knobs, samples, replicates):
+        if levels is not None and p["level"] not in levels:
+            continue
         done = _ledger(ledger)
         if p["run"] not in done and collect:
             missing.append(f"{p['knob']} {p['level']} {p['sample']} r{p['replicate']}")
@@ -388,6 +392,8 @@ def main() -> None:
                         help="run folders, kept for resuming")
     parser.add_argument("--replicates", type=int, default=1,
                         help="runs per level and sample from independent packings (3 for CIs of the points)")
+    parser.add_argument("--levels", nargs="+", default=None,
+                        help="only these levels of the knobs (labels as trade.md names them, e.g. \"the config's\")")
     parser.add_argument("--plan", action="store_true", help="print what would run (JSON lines) and stop")
     parser.add_argument("--collect", action="store_true", help="table the runs of the ledger only, running none")
     parser.add_argument("--quick", action="store_true", help="small box, 3 %% strain: does the script run")
@@ -410,7 +416,7 @@ def main() -> None:
     logging.basicConfig(level=logging.WARNING)
     out = args.out if not args.quick else Path(tempfile.gettempdir())
     rows = run(cfg, args.libraries, args.knobs, args.samples, args.replicates, args.work / name,
-               out / f"{name}_runs.json", args.collect)
+               out / f"{name}_runs.json", args.collect, args.levels)
     if not rows:
         raise SystemExit(f"no run of the plan is in {out / f'{name}_runs.json'} yet: run bench/trade.py "
                          "without --collect")

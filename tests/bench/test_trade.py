@@ -114,6 +114,16 @@ def test_a_run_in_the_ledger_is_not_run_again_and_a_new_one_is_added_at_once(tmp
     assert len(json.loads(ledger.read_text())) == 5
 
 
+def test_levels_run_only_the_runs_of_those_levels(tmp_path, faked):
+    """``--levels``: the replicates of one level (the config's) without the knob's other levels."""
+    trade, calls, install, cfg = faked
+    install(lambda cfg, calls: {"phi_p_deg": 40.0, "core_s": 10.0, "quasi_static": True})
+    rows = trade.run(cfg, tmp_path, ["damping", "loading_rate"], ["SC0B"], 2, tmp_path / "work",
+                     tmp_path / "trade_runs.json", levels=["the config's"])
+    assert {r["level"] for r in rows} == {"the config's"} and [r["replicate"] for r in rows] == [1, 2]
+    assert len(calls) == 2 and len(set(calls)) == 2  # its two replicates, each run once
+
+
 def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(tmp_path, faked):
     from gsmtools.dem.simulation import StageError
 
