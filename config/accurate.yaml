@@ -19,6 +19,9 @@
 # bodies: some 2500 and 6800 each), about 8 core-hours for the eight, some 4-5 h on two cores.
 # This preset is the reference's settings until the trade curves (bench/trade.py,
 # bench/results/trade.md) show a cheaper setting whose every quantity stays within those intervals.
+# The nearest so far is the demo's own (config/config.yaml, its sand grains clumps since 6d0ccf0):
+# within them on SC0B, SC20B and SC20C (one run each) and on SC0C's mean of three packings, at
+# about two thirds of this preset's cost; its sand-bearing samples' replicates are still to run.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: accurate
