@@ -247,3 +247,13 @@ def test_the_accurate_preset_is_the_reference_settings_on_the_demo_samples(repo_
     assert acc["samples"] == demo["samples"]
     rest = set(ref) - {"study", "samples"}
     assert {k: acc[k] for k in rest} == {k: ref[k] for k in rest}
+
+
+@pytest.mark.parametrize("preset", ["config.yaml", "accurate.yaml", "paper.yaml", "reference.yaml"])
+def test_every_preset_keeps_the_sand_grains_shapes_in_the_dem(repo_root, preset):
+    """One-disc sand lowered SC20B's and SC20C's peak by 3.7 and 4.4 deg against the reference
+    (bench/results/trade.md, sand_shape): no preset simulates a body class as discs only."""
+    from gsmtools.clumps.knobs import clump_knobs
+
+    cfg = load_config(repo_root / "config" / preset)
+    assert not any(clump_knobs(cfg["clumps"], cls)["discs_only"] for cls in ("coarse", "sand"))
