@@ -16,6 +16,11 @@ def save(out: Path, name: str, result: dict, markdown: str) -> None:
     print(markdown)
 
 
+def canonical_sha256(obj) -> str:
+    """SHA-256 (hex) of ``obj`` as canonical JSON: keys sorted, a value JSON lacks written as its str."""
+    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
+
+
 def provenance(cfg: dict) -> dict:
     """Where a result came from: the repository's commit (with ``+dirty`` for uncommitted changes)
     and the SHA-256 of the config as canonical JSON, so a table can be traced to its inputs."""
@@ -25,8 +30,7 @@ def provenance(cfg: dict) -> dict:
     commit = git("rev-parse", "HEAD") or "unknown"
     if git("status", "--porcelain", "--untracked-files=no"):
         commit += "+dirty"
-    digest = hashlib.sha256(json.dumps(cfg, sort_keys=True, default=str).encode()).hexdigest()
-    return {"commit": commit, "config_sha256": digest}
+    return {"commit": commit, "config_sha256": canonical_sha256(cfg)}
 
 
 def run_digest(cfg: dict, sample: str) -> str:
@@ -41,4 +45,4 @@ def run_digest(cfg: dict, sample: str) -> str:
     relevant = {"seed": cfg["study"]["seed"], "sample": spec, "materials": {m: cfg["materials"][m] for m in used},
                 "clumps": clumps, **{k: cfg[k] for k in ("contours", "recognition", "shapes", "library", "dem",
                                                         "analysis")}}
-    return hashlib.sha256(json.dumps(relevant, sort_keys=True, default=str).encode()).hexdigest()
+    return canonical_sha256(relevant)

@@ -42,6 +42,8 @@ import yaml
 from gsmtools.config import validate_config
 from gsmtools.dem.params import dem_knobs, stage_params
 
+from bench_io import canonical_sha256
+
 SAMPLES = ("SC0B", "SC20B", "SC0C", "SC20C")
 RATES = (4e-3, 1e-3, 3e-4, 1e-4)
 QUANTITIES = ("phi_p", "phi_c", "volumetric_strain_end", "Z_cs")
@@ -72,8 +74,7 @@ def provenance(dem: dict, pack: Path) -> dict:
     """Where a row comes from: the code's commit, a digest of the config's dem section and of the packing."""
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=Path(__file__).parent).stdout.strip() or "unknown"
-    config = hashlib.sha256(json.dumps(dem, sort_keys=True).encode()).hexdigest()[:12]
-    return {"commit": commit, "dem_config_digest": config,
+    return {"commit": commit, "dem_config_digest": canonical_sha256(dem)[:12],
             "pack_digest": hashlib.sha256(pack.read_bytes()).hexdigest()[:12]}
 
 

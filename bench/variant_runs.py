@@ -15,8 +15,8 @@ checkpoint counted too: what the interruption cost).
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
+import os
 import threading
 import time
 from collections.abc import Mapping
@@ -29,6 +29,8 @@ from gsmtools.config import derived_seed, validate_config
 from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import read_sample
 from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
+
+from bench_io import canonical_sha256
 
 #: Row field -> key of the analysis summary (gsmtools.analysis.series): what every variant row reports.
 SUMMARY = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",
@@ -56,7 +58,7 @@ class StageClock:
     ``partial`` (JSON float) holds the seconds of the attempts so far; :meth:`__enter__` reads it,
     a daemon thread rewrites it every ``every_s`` seconds of wall time with this attempt's CPU
     time added, and :meth:`stop` returns the total and removes the file. A kill (even SIGKILL)
-    loses at most ``every_s`` of CPU time.
+    loses at most ``every_s`` of CPU time; the file is replaced whole, never left half written.
     """
 
     every_s = 15.0
@@ -68,9 +70,14 @@ class StageClock:
     def seconds(self) -> float:
         return self._before + time.process_time() - self._t0
 
+    def _write(self) -> None:
+        tmp = self.partial.with_name(self.partial.name + ".tmp")
+        tmp.write_text(json.dumps(self.seconds()))
+        os.replace(tmp, self.partial)
+
     def _tick(self) -> None:
         while not self._halt.wait(self.every_s):
-            self.partial.write_text(json.dumps(self.seconds()))
+            self._write()
 
     def __enter__(self) -> StageClock:
         self._before = json.loads(self.partial.read_text()) if self.partial.exists() else 0.0
@@ -83,7 +90,7 @@ class StageClock:
         self._halt.set()
         self._thread.join()
         if exc[0] is not None:  # failed: keep the time spent for the next attempt
-            self.partial.write_text(json.dumps(self.seconds()))
+            self._write()
 
     def stop(self) -> float:
         """The stage's total CPU seconds; the partial file is removed."""
@@ -113,7 +120,7 @@ def shrink_to_quick(cfg: dict) -> None:
 
 def digest(section: Mapping[str, Any]) -> str:
     """A short digest of a config section (names a folder of what depends on it alone)."""
-    return hashlib.sha256(json.dumps(section, sort_keys=True).encode()).hexdigest()[:12]
+    return canonical_sha256(section)[:12]
 
 
 def clump_files(cfg: Mapping[str, Any], libraries: Path, work: Path, materials: list[str]) -> Path:
