@@ -20,8 +20,8 @@
 # This preset is the reference's settings until the trade curves (bench/trade.py,
 # bench/results/trade.md) show a cheaper setting whose every quantity stays within those intervals.
 # The nearest so far is the demo's own (config/config.yaml, its sand grains clumps since 6d0ccf0):
-# within them on SC0B, SC20B and SC20C (one run each) and on SC0C's mean of three packings, at
-# about two thirds of this preset's cost; its sand-bearing samples' replicates are still to run.
+# within them on every quantity but two (SC0B's phi_c +1.5 +- 0.1 deg, band +-1.0; SC20B's eps_v
+# end -0.6 +- 0.2 %, band +-0.6; three packings each), at about two thirds of this preset's cost.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: accurate

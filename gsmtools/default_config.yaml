@@ -1,12 +1,13 @@
 # The demo study of gsmtools: `snakemake --cores 2` runs it on a laptop, no downloads.
 # Its error, measured against the converged reference (bench/results/trade.md, the config's own
-# level; reference: config/reference.yaml), one packing each, demo minus reference (the 95 % band):
-#   SC0B:  phi_p -1.4 (+-2.4) deg, phi_c +1.5 (+-2.0) deg, eps_v end +0.7 (+-2.7) %, Z_cs +0.00 (+-0.10)
-#   SC20B: phi_p -0.3 (+-3.5) deg, phi_c +0.4 (+-3.4) deg, eps_v end -0.6 (+-1.1) %, Z_cs -0.00 (+-0.08)
-#   SC0C:  phi_p -0.7 (+-10.4) deg, phi_c +3.0 (+-1.3) deg: outside, eps_v end +2.2 (+-2.9) %, Z_cs +0.13 (+-0.22)
-#          (three packings: phi_p -0.4 +- 3.2, phi_c +1.6 +- 3.3 deg, within)
-#   SC20C: phi_p -1.2 (+-2.2) deg, phi_c -0.5 (+-3.1) deg, eps_v end -0.9 (+-2.0) %, Z_cs +0.03 (+-0.25)
-# at 217, 1401, 157 and 1391 core-seconds a run, 4.4, 3.2, 4.1 and 3.2 times less than the reference's.
+# level; reference: config/reference.yaml), demo minus reference (the 95 % band of the difference):
+#   SC0B (3 packings):  phi_p +0.5 +- 4.1 deg, phi_c +1.5 +- 0.1 deg: outside (band +-1.0), eps_v end +0.9 +- 0.8 %,
+#                       Z_cs +0.04 +- 0.08
+#   SC20B (3 packings): phi_p +0.4 +- 2.2 deg, phi_c +0.8 +- 1.0 deg, eps_v end -0.6 +- 0.2 %: outside (band +-0.6),
+#                       Z_cs -0.02 +- 0.06
+#   SC0C (3 packings):  phi_p -0.4 +- 3.2 deg, phi_c +1.6 +- 3.3 deg, eps_v end +0.9 +- 3.9 %, Z_cs +0.09 +- 0.08
+#   SC20C (one run):    phi_p -1.2 (+-2.2) deg, phi_c -0.5 (+-3.1) deg, eps_v end -0.9 (+-2.0) %, Z_cs +0.03 (+-0.25)
+# at about 245, 1270, 170 and 1390 core-seconds a run, 3.2-3.9 times less than the reference's.
 # Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
 # SC20B and SC20C ran 2.8 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
 # (bench/results/trade.md, sand_shape). For results within the reference's bands use
