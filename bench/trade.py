@@ -135,15 +135,18 @@ def variant(cfg: dict, knob: str, level) -> dict:
     return out
 
 
-def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1) -> list[dict]:
+def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1,
+         levels: list[str] | None = None) -> list[dict]:
     """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
     variants (every knob's level that is the config's own) share their runs, and ``run`` names the
     run by the settings the sample depends on (:func:`bench_io.run_digest`), so that a sample keeps
     its runs when a setting it never uses changes. A sample without sand has no level of
-    :data:`SAND_KNOBS`."""
+    :data:`SAND_KNOBS`. ``levels``: only the levels of these labels (e.g. "the config's"), all when None."""
     rows = []
     for knob in knobs:
         for label, level in KNOBS[knob]:
+            if levels is not None and label not in levels:
+                continue
             v = variant(cfg, knob, level)
             setting = digest(v)
             changes = {f"{section}.{k}": v[section][k] for section in ("dem", "clumps")
@@ -238,15 +241,12 @@ def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replic
     """Every run of the plan, each taken from the ledger ``ledger`` (JSON: run name -> result row with
     the commit that made it) when there, else run and added to it at once; so a trade spread over
     sessions whose run folders are lost keeps every run that finished. ``collect``: the runs of
-    the ledger only, nothing run (the others are named on stderr). ``levels``: only the plan's
-    runs at these levels (their labels, e.g. "the config's"), all when None."""
+    the ledger only, nothing run (the others are named on stderr). ``levels``: as :func:`plan`."""
     from mpi4py import MPI
 
     commit = provenance(cfg)["commit"]
     rows, missing = [], []
-    for p in plan(cfg, knobs, samples, replicates):
-        if levels is not None and p["level"] not in levels:
-            continue
+    for p in plan(cfg, knobs, samples, replicates, levels):
         done = _ledger(ledger)
         if p["run"] not in done and collect:
             missing.append(f"{p['knob']} {p['level']} {p['sample']} r{p['replicate']}")
@@ -407,7 +407,7 @@ def main() -> None:
     if missing:
         raise SystemExit(f"samples {missing} are not in {args.config}")
     if args.plan:
-        for p in plan(cfg, args.knobs, args.samples, args.replicates):
+        for p in plan(cfg, args.knobs, args.samples, args.replicates, args.levels):
             print(json.dumps({k: v for k, v in p.items() if k != "config"}))
         return
     ref_path = args.reference or (None if args.quick else Path("bench/results/reference.json"))
