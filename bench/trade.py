@@ -38,9 +38,10 @@ end, Z_cs, a_c, a_n and a_t from the reference's mean, and whether it lies withi
 band of that difference (the two CIs combined; for a point of one run, the reference's
 prediction interval for one more run, its CI times sqrt(n + 1)). Writes ``trade.json`` and ``.md`` and the
 figures ``trade_{knob}.png`` (core-seconds of a run on x, the difference on y with the
-point's CI, the reference's CI as a band around 0) and ``trade_pareto.png`` (every setting:
-core-seconds against its mean error in units of the reference's CI, the settings no other
-beats on both marked). Without a reference the values themselves are tabled and drawn, and
+point's CI, the reference's CI as a band around 0) and ``trade_pareto.png`` (a panel per group
+of samples that two or more settings ran, the largest first: each such setting's core-seconds
+on them against its mean error in units of the reference's CI, the settings no other beats on
+both marked). Without a reference the values themselves are tabled and drawn, and
 the Pareto plot is left out.
 
 Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
@@ -200,24 +201,46 @@ def compare(pts: list[dict], reference: dict | None) -> None:
 
 
 def settings_error(pts: list[dict]) -> list[dict]:
-    """Per setting (its samples together): the core-seconds of one run of each sample, summed, and the
-    mean |difference| over samples and quantities in units of the reference's CI; and whether no
-    other setting is both cheaper and closer (the Pareto front)."""
+    """The settings compared on each group of samples that two or more of them ran: per group (its
+    ``samples``, largest first) and setting that ran all of them, the core-seconds of one run of
+    each sample, summed, the mean |difference| over those samples and quantities in units of the
+    reference's CI, how many of the differences lie outside their 95 % band (``outside`` of
+    ``compared``: one quantity far off hides in a mean over seven), how many of those runs
+    were quasi-static, and whether no other setting of the
+    group whose runs all were is both cheaper and closer (its Pareto front: a run that is not the
+    quasi-static experiment is no answer to weigh, however close its numbers). A setting is
+    compared on the samples it has in common with the others: the trade's levels run on some
+    samples before others (the sand samples cost 5-8 times the coarse ones), and a setting
+    measured on SC0B and SC0C only is still weighed against the config's runs of those two."""
     by = {}
     for p in pts:
-        s = by.setdefault(p["setting"], {"labels": set(), "core_s": {}, "errors": []})
+        s = by.setdefault(p["setting"], {"labels": set(), "core_s": {}, "errors": {}, "qs": {}, "outside": {}})
         s["labels"].add(f"{p['knob']}: {p['level']}" if not p["is_study"] else "study as configured")
         s["core_s"][p["sample"]] = p["core_s"]
-        s["errors"] += [abs(d) / p["ci95"][k] for k, d in p["diff"].items() if p["ci95"][k] > 0]
-    every = max(len(s["core_s"]) for s in by.values()) if by else 0
-    out = [{"setting": " / ".join(sorted(s["labels"])), "core_s": sum(s["core_s"].values()),
-            "samples": sorted(s["core_s"]), "compared": len(s["core_s"]) == every,
-            "error_ci": sum(s["errors"]) / len(s["errors"]) if s["errors"] else float("nan")} for s in by.values()]
-    for s in out:  # a setting with runs of only some samples is neither cheaper nor closer: not compared
-        s["pareto"] = s["compared"] and math.isfinite(s["error_ci"]) and not any(
-            o is not s and o["compared"] and o["core_s"] <= s["core_s"] and o["error_ci"] <= s["error_ci"]
-            and (o["core_s"] < s["core_s"] or o["error_ci"] < s["error_ci"]) for o in out)
-    return sorted(out, key=lambda s: s["core_s"])
+        s["qs"][p["sample"]] = (p["quasi_static"], p["runs"])
+        s["outside"][p["sample"]] = (sum(not w for w in p["within_ci"].values()), len(p["within_ci"]))
+        s["errors"][p["sample"]] = [abs(d) / p["ci95"][k] for k, d in p["diff"].items() if p["ci95"][k] > 0]
+    sets = sorted({frozenset(s["core_s"]) for s in by.values()}, key=lambda g: (-len(g), sorted(g)))
+    groups = []
+    for group in sets:
+        members = [s for s in by.values() if group <= s["core_s"].keys()]
+        if len(members) < 2:
+            continue
+        rows = []
+        for s in members:
+            errors = [e for sample in group for e in s["errors"][sample]]
+            rows.append({"setting": " / ".join(sorted(s["labels"])), "core_s": sum(s["core_s"][x] for x in group),
+                         "error_ci": sum(errors) / len(errors) if errors else math.nan,
+                         "outside": sum(s["outside"][x][0] for x in group),
+                         "compared": sum(s["outside"][x][1] for x in group),
+                         "quasi_static": sum(s["qs"][x][0] for x in group), "runs": sum(s["qs"][x][1] for x in group)})
+        weighed = [s for s in rows if s["quasi_static"] == s["runs"] and math.isfinite(s["error_ci"])]
+        for s in rows:
+            s["pareto"] = s in weighed and not any(
+                o is not s and o["core_s"] <= s["core_s"] and o["error_ci"] <= s["error_ci"]
+                and (o["core_s"] < s["core_s"] or o["error_ci"] < s["error_ci"]) for o in weighed)
+        groups.append({"samples": sorted(group), "settings": sorted(rows, key=lambda s: s["core_s"])})
+    return groups
 
 
 def _ledger(path: Path, run: str | None = None, row: dict | None = None) -> dict:
@@ -303,15 +326,20 @@ def markdown(result: dict) -> str:
                   if p["knob"] == knob for message in p["failed"]]
         if lines[-1] != "":
             lines.append("")
-    if ref:
-        lines += ["## Every setting: cost and error", "", "core-s: one run of each sample; error: mean |difference| "
-                  "over samples and quantities, "
-                  "in units of the reference's 95 % CI; Pareto: no other setting is both cheaper and closer.", "",
-                  "| setting | core-s | error (CIs) | Pareto |", "|---|---:|---:|---|"]
-        lines += [f"| {s['setting']} | {s['core_s']:.0f} | {s['error_ci']:.2f} | "
-                  + ("yes" if s["pareto"] else "" if s["compared"] else
-                     f"not compared: {', '.join(s['samples'])} only") + " |" for s in result["settings"]]
-        lines.append("")
+    if ref and result["settings"]:
+        lines += ["## Every setting: cost and error", "", "Each table weighs the settings that ran the same samples: "
+                  "core-s, one run of each of them; error, the mean |difference| over those samples and the "
+                  "quantities, in units of the reference's 95 % CI; outside, the differences outside their 95 % "
+                  "band (`*` above) of those compared; QS runs, those of its runs that were quasi-static; "
+                  "Pareto: no other setting of the table whose runs all were is both cheaper and closer (a "
+                  "setting with a run that was not is left off the front).", ""]
+        for group in result["settings"]:
+            lines += [f"### On {', '.join(group['samples'])}", "",
+                      "| setting | core-s | error (CIs) | outside | QS runs | Pareto |", "|---|---:|---:|---|---|---|"]
+            lines += [f"| {s['setting']} | {s['core_s']:.0f} | {s['error_ci']:.2f} | {s['outside']}/{s['compared']} "
+                      f"| {s['quasi_static']}/{s['runs']} | {'yes' if s['pareto'] else ''} |"
+                      for s in group["settings"]]
+            lines.append("")
     lines += [f"Commit {prov['commit']}, config SHA-256 {prov['config_sha256'][:16]}.", ""]
     return "\n".join(lines)
 
@@ -361,17 +389,22 @@ def figures(result: dict, out: Path) -> list[Path]:
         fig.savefig(paths[-1], dpi=110)
         plt.close(fig)
     if ref and result["settings"]:
-        fig, ax = plt.subplots(figsize=(7, 5))
-        for s in result["settings"]:
-            ax.plot(s["core_s"], s["error_ci"], "o", color="C3" if s["pareto"] else "C7")
-            ax.annotate(s["setting"], (s["core_s"], s["error_ci"]), fontsize=6, xytext=(2, 2),
-                        textcoords="offset points")
-        front = [s for s in result["settings"] if s["pareto"]]
-        ax.plot([s["core_s"] for s in front], [s["error_ci"] for s in front], "-", color="C3", label="Pareto front")
-        ax.axhline(1.0, color="k", lw=0.6, ls="--", label="within the reference's CI on average")
-        log_cost_axis(ax, "core-seconds (all samples)")
-        ax.set_ylabel("mean |difference| / reference CI")
-        ax.legend(fontsize=7)
+        groups = result["settings"]
+        fig, axes = plt.subplots(1, len(groups), figsize=(7 * len(groups), 5), squeeze=False)
+        for ax, group in zip(axes[0], groups):
+            for s in group["settings"]:
+                ax.plot(s["core_s"], s["error_ci"], "o" if s["quasi_static"] == s["runs"] else "x",
+                        color="C3" if s["pareto"] else "C7")
+                ax.annotate(s["setting"], (s["core_s"], s["error_ci"]), fontsize=6, xytext=(2, 2),
+                            textcoords="offset points")
+            front = [s for s in group["settings"] if s["pareto"]]
+            ax.plot([s["core_s"] for s in front], [s["error_ci"] for s in front], "-", color="C3",
+                    label="Pareto front")
+            ax.axhline(1.0, color="k", lw=0.6, ls="--", label="within the reference's CI on average")
+            ax.plot([], [], "x", color="C7", label="a run not quasi-static: off the front")
+            log_cost_axis(ax, f"core-seconds ({', '.join(group['samples'])})")
+            ax.set_ylabel("mean |difference| / reference CI")
+            ax.legend(fontsize=7)
         fig.tight_layout()
         paths.append(out / "trade_pareto.png")
         fig.savefig(paths[-1], dpi=110)

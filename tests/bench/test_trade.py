@@ -146,3 +146,38 @@ def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(tmp_path
     md = trade.markdown({"knobs": ["timestep_factor"], "samples": ["SC0B"], "replicates": 1, "reference": None,
                          "provenance": {"commit": "c", "config_sha256": "0" * 64}, "points": pts, "settings": []})
     assert "| 0.35 | SC0B |" in md and "| failed |" in md and "Failed: 0.35, SC0B: discs shake" in md
+
+
+def test_settings_are_weighed_on_the_samples_they_have_in_common(faked):
+    """A setting run on the coarse samples only is compared with the config's runs of those samples."""
+    trade = faked[0]
+
+    def point(setting, sample, core_s, diff, is_study=False, quasi_static=3):
+        return {"knob": "k", "level": setting, "sample": sample, "setting": setting, "is_study": is_study,
+                "core_s": core_s, "diff": {"phi_p_deg": diff}, "ci95": {"phi_p_deg": 1.0},
+                "within_ci": {"phi_p_deg": abs(diff) <= 1.2},
+                "quasi_static": quasi_static, "runs": 3}
+
+    pts = [point("study", "SC0B", 200, 0.5, True), point("study", "SC0C", 100, 0.1, True),
+           point("study", "SC20B", 1000, 0.4, True),
+           point("fast", "SC0B", 50, 2.0), point("fast", "SC0C", 40, 1.0),  # cheaper and worse: on the front
+           point("slow", "SC0B", 400, 0.5), point("slow", "SC0C", 300, 0.3),  # dearer and worse: dominated
+           # cheaper and closer than the study, but one run of six not quasi-static: neither on the front nor over it
+           point("shaky", "SC0B", 60, 0.1, quasi_static=2), point("shaky", "SC0C", 60, 0.1),
+           point("sand", "SC20B", 3000, -0.2)]
+    groups = trade.settings_error(pts)
+    assert [g["samples"] for g in groups] == [["SC0B", "SC0C"], ["SC20B"]]  # {all three}: the study alone
+    coarse = {s["setting"]: s for s in groups[0]["settings"]}
+    assert coarse["study as configured"]["core_s"] == 300 and coarse["study as configured"]["error_ci"] == 0.3
+    assert coarse["k: fast"]["core_s"] == 90 and coarse["k: fast"]["error_ci"] == 1.5
+    assert {k: s["pareto"] for k, s in coarse.items()} == {"study as configured": True, "k: fast": True,
+                                                          "k: slow": False, "k: shaky": False}
+    assert (coarse["k: shaky"]["quasi_static"], coarse["k: shaky"]["runs"]) == (5, 6)
+    assert (coarse["k: fast"]["outside"], coarse["k: fast"]["compared"]) == (1, 2)
+    sand = {s["setting"]: (s["core_s"], s["error_ci"], s["pareto"]) for s in groups[1]["settings"]}
+    assert sand == {"study as configured": (1000, 0.4, True), "k: sand": (3000, 0.2, True)}
+    md = trade.markdown({"knobs": [], "samples": ["SC0B", "SC0C", "SC20B"], "replicates": 1,
+                         "reference": {"provenance": {"commit": "r" * 40}}, "points": [], "settings": groups,
+                         "provenance": {"commit": "c", "config_sha256": "0" * 64}})
+    assert "### On SC0B, SC0C" in md and "| k: slow | 700 | 0.40 | 0/2 | 6/6 |  |" in md
+    assert "| k: shaky | 120 | 0.10 | 0/2 | 5/6 |  |" in md and "| k: sand | 3000 | 0.20 | 0/1 | 3/3 | yes |" in md
