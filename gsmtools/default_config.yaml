@@ -124,11 +124,13 @@ samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}
   SC10B: {coarse: ballast, sand_content_percent: 10}
   SC20B: {coarse: ballast, sand_content_percent: 20}
-  SC30B: {coarse: ballast, sand_content_percent: 30}
+  # 30 % sand shears at I = 1.7e-4: at the study's 0.35 /s SC30C's frame at 13 % strain was 5.4 % off the
+  # walls (limit 5); at 0.2 /s both stay within 2.8 % (README, quick start)
+  SC30B: {coarse: ballast, sand_content_percent: 30, dem: {axial_strain_rate_per_s: 0.2}}
   SC0C:  {coarse: cobble, sand_content_percent: 0}
   SC10C: {coarse: cobble, sand_content_percent: 10}
   SC20C: {coarse: cobble, sand_content_percent: 20}
-  SC30C: {coarse: cobble, sand_content_percent: 30}
+  SC30C: {coarse: cobble, sand_content_percent: 30, dem: {axial_strain_rate_per_s: 0.2}}
 
 analysis:
   residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)

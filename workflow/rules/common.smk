@@ -170,6 +170,13 @@ def get_sample(wildcards):
     return config["samples"][run_sample(wildcards.sample)[0]]
 
 
+def get_sample_spec(wildcards):
+    """What a sample is generated from: :func:`get_sample` without its own ``dem`` values, which are
+    the packing's and shearing's knobs (the schema keeps those that make a sample out of them), so
+    that changing one reruns those stages and not the sample."""
+    return {k: v for k, v in get_sample(wildcards).items() if k != "dem"}
+
+
 def get_sample_seed(wildcards):
     """Seed of one run's sample generation, derived from the study seed and the run's name
     (replicate 1 is the sample's own name: its seed does not change with study.replicates).

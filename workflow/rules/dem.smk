@@ -26,7 +26,7 @@ rule sample:
         mem_mb=2000,
         runtime=10,
     params:
-        sample=get_sample,
+        sample=get_sample_spec,
         knobs=get_sample_knobs,
         seed=get_sample_seed,
     script:
