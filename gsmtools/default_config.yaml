@@ -8,8 +8,10 @@
 #   SC0C (3 packings):  phi_p -0.4 +- 3.2 deg, phi_c +1.6 +- 3.3 deg, eps_v end +0.9 +- 3.9 %, Z_cs +0.09 +- 0.08
 #   SC20C (one run):    phi_p -1.2 (+-2.2) deg, phi_c -0.5 (+-3.1) deg, eps_v end -0.9 (+-2.0) %, Z_cs +0.03 (+-0.25)
 # at about 245, 1270, 170 and 1390 core-seconds a run, 3.2-3.9 times less than the reference's.
+# `make demo` from a fresh clone on two cores: 66 min 33 s with every sample at 0.35 /s; about 89 min
+# with SC30B and SC30C at their own 0.2 /s (their shearing measured at 2,664 and 2,574 CPU-seconds).
 # Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
-# SC20B and SC20C ran 2.8 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
+# SC20B and SC20C ran 2.5 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
 # (bench/results/trade.md, sand_shape). For results within the reference's bands use
 # config/accurate.yaml (overnight); for the paper's box, config/paper.yaml (a cluster).
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
