@@ -422,7 +422,9 @@ def sweep_sample_name(coarse: str, sand_content: float, dem: Mapping[str, Any]) 
 
 def _expand_sweeps(cfg: dict[str, Any]) -> list[str]:
     """Add the samples of every sweep to ``cfg["samples"]``; the problems found (a sweep too large or
-    empty, a name a sample already holds with other values)."""
+    empty, a name a sample already holds with other values). A point without dem values that a
+    sample of the same coarse material and sand content already is stays that sample, with the
+    sample's own dem values."""
     problems = []
     for sweep, spec in cfg.get("sweeps", {}).items():
         contents = _sweep_values(spec["sand_content_percent"])
@@ -444,7 +446,10 @@ def _expand_sweeps(cfg: dict[str, Any]) -> list[str]:
                 for dem in points:
                     name = sweep_sample_name(coarse, sc, dem)
                     entry = {"coarse": coarse, "sand_content_percent": sc, **({"dem": dem} if dem else {})}
-                    if cfg["samples"].setdefault(name, entry) != entry:
+                    held = cfg["samples"].setdefault(name, entry)
+                    # a point of no dem values that samples holds is that sample, its own dem values kept
+                    # (the demo's SC30B and SC30C shear at their own rate)
+                    if held != entry and (dem or {k: v for k, v in held.items() if k != "dem"} != entry):
                         problems.append(f"config key 'sweeps.{sweep}': it makes sample {name}, which samples "
                                         f"holds with other values ({cfg['samples'][name]}); rename that sample")
     return problems

@@ -319,7 +319,7 @@ properties:
 
   sweeps:
     type: object
-    description: "Sweeps: each expands into samples, one per combination of its values, named as the paper names its samples (SC25B; SC20C-friction_shearing-0p3 with a dem value). A grown sweep runs only its new samples (and what summarises the study)."
+    description: "Sweeps: each expands into samples, one per combination of its values, named as the paper names its samples (SC25B; SC20C-friction_shearing-0p3 with a dem value). A grown sweep runs only its new samples (and what summarises the study). A point without dem values that samples already holds (same coarse material and sand content, e.g. the demo's SC30B) is that sample, with its own dem values."
     propertyNames: {pattern: "^[A-Za-z0-9_-]{1,32}$"}
     additionalProperties:
       type: object
