@@ -206,9 +206,9 @@ def settings_error(pts: list[dict]) -> list[dict]:
     each sample, summed, the mean |difference| over those samples and quantities in units of the
     reference's CI, how many of the differences lie outside their 95 % band (``outside`` of
     ``compared``: one quantity far off hides in a mean over seven), how many of those runs
-    were quasi-static, and whether no other setting of the
-    group whose runs all were is both cheaper and closer (its Pareto front: a run that is not the
-    quasi-static experiment is no answer to weigh, however close its numbers). A setting is
+    were quasi-static, and whether no other setting of the group whose runs all were is both
+    cheaper and closer (its Pareto front: a run that is not the quasi-static experiment is no
+    answer to weigh, however close its numbers). A setting is
     compared on the samples it has in common with the others: the trade's levels run on some
     samples before others (the sand samples cost 5-8 times the coarse ones), and a setting
     measured on SC0B and SC0C only is still weighed against the config's runs of those two."""
