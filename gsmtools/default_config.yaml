@@ -6,7 +6,7 @@
 #   SC20B (3 packings): phi_p +0.4 +- 2.2 deg, phi_c +0.8 +- 1.0 deg, eps_v end -0.6 +- 0.2 %: outside (band +-0.6),
 #                       Z_cs -0.02 +- 0.06
 #   SC0C (3 packings):  phi_p -0.4 +- 3.2 deg, phi_c +1.6 +- 3.3 deg, eps_v end +0.9 +- 3.9 %, Z_cs +0.09 +- 0.08
-#   SC20C (one run):    phi_p -1.2 (+-2.2) deg, phi_c -0.5 (+-3.1) deg, eps_v end -0.9 (+-2.0) %, Z_cs +0.03 (+-0.25)
+#   SC20C (2 packings): phi_p -0.8 +- 5.1 deg, phi_c -0.4 +- 0.5 deg, eps_v end -0.9 +- 1.0 %, Z_cs +0.00 +- 0.33
 # at about 245, 1270, 170 and 1390 core-seconds a run, 3.2-3.9 times less than the reference's.
 # `make demo` from a fresh clone on two cores: 66 min 33 s with every sample at 0.35 /s; about 89 min
 # with SC30B and SC30C at their own 0.2 /s (their shearing measured at 2,664 and 2,574 CPU-seconds).
