@@ -208,32 +208,30 @@ def settings_error(pts: list[dict]) -> list[dict]:
     ``compared``: one quantity far off hides in a mean over seven), how many of those runs
     were quasi-static, and whether no other setting of the group whose runs all were is both
     cheaper and closer (its Pareto front: a run that is not the quasi-static experiment is no
-    answer to weigh, however close its numbers). A setting is
-    compared on the samples it has in common with the others: the trade's levels run on some
-    samples before others (the sand samples cost 5-8 times the coarse ones), and a setting
-    measured on SC0B and SC0C only is still weighed against the config's runs of those two."""
+    answer to weigh, however close its numbers). A setting is compared on the samples it has in
+    common with the others: the trade's levels run on some samples before others (the sand
+    samples cost 5-8 times the coarse ones), and a setting measured on SC0B and SC0C only is
+    still weighed against the config's runs of those two."""
     by = {}
     for p in pts:
-        s = by.setdefault(p["setting"], {"labels": set(), "core_s": {}, "errors": {}, "qs": {}, "outside": {}})
+        s = by.setdefault(p["setting"], {"labels": set(), "points": {}})
         s["labels"].add(f"{p['knob']}: {p['level']}" if not p["is_study"] else "study as configured")
-        s["core_s"][p["sample"]] = p["core_s"]
-        s["qs"][p["sample"]] = (p["quasi_static"], p["runs"])
-        s["outside"][p["sample"]] = (sum(not w for w in p["within_ci"].values()), len(p["within_ci"]))
-        s["errors"][p["sample"]] = [abs(d) / p["ci95"][k] for k, d in p["diff"].items() if p["ci95"][k] > 0]
-    sets = sorted({frozenset(s["core_s"]) for s in by.values()}, key=lambda g: (-len(g), sorted(g)))
+        s["points"][p["sample"]] = p
+    sets = sorted({frozenset(s["points"]) for s in by.values()}, key=lambda g: (-len(g), sorted(g)))
     groups = []
     for group in sets:
-        members = [s for s in by.values() if group <= s["core_s"].keys()]
+        members = [s for s in by.values() if group <= s["points"].keys()]
         if len(members) < 2:
             continue
         rows = []
         for s in members:
-            errors = [e for sample in group for e in s["errors"][sample]]
-            rows.append({"setting": " / ".join(sorted(s["labels"])), "core_s": sum(s["core_s"][x] for x in group),
+            mine = [s["points"][x] for x in group]
+            errors = [abs(d) / p["ci95"][k] for p in mine for k, d in p["diff"].items() if p["ci95"][k] > 0]
+            rows.append({"setting": " / ".join(sorted(s["labels"])), "core_s": sum(p["core_s"] for p in mine),
                          "error_ci": sum(errors) / len(errors) if errors else math.nan,
-                         "outside": sum(s["outside"][x][0] for x in group),
-                         "compared": sum(s["outside"][x][1] for x in group),
-                         "quasi_static": sum(s["qs"][x][0] for x in group), "runs": sum(s["qs"][x][1] for x in group)})
+                         "outside": sum(not w for p in mine for w in p["within_ci"].values()),
+                         "compared": sum(len(p["within_ci"]) for p in mine),
+                         "quasi_static": sum(p["quasi_static"] for p in mine), "runs": sum(p["runs"] for p in mine)})
         weighed = [s for s in rows if s["quasi_static"] == s["runs"] and math.isfinite(s["error_ci"])]
         for s in rows:
             s["pareto"] = s in weighed and not any(
