@@ -8,8 +8,8 @@
 #   SC0C (3 packings):  phi_p -0.4 +- 3.2 deg, phi_c +1.6 +- 3.3 deg, eps_v end +0.9 +- 3.9 %, Z_cs +0.09 +- 0.08
 #   SC20C (2 packings): phi_p -0.8 +- 5.1 deg, phi_c -0.4 +- 0.5 deg, eps_v end -0.9 +- 1.0 %, Z_cs +0.00 +- 0.33
 # at about 245, 1270, 170 and 1390 core-seconds a run, 3.2-3.9 times less than the reference's.
-# `make demo` from a fresh clone on two cores: 66 min 33 s with every sample at 0.35 /s; about 89 min
-# with SC30B and SC30C at their own 0.2 /s (their shearing measured at 2,664 and 2,574 CPU-seconds).
+# `make demo` from a fresh clone on two cores: 97 min 4 s (edfb1d5), SC30B's and SC30C's shearing at
+# their own 0.2 /s 56 % of its DEM CPU time; 7 of 8 samples quasi-static there (SC20B: one frame 5.7 %).
 # Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
 # SC20B and SC20C ran 2.5 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
 # (bench/results/trade.md, sand_shape). For results within the reference's bands use
