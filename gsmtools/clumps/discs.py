@@ -49,8 +49,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
+from scipy import ndimage
 
 from gsmtools.clumps.arcs import checked_discs, free_arcs
 from gsmtools.shapes.polygon import Polygon
@@ -226,8 +226,7 @@ class PolygonRaster:
 
     def greedy(self, min_area_iou: float, max_discs: int, min_radius: float) -> tuple[np.ndarray, float]:
         """Inscribed discs at the farthest uncovered pixel, then pruning; ``(xyr, iou)``."""
-        dist = cv2.distanceTransform(self.inside.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        score = dist.astype(np.float64) - 0.5  # pixel-centre distance, less half a pixel: inside
+        score = pixel_distance(self.inside) - 0.5  # pixel-centre distance, less half a pixel: inside
         score[~self.inside] = -1.0
         count = np.zeros(self.inside.shape, dtype=np.int32)
         discs: list[np.ndarray] = []
@@ -269,6 +268,17 @@ class PolygonRaster:
             covered -= unique[j]
             del keep[j]
         return [discs[i] for i in keep]
+
+
+def pixel_distance(mask: np.ndarray) -> np.ndarray:
+    """Exact Euclidean distance (pixels) of every True pixel of ``mask`` (h, w) to the nearest False one; 0 off it.
+
+    SciPy's transform, deterministic. OpenCV 5.1's ``DIST_MASK_PRECISE`` (float32, within
+    2e-6 pixel of this) returned one of two results for the same raster from call to call,
+    which moved clump templates by up to 7e-10 m, and two runs of one study sheared apart
+    (tests/clumps/test_clump_fit.py). Returned as float64, (h, w).
+    """
+    return ndimage.distance_transform_edt(mask)
 
 
 def scanline_fill(outline: np.ndarray, origin: np.ndarray, step: float, shape: tuple[int, int]) -> np.ndarray:

@@ -51,9 +51,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import cv2
 import numpy as np
 
+from gsmtools.clumps.discs import pixel_distance
 from gsmtools.clumps.shape_error import ShapeError, ShapeTarget, ShapeTolerance
 from gsmtools.shapes.indexes import ShapeIndexSettings
 
@@ -164,10 +164,8 @@ class _Fitter:
         stride = max(1, round(fit_spacing / target.spacing))
         self.points = target.boundary[::stride]
         raster = target.raster
-        dist = cv2.distanceTransform(raster.inside.astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        out = cv2.distanceTransform((~raster.inside).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-        radius = (dist.astype(np.float64) - 0.5) * raster.step  # inscribed: less half a pixel
-        self.sdf = np.where(raster.inside, radius, -(out.astype(np.float64) - 0.5) * raster.step)
+        radius = (pixel_distance(raster.inside) - 0.5) * raster.step  # inscribed: less half a pixel
+        self.sdf = np.where(raster.inside, radius, -(pixel_distance(~raster.inside) - 0.5) * raster.step)
         gy, gx = np.gradient(self.sdf, raster.step)
         self.sdf_grad = np.stack([gx, gy], axis=-1)
         keep = raster.inside & _ridge(radius) & (radius >= min_radius)

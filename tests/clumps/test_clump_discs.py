@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from gsmtools.clumps.discs import NORMALISED_AREA, fit_discs, normalise, union_outline
+from gsmtools.clumps.discs import NORMALISED_AREA, fit_discs, normalise, pixel_distance, union_outline
 from gsmtools.shapes.indexes import measure
 
 
@@ -109,3 +109,14 @@ def test_out_of_reach_tolerance_is_flagged():
     assert fit.n_discs < 200  # stopped by the floor: no inscribed disc >= min_radius left
     limited = fit_discs(_ellipse(2.0, 1.0), 0.95, max_discs=3)
     assert limited.n_discs == 3 and not limited.converged
+
+
+def test_pixel_distance_is_the_exact_euclidean_distance_to_the_nearest_outside_pixel():
+    rng = np.random.default_rng(3)
+    mask = rng.random((23, 31)) < 0.85
+    mask[0, :] = mask[:, 0] = True  # inside pixels on the border: nothing is assumed beyond it
+    dist = pixel_distance(mask)
+    rows, cols = np.nonzero(~mask)
+    for r, c in zip(*np.nonzero(mask)):
+        assert dist[r, c] == np.sqrt(np.min((rows - r) ** 2 + (cols - c) ** 2))
+    assert np.all(dist[~mask] == 0.0)

@@ -172,3 +172,15 @@ def test_discs_only_makes_every_grain_one_disc_without_warnings(caplog):
 def test_tolerance_out_of_range_is_refused(kwargs, needle):
     with pytest.raises(ValueError, match=needle):
         ShapeTolerance(**kwargs)
+
+
+def test_the_same_contour_gives_the_same_discs_bit_for_bit():
+    """The DEM is chaotic: a template 1e-10 off shears into another packing's result
+    (OpenCV's precise distance transform once gave one of two answers from call to call)."""
+    t = 2 * np.pi * np.arange(720) / 720
+    rock = np.column_stack([5.0 * np.cos(t), 1.6 * np.sin(t)]) * (1 + 0.15 * np.sin(7 * t)
+                                                                    + 0.08 * np.cos(11 * t))[:, None]
+    tight = ShapeTolerance(max_ei_error=0.01, max_hausdorff=0.008, min_area_iou=0.98)
+    fits = [fit_clump(rock, tight, 24).xyr for _ in range(8)]
+    assert len(fits[0]) > 8
+    assert all(np.array_equal(f, fits[0]) for f in fits[1:])
