@@ -275,7 +275,7 @@ def pixel_distance(mask: np.ndarray) -> np.ndarray:
 
     SciPy's transform, deterministic. OpenCV 5.1's ``DIST_MASK_PRECISE`` (float32, within
     2e-6 pixel of this) returned one of two results for the same raster from call to call,
-    which moved clump templates by up to 7e-10 m, and two runs of one study sheared apart
+    which moved clump templates by up to 7e-10 d_eq, and two runs of one study sheared apart
     (tests/clumps/test_clump_fit.py). Returned as float64, (h, w).
     """
     return ndimage.distance_transform_edt(mask)
