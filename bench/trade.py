@@ -5,26 +5,34 @@
     python bench/trade.py --knobs damping --levels "local 0.3" --replicates 3        # one level's runs
     python bench/trade.py --plan                                                      # what it would run
 
-Each level of a knob of ``KNOBS`` is the study of ``--config`` with that one knob changed, the
-others at the config's values (the demo's: the demo level of every knob is one and the same
-run). Each sample of ``--samples`` runs at each level on one rank (``bench/variant_runs.py``:
+Each level of a knob of ``KNOBS`` is the base (:func:`base`: the study of ``--config`` at the
+loading rate ``BASE_RATE_PER_S``, 0.35 /s, the demo's when the curves were measured) with that one
+knob changed, the others at the base's values (the base level of every knob is one and the same
+run). The config's own point is the loading-rate level "the config's" (the demo's 0.2 /s). Each
+sample of ``--samples`` runs at each level on one rank (``bench/variant_runs.py``:
 generated, packed, sheared and analysed as the rules do; resumable, the run folders under
 ``--work`` kept). The knobs, their levels and what each changes:
 
-* ``loading_rate``: the inertial number I = rate d sqrt(rho / p) of 4e-3, 1e-3, the config's
-  (the demo's 3.0e-4) and 1e-4 (``dem.axial_strain_rate_per_s``; the quasi-static limit
-  lifted above 1e-3);
-* ``damping``: local damping 0.7 (the paper's, the demo), 0.3, and none with contact dashpots
+* ``loading_rate``: the inertial number I = rate d sqrt(rho / p) of 4e-3, 1e-3, the base's
+  (3.0e-4), the config's (the demo's 1.7e-4) and 1e-4 (``dem.axial_strain_rate_per_s``; the
+  quasi-static limit lifted above 1e-3);
+* ``damping``: local damping 0.7 (the paper's, the base's), 0.3, and none with contact dashpots
   of 0.3 of critical;
 * ``fines_mass_scaling``: the sand as heavy as the lightest coarse body in shearing (the
-  demo) or its true mass;
+  base's) or its true mass;
 * ``clump_tolerance``: one disc per body, the demo's tolerances, and the tight tolerances
   of ``bench/variant_runs.py`` (0.02 / 0.035 / 0.93, the reference's) with the sand as the
   config has it;
 * ``sand_shape``: sand grains one disc each or clumps of the config's sand tolerances (the
-  demo); samples with sand only;
-* ``box_size``: 0.5, 1 and 2 times the demo box, the same aspect;
-* ``timestep_factor``: 0.1, 0.2 (the demo) and 0.35 of the critical timestep.
+  base's); samples with sand only;
+* ``box_size``: 0.5, 1 and 2 times the config's box, the same aspect;
+* ``timestep_factor``: 0.1, 0.2 (the base's) and 0.35 of the critical timestep.
+
+Why a base apart from the config: the curves (days of runs) were measured around the demo at
+0.35 /s; the demo then slowed to 0.2 /s, because at 0.35 /s about one run in 16 had a frame whose
+contact stress was more than 5 % off the walls' (README, "Quick start"). Measured around the
+config, every level would have to be run again; around the base they keep their runs, and the
+demo's own point is the one level run at its rate.
 
 With ``--replicates N`` each level and sample runs N times from independent packings (the
 seeds of the study's replicates) and is tabled as the mean with its 95 % CI (Student t):
@@ -105,6 +113,17 @@ def _box(cfg: dict, factor: float) -> dict:
                                                      "height_m": factor * box["height_m"]}}}
 
 
+#: The loading rate (/s) of the base the knobs are measured around: the demo's until it slowed to 0.2 /s.
+BASE_RATE_PER_S = 0.35
+
+
+def base(cfg: dict) -> dict:
+    """The study config at the base's loading rate, ``BASE_RATE_PER_S`` (its other settings the config's)."""
+    out = copy.deepcopy(cfg)
+    out["dem"]["axial_strain_rate_per_s"] = BASE_RATE_PER_S
+    return out
+
+
 #: Knob -> levels: (label, function of the study config giving the changed ``dem`` values, or
 #: for the clumps (:data:`CLUMP_KNOBS`) the changed values of a tolerance set of bench/variant_runs.py).
 CLUMP_KNOBS = ("clump_tolerance", "sand_shape")
@@ -112,7 +131,9 @@ CLUMP_KNOBS = ("clump_tolerance", "sand_shape")
 SAND_KNOBS = ("fines_mass_scaling", "sand_shape")
 KNOBS = {
     "loading_rate": [*((f"I = {i:g}", lambda c, i=i: _rate(c, i)) for i in (4e-3, 1e-3)),
-                     ("the config's", lambda c: {}), ("I = 0.0001", lambda c: _rate(c, 1e-4))],
+                     ("the base's", lambda c: {}),
+                     ("the config's", lambda c: {"axial_strain_rate_per_s": c["dem"]["axial_strain_rate_per_s"]}),
+                     ("I = 0.0001", lambda c: _rate(c, 1e-4))],
     "damping": [("local 0.7", lambda c: {"local_damping": 0.7, "contact_damping_ratio": 0.0}),
                 ("local 0.3", lambda c: {"local_damping": 0.3, "contact_damping_ratio": 0.0}),
                 ("dashpots 0.3", lambda c: {"local_damping": 0.0, "contact_damping_ratio": 0.3})],
@@ -127,8 +148,8 @@ KNOBS = {
 
 
 def variant(cfg: dict, knob: str, level) -> dict:
-    """The study config with one knob at one level."""
-    out = copy.deepcopy(cfg)
+    """The base (:func:`base`) of the study config with one knob at one level."""
+    out = base(cfg)
     if knob in CLUMP_KNOBS:
         out["clumps"] = clumps_config(cfg, level)
     else:
@@ -139,11 +160,11 @@ def variant(cfg: dict, knob: str, level) -> dict:
 def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1,
          levels: list[str] | None = None) -> list[dict]:
     """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
-    variants (every knob's level that is the config's own) share their runs, and ``run`` names the
+    variants (every knob's level that is the base's own) share their runs, and ``run`` names the
     run by the settings the sample depends on (:func:`bench_io.run_digest`), so that a sample keeps
     its runs when a setting it never uses changes. A sample without sand has no level of
     :data:`SAND_KNOBS`. ``levels``: only the levels of these labels (e.g. "the config's"), all when None."""
-    rows = []
+    rows, at_base = [], base(cfg)
     for knob in knobs:
         for label, level in KNOBS[knob]:
             if levels is not None and label not in levels:
@@ -151,14 +172,15 @@ def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1,
             v = variant(cfg, knob, level)
             setting = digest(v)
             changes = {f"{section}.{k}": v[section][k] for section in ("dem", "clumps")
-                       for k in v[section] if v[section][k] != cfg[section][k]}
+                       for k in v[section] if v[section][k] != at_base[section][k]}
             for sample in samples:
                 if knob in SAND_KNOBS and cfg["samples"][sample]["sand_content_percent"] == 0:
                     continue
                 run = f"{sample}-{run_digest(v, sample)[:12]}"
                 for k in range(1, replicates + 1):
                     rows.append({"knob": knob, "level": label, "sample": sample, "replicate": k,
-                                 "is_study": v == cfg, "setting": setting, "changes": changes,
+                                 "is_study": v == cfg, "is_base": v == at_base, "setting": setting,
+                                 "changes": changes,
                                  "run": run + (f"-r{k}" if k > 1 else ""), "config": v})
     return rows
 
@@ -173,7 +195,7 @@ def points(rows: list[dict]) -> list[dict]:
     out = []
     for (knob, level, sample), runs in groups.items():
         point = {"knob": knob, "level": level, "sample": sample, "setting": runs[0]["setting"],
-                 "is_study": runs[0]["is_study"], "runs": len(runs),
+                 "is_study": runs[0]["is_study"], "is_base": runs[0]["is_base"], "runs": len(runs),
                  "core_s": sum(r["core_s"] for r in runs) / len(runs),
                  "quasi_static": sum(bool(r["quasi_static"]) for r in runs),
                  "failed": [r["failed"] for r in runs if "failed" in r]}
@@ -211,11 +233,12 @@ def settings_error(pts: list[dict]) -> list[dict]:
     answer to weigh, however close its numbers). A setting is compared on the samples it has in
     common with the others: the trade's levels run on some samples before others (the sand
     samples cost 5-8 times the coarse ones), and a setting measured on SC0B and SC0C only is
-    still weighed against the config's runs of those two."""
+    still weighed against the base's runs of those two."""
     by = {}
     for p in pts:
         s = by.setdefault(p["setting"], {"labels": set(), "points": {}})
-        s["labels"].add(f"{p['knob']}: {p['level']}" if not p["is_study"] else "study as configured")
+        s["labels"].add("study as configured" if p["is_study"] else "the base" if p["is_base"]
+                        else f"{p['knob']}: {p['level']}")
         s["points"][p["sample"]] = p
     sets = sorted({frozenset(s["points"]) for s in by.values()}, key=lambda g: (-len(g), sorted(g)))
     groups = []
@@ -294,7 +317,9 @@ def run(cfg: dict, libraries: Path, knobs: list[str], samples: list[str], replic
 def markdown(result: dict) -> str:
     ref, prov = result["reference"], result["provenance"]
     lines = ["# The speed/accuracy trade, one knob at a time (one core, one rank)", "",
-             f"Each level: the study of the config with that knob changed; samples {', '.join(result['samples'])}, "
+             f"Each level: the base (the config at {BASE_RATE_PER_S:g} /s, the demo's rate when the curves were "
+             "measured; the config's own point is the loading-rate level \"the config's\") with that knob changed; "
+             f"samples {', '.join(result['samples'])}, "
              f"up to {result['replicates']} replicate(s) each, the runs done of a point counted under QS runs (mean; "
              "+- its 95 % CI with more than one). "
              + ("Differences from the reference's mean (bench/results/reference.md, its commit "

@@ -109,7 +109,7 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 0.35  # demo: I = 3.0e-4, every demo sample quasi-static by every criterion (docs/dem.md, "Loading rate")
+  axial_strain_rate_per_s: 0.2   # demo: I = 1.7e-4; at 0.35 /s (I = 3.0e-4) about one run in 16 had a frame past 5 % (docs/dem.md, "Loading rate")
   max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.2
@@ -126,13 +126,11 @@ samples:                         # paper Table 1
   SC0B:  {coarse: ballast, sand_content_percent: 0}
   SC10B: {coarse: ballast, sand_content_percent: 10}
   SC20B: {coarse: ballast, sand_content_percent: 20}
-  # 30 % sand shears at I = 1.7e-4: at the study's 0.35 /s SC30C's frame at 13 % strain was 5.4 % off the
-  # walls (limit 5); at 0.2 /s both stay within 2.8 % (README, quick start)
-  SC30B: {coarse: ballast, sand_content_percent: 30, dem: {axial_strain_rate_per_s: 0.2}}
+  SC30B: {coarse: ballast, sand_content_percent: 30}
   SC0C:  {coarse: cobble, sand_content_percent: 0}
   SC10C: {coarse: cobble, sand_content_percent: 10}
   SC20C: {coarse: cobble, sand_content_percent: 20}
-  SC30C: {coarse: cobble, sand_content_percent: 30, dem: {axial_strain_rate_per_s: 0.2}}
+  SC30C: {coarse: cobble, sand_content_percent: 30}
 
 analysis:
   residual_window: 0.2           # last 20 % of the axial-strain range (here 24-30 %)
