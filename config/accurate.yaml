@@ -19,9 +19,9 @@
 # bodies: some 2500 and 6800 each), about 8 core-hours for the eight, some 4-5 h on two cores.
 # This preset is the reference's settings until the trade curves (bench/trade.py,
 # bench/results/trade.md) show a cheaper setting whose every quantity stays within those intervals.
-# The nearest so far is the demo's own (config/config.yaml, its sand grains clumps since 6d0ccf0):
-# within them on every quantity but two (SC0B's phi_c +1.5 +- 0.1 deg, band +-1.0; SC20B's eps_v
-# end -0.6 +- 0.2 %, band +-0.6; three packings each), at about two thirds of this preset's cost.
+# The nearest so far is the trade's base (the demo's settings at 0.35 /s, the demo's rate until
+# 01e0b68): within them on every quantity but two (SC0B's phi_c +1.5 +- 0.1 deg, band +-1.0; SC20B's
+# eps_v end -0.6 +- 0.2 %, band +-0.6; three packings each), at about two thirds of this preset's cost.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: accurate
@@ -115,7 +115,7 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 0.117 # I = 1.0e-4 (demo 0.35 /s, I = 3.0e-4; bench/results/quasi_static.md: 1e-4 is the slowest rate measured)
+  axial_strain_rate_per_s: 0.117 # I = 1.0e-4 (demo 0.2 /s, I = 1.7e-4; bench/results/quasi_static.md: 1e-4 is the slowest rate measured)
   max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.15           # of the critical timestep (demo 0.2)

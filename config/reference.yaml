@@ -113,7 +113,7 @@ dem:                             # paper Tables 1-2, SI units
   confining_stress_Pa: 2.0e+5
   stress_tolerance: 0.01
   unbalanced_force_ratio: 1.0e-3
-  axial_strain_rate_per_s: 0.117 # I = 1.0e-4 (demo 0.35 /s, I = 3.0e-4; bench/results/quasi_static.md: 1e-4 is the slowest rate measured)
+  axial_strain_rate_per_s: 0.117 # I = 1.0e-4 (demo 0.2 /s, I = 1.7e-4; bench/results/quasi_static.md: 1e-4 is the slowest rate measured)
   max_inertial_number: 1.0e-3    # the quasi-static limit
   final_axial_strain: 0.30
   timestep_factor: 0.15           # of the critical timestep (demo 0.2)

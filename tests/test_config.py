@@ -189,7 +189,7 @@ def test_sweeps_expand_into_samples_named_as_the_paper_names_them(demo_config):
     assert new == [f"SC{sc}{m}" for m in "BC" for sc in (5, 15, 25, 35, 40)] + [
         "SC20C-friction_shearing-0p3", "SC20C-friction_shearing-0p7"]  # 0-40 % by 5: 0, 10, 20, 30 exist
     assert cfg["samples"]["SC25B"] == {"coarse": "ballast", "sand_content_percent": 25.0}
-    assert cfg["samples"]["SC30B"] == demo_config["samples"]["SC30B"]  # the demo's, with its own rate
+    assert cfg["samples"]["SC30B"] == demo_config["samples"]["SC30B"]  # the demo's sample kept as it is
     assert sample_dem(cfg, "SC20C-friction_shearing-0p7")["friction_shearing"] == 0.7
     assert sample_dem(cfg, "SC20C")["friction_shearing"] == demo_config["dem"]["friction_shearing"]
     assert validate_config(cfg)["samples"] == cfg["samples"]  # validating the expanded config again changes nothing
@@ -245,8 +245,7 @@ def test_the_accurate_preset_is_the_reference_settings_on_the_demo_samples(repo_
     ref = load_config(repo_root / "config" / "reference.yaml")
     acc = load_config(repo_root / "config" / "accurate.yaml")
     assert acc["study"] == {**ref["study"], "name": "accurate", "replicates": 1}
-    # the demo's samples, without the demo's own rates (its SC30B and SC30C shear at 0.2 /s): every
-    # sample at the reference's I = 1e-4
+    # the demo's samples, none with a rate of its own: every sample at the reference's I = 1e-4
     assert acc["samples"] == {k: {f: v for f, v in s.items() if f != "dem"} for k, s in demo["samples"].items()}
     assert not any("dem" in s for s in acc["samples"].values())
     rest = set(ref) - {"study", "samples"}

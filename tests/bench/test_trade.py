@@ -1,4 +1,5 @@
-"""bench/trade.py's plan: one knob changed per level, the config's own levels one shared setting."""
+"""bench/trade.py's plan: one knob changed per level of the base, the base's own levels one shared setting,
+the config's own point one level of the loading rate."""
 
 import json
 import subprocess
@@ -24,20 +25,24 @@ def test_every_knob_of_the_issue_has_its_levels(plan):
     for p in plan:
         levels.setdefault(p["knob"], []).append(p["level"])
     assert {k: len(set(v)) for k, v in levels.items()} == {
-        "loading_rate": 4, "damping": 3, "fines_mass_scaling": 2, "clump_tolerance": 3, "box_size": 3,
+        "loading_rate": 5, "damping": 3, "fines_mass_scaling": 2, "clump_tolerance": 3, "box_size": 3,
         "timestep_factor": 3, "sand_shape": 2}
     for knob in ("sand_shape", "fines_mass_scaling"):
         assert {p["sample"] for p in plan if p["knob"] == knob} == {"SC20C"}  # SC0B has no sand
-    assert len(plan) == 16 * 2 * 2 + 4 * 2  # levels x samples x replicates, the sand's levels SC20C's only
+    assert len(plan) == 17 * 2 * 2 + 4 * 2  # levels x samples x replicates, the sand's levels SC20C's only
 
 
-def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_setting(plan, repo_root):
+def test_a_level_changes_its_knob_only_and_the_bases_own_levels_share_one_setting(plan, repo_root):
     cfg = load_config(repo_root / "config" / "config.yaml")
     dem = cfg["dem"]
-    study = {p["setting"] for p in plan if p["is_study"]}
-    assert len(study) == 1 and all(not p["changes"] for p in plan if p["is_study"])
-    assert sum(p["is_study"] for p in plan) == 5 * 2 * 2 + 2 * 2  # one level of each knob
+    at_base = {p["setting"] for p in plan if p["is_base"]}
+    assert len(at_base) == 1 and all(not p["changes"] for p in plan if p["is_base"])
+    assert sum(p["is_base"] for p in plan) == 5 * 2 * 2 + 2 * 2  # one level of each knob
     by = {(p["knob"], p["level"]): p["changes"] for p in plan}
+    # the config's own point: the base at the config's rate, the one level that is the study as configured
+    study = [p for p in plan if p["is_study"]]
+    assert {(p["knob"], p["level"]) for p in study} == {("loading_rate", "the config's")} and len(study) == 2 * 2
+    assert study[0]["changes"] == {"dem.axial_strain_rate_per_s": dem["axial_strain_rate_per_s"]}
     rate = by[("loading_rate", "I = 0.004")]["dem.axial_strain_rate_per_s"]
     assert inertial_number(rate, dem["coarse_size_m"], dem["density_kg_m3"],
                            dem["confining_stress_Pa"]) == pytest.approx(4e-3)
@@ -59,6 +64,21 @@ def test_a_level_changes_its_knob_only_and_the_configs_own_levels_share_one_sett
     # replicates of a point: the same setting, their own run folders
     runs = [p["run"] for p in plan if p["knob"] == "damping" and p["level"] == "local 0.3" and p["sample"] == "SC0B"]
     assert len(set(runs)) == 2
+
+
+def test_the_bases_runs_keep_their_names_when_the_configs_rate_changes(faked):
+    """The curves' runs are measured around the base's rate: a new demo rate renames its own point only."""
+    trade, _, _, cfg = faked
+    faster = {**cfg, "dem": {**cfg["dem"], "axial_strain_rate_per_s": 2 * cfg["dem"]["axial_strain_rate_per_s"]}}
+
+    def runs(c):
+        return {(p["knob"], p["level"], p["sample"]): p["run"]
+                for p in trade.plan(c, ["loading_rate", "damping"], ["SC0B"])}
+
+    before, after = runs(cfg), runs(faster)
+    for key, name in before.items():
+        assert (after[key] == name) == (key[1] != "the config's"), key
+    assert before[("loading_rate", "the base's", "SC0B")] == before[("damping", "local 0.7", "SC0B")]
 
 
 def test_a_sand_setting_changed_keeps_the_sand_free_samples_runs_and_renames_the_others(faked):
@@ -149,11 +169,12 @@ def test_a_failed_run_is_kept_as_its_levels_result_and_tabled_as_failed(tmp_path
 
 
 def test_settings_are_weighed_on_the_samples_they_have_in_common(faked):
-    """A setting run on the coarse samples only is compared with the config's runs of those samples."""
+    """A setting run on the coarse samples only is compared with the study's runs of those samples."""
     trade = faked[0]
 
     def point(setting, sample, core_s, diff, is_study=False, quasi_static=3):
         return {"knob": "k", "level": setting, "sample": sample, "setting": setting, "is_study": is_study,
+                "is_base": setting == "slow",
                 "core_s": core_s, "diff": {"phi_p_deg": diff}, "ci95": {"phi_p_deg": 1.0},
                 "within_ci": {"phi_p_deg": abs(diff) <= 1.2},
                 "quasi_static": quasi_static, "runs": 3}
@@ -171,7 +192,7 @@ def test_settings_are_weighed_on_the_samples_they_have_in_common(faked):
     assert coarse["study as configured"]["core_s"] == 300 and coarse["study as configured"]["error_ci"] == 0.3
     assert coarse["k: fast"]["core_s"] == 90 and coarse["k: fast"]["error_ci"] == 1.5
     assert {k: s["pareto"] for k, s in coarse.items()} == {"study as configured": True, "k: fast": True,
-                                                          "k: slow": False, "k: shaky": False}
+                                                          "the base": False, "k: shaky": False}
     assert (coarse["k: shaky"]["quasi_static"], coarse["k: shaky"]["runs"]) == (5, 6)
     assert (coarse["k: fast"]["outside"], coarse["k: fast"]["compared"]) == (1, 2)
     sand = {s["setting"]: (s["core_s"], s["error_ci"], s["pareto"]) for s in groups[1]["settings"]}
@@ -179,5 +200,5 @@ def test_settings_are_weighed_on_the_samples_they_have_in_common(faked):
     md = trade.markdown({"knobs": [], "samples": ["SC0B", "SC0C", "SC20B"], "replicates": 1,
                          "reference": {"provenance": {"commit": "r" * 40}}, "points": [], "settings": groups,
                          "provenance": {"commit": "c", "config_sha256": "0" * 64}})
-    assert "### On SC0B, SC0C" in md and "| k: slow | 700 | 0.40 | 0/2 | 6/6 |  |" in md
+    assert "### On SC0B, SC0C" in md and "| the base | 700 | 0.40 | 0/2 | 6/6 |  |" in md
     assert "| k: shaky | 120 | 0.10 | 0/2 | 5/6 |  |" in md and "| k: sand | 3000 | 0.20 | 0/1 | 3/3 | yes |" in md

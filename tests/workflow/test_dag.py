@@ -144,8 +144,8 @@ ANALYSIS_RULES = {"analysis", "analysis_table", "study_figures", "report"}
 
 
 def test_a_samples_own_shearing_knob_reruns_only_its_shearing(study, repo_root):
-    """samples.<name>.dem holds stage knobs only: the sample itself and its packing are kept (the demo's
-    SC30B and SC30C shear at their own rate)."""
+    """samples.<name>.dem holds stage knobs only: the sample itself and its packing are kept (a sample
+    sheared at a rate of its own)."""
     jobs = plan_after_change(study, repo_root, "own_rate",
                              lambda c: c["samples"]["T10C"].__setitem__("dem", {"axial_strain_rate_per_s": 0.2}))
     assert set(jobs) == {"shear_params", "shear", "run_figure", "all", *ANALYSIS_RULES, "sample_figures"}
