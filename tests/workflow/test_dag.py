@@ -147,7 +147,7 @@ def test_a_samples_own_shearing_knob_reruns_only_its_shearing(study, repo_root):
     """samples.<name>.dem holds stage knobs only: the sample itself and its packing are kept (a sample
     sheared at a rate of its own)."""
     jobs = plan_after_change(study, repo_root, "own_rate",
-                             lambda c: c["samples"]["T10C"].__setitem__("dem", {"axial_strain_rate_per_s": 0.2}))
+                             lambda c: c["samples"]["T10C"].__setitem__("dem", {"axial_strain_rate_per_s": 0.1}))
     assert set(jobs) == {"shear_params", "shear", "run_figure", "all", *ANALYSIS_RULES, "sample_figures"}
 
 
