@@ -448,7 +448,7 @@ def _expand_sweeps(cfg: dict[str, Any]) -> list[str]:
                     entry = {"coarse": coarse, "sand_content_percent": sc, **({"dem": dem} if dem else {})}
                     held = cfg["samples"].setdefault(name, entry)
                     # a point of no dem values that samples holds is that sample, its own dem values kept
-                    # (the demo's SC30B and SC30C shear at their own rate)
+                    # (e.g. a study whose SC30C shears at a rate of its own)
                     if held != entry and (dem or {k: v for k, v in held.items() if k != "dem"} != entry):
                         problems.append(f"config key 'sweeps.{sweep}': it makes sample {name}, which samples "
                                         f"holds with other values ({cfg['samples'][name]}); rename that sample")
