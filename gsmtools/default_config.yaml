@@ -1,19 +1,19 @@
 # The demo study of gsmtools: `snakemake --cores 2` runs it on a laptop, no downloads.
 # It shears at 0.2 /s (I = 1.7e-4): at 0.35 /s (I = 3.0e-4, its rate until 01e0b68) about one run in 16
-# had a frame whose contact stress was more than 5 % off the walls' (README, "Quick start").
-# Its error against the converged reference (bench/results/trade.md, loading_rate "the config's";
-# reference: config/reference.yaml) at 0.2 /s is being measured. At 0.35 /s (the trade's base), demo
-# minus reference (the 95 % band of the difference):
-#   SC0B (3 packings):  phi_p +0.5 +- 4.1 deg, phi_c +1.5 +- 0.1 deg: outside (band +-1.0), eps_v end +0.9 +- 0.8 %,
-#                       Z_cs +0.04 +- 0.08
-#   SC20B (3 packings): phi_p +0.4 +- 2.2 deg, phi_c +0.8 +- 1.0 deg, eps_v end -0.6 +- 0.2 %: outside (band +-0.6),
-#                       Z_cs -0.02 +- 0.06
-#   SC0C (3 packings):  phi_p -0.4 +- 3.2 deg, phi_c +1.6 +- 3.3 deg, eps_v end +0.9 +- 3.9 %, Z_cs +0.09 +- 0.08
-#   SC20C (2 packings): phi_p -0.8 +- 5.1 deg, phi_c -0.4 +- 0.5 deg, eps_v end -0.9 +- 1.0 %, Z_cs +0.00 +- 0.33
-# at about 245, 1270, 170 and 1390 core-seconds a run, 3.2-3.9 times less than the reference's;
-# 0.2 /s costs 2.1 times the shearing (SC0B, SC20B).
+# had a frame whose contact stress was more than 5 % off the walls' (README, "Quick start"); at 0.2 /s
+# the trade's 12 runs below stayed within 3.5 %.
+# Its error, measured against the converged reference (bench/results/trade.md, loading_rate "the config's";
+# reference: config/reference.yaml), demo minus reference (+- the demo's 95 % CI, 3 packings a sample);
+# every one lies within the 95 % band of the difference:
+#   SC0B:  phi_p +0.2 +- 1.5 deg, phi_c +1.3 +- 1.2 deg, eps_v end +1.0 +- 2.6 %, Z_cs +0.03 +- 0.20
+#   SC20B: phi_p -0.1 +- 1.0 deg, phi_c +0.7 +- 1.4 deg, eps_v end -0.5 +- 0.4 %, Z_cs -0.01 +- 0.10
+#   SC0C:  phi_p +0.6 +- 7.2 deg, phi_c -0.4 +- 3.1 deg, eps_v end +1.1 +- 1.8 %, Z_cs +0.08 +- 0.09
+#   SC20C: phi_p -1.3 +- 0.9 deg, phi_c +0.5 +- 0.7 deg, eps_v end -0.3 +- 0.2 %, Z_cs -0.01 +- 0.07
+# at about 475, 2050, 360 and 1910 core-seconds a run, 1.8-2.4 times less than the reference's. At 0.35 /s
+# (the trade's base) it cost 245, 1270, 170 and 1320 and SC0B's phi_c (+1.5 +- 0.1, band +-1.0) and
+# SC20B's eps_v end (-0.6 +- 0.2 %, band +-0.6) lay outside.
 # `make demo` from a fresh clone on two cores: 97 min 4 s at 0.35 /s (edfb1d5; SC30B and SC30C at 0.2 /s,
-# 56 % of its DEM CPU time), about 2 h at 0.2 /s (estimated from SC0B's and SC20B's runs).
+# 56 % of its DEM CPU time), about 2 h at 0.2 /s (estimated from the shearing's measured 2.1x; not yet timed).
 # Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
 # SC20B and SC20C ran 2.5 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
 # (bench/results/trade.md, sand_shape). For results within the reference's bands use
