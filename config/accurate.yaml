@@ -19,9 +19,11 @@
 # bodies: some 2500 and 6800 each), about 8 core-hours for the eight, some 4-5 h on two cores.
 # This preset is the reference's settings until the trade curves (bench/trade.py,
 # bench/results/trade.md) show a cheaper setting whose every quantity stays within those intervals.
-# The nearest so far is the trade's base (the demo's settings at 0.35 /s, the demo's rate until
-# 01e0b68): within them on every quantity but two (SC0B's phi_c +1.5 +- 0.1 deg, band +-1.0; SC20B's
-# eps_v end -0.6 +- 0.2 %, band +-0.6; three packings each), at about two thirds of this preset's cost.
+# The nearest so far is the demo's own (config/config.yaml, 0.2 /s since 01e0b68): over three packings
+# of each trade sample every quantity's mean lies within the band of the difference, at about half this
+# preset's cost (its header); the trade's base (the demo's settings at 0.35 /s) left two outside
+# (SC0B's phi_c +1.5 +- 0.1 deg, band +-1.0; SC20B's eps_v end -0.6 +- 0.2 %, band +-0.6). Whether one
+# demo packing stays within the intervals above is not yet tabled.
 # Every key is described, with its unit and allowed range, in config/schema.yaml.
 study:
   name: accurate
