@@ -2,10 +2,11 @@
 
 from __future__ import annotations
 
-import hashlib
 import json
 import subprocess
 from pathlib import Path
+
+from gsmtools.run_digest import canonical_sha256
 
 
 def save(out: Path, name: str, result: dict, markdown: str) -> None:
@@ -14,11 +15,6 @@ def save(out: Path, name: str, result: dict, markdown: str) -> None:
     (out / f"{name}.json").write_text(json.dumps(result, indent=2))
     (out / f"{name}.md").write_text(markdown)
     print(markdown)
-
-
-def canonical_sha256(obj) -> str:
-    """SHA-256 (hex) of ``obj`` as canonical JSON: keys sorted, a value JSON lacks written as its str."""
-    return hashlib.sha256(json.dumps(obj, sort_keys=True, default=str).encode()).hexdigest()
 
 
 def provenance(cfg: dict) -> dict:
@@ -31,18 +27,3 @@ def provenance(cfg: dict) -> dict:
     if git("status", "--porcelain", "--untracked-files=no"):
         commit += "+dirty"
     return {"commit": commit, "config_sha256": canonical_sha256(cfg)}
-
-
-def run_digest(cfg: dict, sample: str) -> str:
-    """SHA-256 of what a run of ``sample`` depends on: the root seed, the sample, its materials, and
-    the recognition, shape, clump, DEM and analysis settings, the sand's clump settings only for
-    a sample with sand. A run stays valid when a setting it never used changes (the sand's clumps
-    for SC0B), and is to be run again when one it used does."""
-    spec = cfg["samples"][sample]
-    sand = spec["sand_content_percent"] > 0
-    used = {spec["coarse"]} | ({m for m, v in cfg["materials"].items() if v["class"] == "sand"} if sand else set())
-    clumps = {k: v for k, v in cfg["clumps"].items() if sand or not (k.endswith("_sand") or k == "sand_as_discs")}
-    relevant = {"seed": cfg["study"]["seed"], "sample": spec, "materials": {m: cfg["materials"][m] for m in used},
-                "clumps": clumps, **{k: cfg[k] for k in ("contours", "recognition", "shapes", "library", "dem",
-                                                        "analysis")}}
-    return canonical_sha256(relevant)

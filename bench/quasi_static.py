@@ -41,8 +41,7 @@ import yaml
 
 from gsmtools.config import validate_config
 from gsmtools.dem.params import dem_knobs, stage_params
-
-from bench_io import canonical_sha256
+from gsmtools.run_digest import canonical_sha256
 
 SAMPLES = ("SC0B", "SC20B", "SC0C", "SC20C")
 RATES = (4e-3, 1e-3, 3e-4, 1e-4)

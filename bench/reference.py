@@ -36,8 +36,9 @@ from gsmtools.analysis.replicates import t_interval
 from gsmtools.analysis.series import read_series
 from gsmtools.config import load_config, replicate_runs, run_sample
 from gsmtools.report.measured import REFERENCE_QUANTITIES
+from gsmtools.run_digest import run_digest
 
-from bench_io import provenance, run_digest, save
+from bench_io import provenance, save
 
 #: Markdown format of each quantity of :data:`REFERENCE_QUANTITIES`, by column.
 FORMATS = {"phi_p_deg": ".2f", "phi_c_deg": ".2f", "eps_v_end_pct": ".2f", "Z_cs": ".3f", "a_c_cs": ".3f",
@@ -132,7 +133,7 @@ def ledger_markdown(ledger: dict, cfg: dict) -> str:
              "gap: largest |contact / wall stress - 1| over the frames; "
              "walls: largest difference of opposite walls' stress over 1 % of strain; unbalanced: median unbalanced-"
              "force ratio (all in %); core-s: CPU time of packing and shearing; commit: the code that ran it; "
-             "settings: SHA-256 of the settings the run used (bench/bench_io.py, run_digest).", "",
+             "settings: SHA-256 of the settings the run used (gsmtools/run_digest.py).", "",
              "| run | " + " | ".join(label for _, label in columns) + " | gap | walls | unbalanced | QS | core-s "
              "| commit | settings | collected |",
              "|---|" + "---:|" * (len(columns) + 5) + "---|---|---|"]

@@ -54,7 +54,7 @@ the Pareto plot is left out.
 
 Every finished run is kept in ``trade_runs.json`` beside the results (its row and the commit
 that made it; a run's name holds the digest of what the sample's run depends on,
-``bench_io.run_digest``: a change of the sand's settings leaves SC0B's runs valid), and a run
+``gsmtools.run_digest.run_digest``: a change of the sand's settings leaves SC0B's runs valid), and a run
 found there is not run again: the trade, days on two cores, grows across sessions whose run
 folders are lost. A run that fails (the stability guards stop an unstable integration) is kept
 as the result of its level, with its message, and tabled as failed. Two processes, one per
@@ -88,15 +88,12 @@ from gsmtools.config import load_config
 from gsmtools.dem import lammps_env
 from gsmtools.dem.simulation import StageError
 from gsmtools.dem.timestep import inertial_number
+from gsmtools.report.measured import TRADE_QUANTITIES as QUANTITIES
 from gsmtools.report.measured import difference_band
+from gsmtools.run_digest import run_digest
 
-from bench_io import provenance, run_digest, save
+from bench_io import provenance, save
 from variant_runs import TOLERANCE_SETS, clumps_config, digest, run_variant, shrink_to_quick
-
-#: Quantities compared with the reference: row field, column of bench/results/reference.json, factor, label.
-QUANTITIES = (("phi_p_deg", "phi_p_deg", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c_deg", 1.0, "phi_c (deg)"),
-              ("eps_v_end", "eps_v_end_pct", 100.0, "eps_v end (%)"), ("Z_cs", "Z_cs", 1.0, "Z_cs"),
-              ("a_c_cs", "a_c_cs", 1.0, "a_c"), ("a_n_cs", "a_n_cs", 1.0, "a_n"), ("a_t_cs", "a_t_cs", 1.0, "a_t"))
 
 
 def _rate(cfg: dict, inertial: float) -> dict:
@@ -161,7 +158,7 @@ def plan(cfg: dict, knobs: list[str], samples: list[str], replicates: int = 1,
          levels: list[str] | None = None) -> list[dict]:
     """Every (knob, level, sample, replicate) to run; ``setting`` digests the variant config, so equal
     variants (every knob's level that is the base's own) share their runs, and ``run`` names the
-    run by the settings the sample depends on (:func:`bench_io.run_digest`), so that a sample keeps
+    run by the settings the sample depends on (:func:`gsmtools.run_digest.run_digest`), so that a sample keeps
     its runs when a setting it never uses changes. A sample without sand has no level of
     :data:`SAND_KNOBS`. ``levels``: only the levels of these labels (e.g. "the config's"), all when None."""
     rows, at_base = [], base(cfg)

@@ -29,8 +29,7 @@ from gsmtools.config import derived_seed, validate_config
 from gsmtools.dem.params import dem_knobs, stage_params
 from gsmtools.dem.sample import read_sample
 from gsmtools.pipeline import make_analysis, make_clump_templates, make_sample
-
-from bench_io import canonical_sha256
+from gsmtools.run_digest import canonical_sha256
 
 #: Row field -> key of the analysis summary (gsmtools.analysis.series): what every variant row reports.
 SUMMARY = {"phi_p_deg": "phi_p", "phi_c_deg": "phi_c", "eps_v_end": "volumetric_strain_end", "Z_cs": "Z_cs",

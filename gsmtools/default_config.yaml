@@ -12,8 +12,8 @@
 # at about 475, 2050, 360 and 1910 core-seconds a run, 1.8-2.4 times less than the reference's. At 0.35 /s
 # (the trade's base) it cost 245, 1270, 170 and 1320 and SC0B's phi_c (+1.5 +- 0.1, band +-1.0) and
 # SC20B's eps_v end (-0.6 +- 0.2 %, band +-0.6) lay outside.
-# `make demo` from a fresh clone on two cores: 97 min 4 s at 0.35 /s (edfb1d5; SC30B and SC30C at 0.2 /s,
-# 56 % of its DEM CPU time), about 2 h at 0.2 /s (estimated from the shearing's measured 2.1x; not yet timed).
+# `make demo` from a fresh clone on two cores: 89 min 9 s (c9be0d6; shearing 8,102 CPU-seconds, packing 1,673),
+# every sample quasi-static (largest frame 1.4-3.8 %); this machine's speed varies ~1.5x between sessions.
 # Its sand grains are clumps, as the library shapes them: as one disc each (clumps.sand_as_discs: true)
 # SC20B and SC20C ran 2.5 and 2.6 times faster but peaked 3.7 and 4.4 deg short, outside the band
 # (bench/results/trade.md, sand_shape). For results within the reference's bands use

@@ -5,7 +5,10 @@ The report states the study's difference from the converged reference
 quantity, with the combined uncertainty, and the measured effect of its clump tolerance from
 ``bench/results/clump_mechanics.json`` (``bench/clump_mechanics.py``: phi_p, phi_c, eps_v and
 Z_cs of a few samples sheared at several tolerance sets side by side, with the core-seconds
-of each). A study whose clumps section is not the one the bench measured as "demo" gets the
+of each), and the trade's packings of exactly the study's settings (``bench/results/trade.json``:
+``bench/trade.py``; found by the digest of every setting a run depends on,
+:mod:`gsmtools.run_digest`), which give the study's error over several packings where its own
+single run gives one draw. A study whose clumps section is not the one the bench measured as "demo" gets the
 figures with that said, since they then describe other tolerances than its own.
 """
 
@@ -16,6 +19,8 @@ import math
 import os
 from collections.abc import Mapping, Sequence
 from typing import Any
+
+from gsmtools.run_digest import run_digest
 
 #: What the sentence reports, per row: (key of the row, label, format of a difference).
 QUANTITIES = (("phi_p_deg", "phi_p", "+.1f"), ("phi_c_deg", "phi_c", "+.1f"), ("eps_v_end", "eps_v end", "+.3f"),
@@ -145,4 +150,46 @@ def reference_rows(reference: Mapping[str, Any],
             value, d = factor * mean, factor * mean - r[column]["mean"]
             u = difference_band(r[column]["ci95"], int(r.get("replicates", 0)), factor * half)
             out.append((g.sample, label, value, d, u, bool(abs(d) <= u) if math.isfinite(u) else None))
+    return out
+
+
+#: Quantities of a bench/trade.py point compared with the reference: its field, the column of
+#: bench/results/reference.json, the factor from the field to that column, label.
+TRADE_QUANTITIES = (("phi_p_deg", "phi_p_deg", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c_deg", 1.0, "phi_c (deg)"),
+                    ("eps_v_end", "eps_v_end_pct", 100.0, "eps_v end (%)"), ("Z_cs", "Z_cs", 1.0, "Z_cs"),
+                    ("a_c_cs", "a_c_cs", 1.0, "a_c"), ("a_n_cs", "a_n_cs", 1.0, "a_n"),
+                    ("a_t_cs", "a_t_cs", 1.0, "a_t"))
+
+
+def trade_points_of(trade: Mapping[str, Any], cfg: Mapping[str, Any],
+                    samples: Sequence[str]) -> tuple[list[Mapping[str, Any]], list[str]]:
+    """The points of bench/trade.py that measured exactly this study's settings, one per sample.
+
+    A trade run is named ``{sample}-{digest}`` (its first packing; ``-r{k}`` for the k-th), the
+    digest (:func:`gsmtools.run_digest.run_digest`, first 12 hex digits) of every setting a run of
+    that sample depends on; a point whose first run bears the study's own digest of the sample is
+    the study's settings measured over the point's packings. Returns those points, in the order
+    of ``samples``, and the samples the trade ran but never at this study's settings.
+    """
+    own = {s: f"{s}-{run_digest(cfg, s)[:12]}" for s in samples if s in cfg["samples"]}
+    found = {}
+    for r in trade["rows"]:
+        if r["sample"] in own and r["run"] == own[r["sample"]] and r["sample"] not in found:
+            found[r["sample"]] = next(p for p in trade["points"] if (p["knob"], p["level"], p["sample"])
+                                      == (r["knob"], r["level"], r["sample"]))
+    measured = [s for s in own if s in trade["samples"]]
+    return [found[s] for s in measured if s in found], [s for s in measured if s not in found]
+
+
+def trade_rows(points: Sequence[Mapping[str, Any]]) -> list[tuple[str, str, float, float, int, bool | None]]:
+    """(sample, label, difference from the reference, its 95 % CI over the point's packings, packings,
+    within the band) per point of :func:`trade_points_of` and quantity the trade compared; ``within``
+    (the difference inside the 95 % band of the reference's CI and the point's combined) is None when
+    the trade could not tell."""
+    out = []
+    for p in points:
+        for key, _, factor, label in TRADE_QUANTITIES:
+            if key in p.get("diff", {}):
+                out.append((p["sample"], label, p["diff"][key], factor * p[f"{key}_ci95"], p["runs"],
+                            p["within_ci"].get(key)))
     return out

@@ -30,7 +30,7 @@ from gsmtools.dem.timestep import inertial_number
 from gsmtools.io.atomic import atomic_path
 from gsmtools.report.clump_errors import clump_error_rows
 from gsmtools.report.findings import eq28_verdict, scatter_from, verdicts
-from gsmtools.report.measured import read_json, reference_rows, tolerance_cost_lines
+from gsmtools.report.measured import read_json, reference_rows, tolerance_cost_lines, trade_points_of, trade_rows
 from gsmtools.report.names import STUDY_FIGURES
 
 EQ28_TOLERANCE = 0.10  # Eq. 28 "holds" when |half sum - q/p| <= 10 % of q/p at the critical state
@@ -118,8 +118,9 @@ def write_report(cfg: Mapping[str, Any], analysis_paths: Sequence[str | os.PathL
     figure_paths : every PNG the page shows, found by file stem
     table_csv : the study table (linked; the page shows the same values)
     measured : the project's bench results the page quotes, found by name (:mod:`gsmtools.report.measured`):
-        ``clump_mechanics.json`` (what the clump tolerance changes, the packing scatter) and
-        ``reference.json`` (the converged reference); either may be missing
+        ``clump_mechanics.json`` (what the clump tolerance changes, the packing scatter),
+        ``reference.json`` (the converged reference) and ``trade.json`` (the knobs' trade, whose packings
+        of this study's own settings give its measured error); any may be missing
     """
     out_dir = Path(out_html).parent
     samples = sorted((read_series(p) for p in analysis_paths), key=lambda s: (s.coarse, s.sand_content_percent))
@@ -249,11 +250,13 @@ def _choices(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries
     for s in samples:
         if s.replicate == 1:
             page.figure(f"run_{s.sample}", f"{s.sample}: wall stresses and volumetric strain of the run.")
-    _speed_cost(page, samples, bench)
+    _speed_cost(page, cfg, samples, bench)
 
 
-def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str, Mapping[str, Any]]) -> None:
-    """What the study's settings cost in accuracy: its samples against the converged reference."""
+def _speed_cost(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries],
+                bench: Mapping[str, Mapping[str, Any]]) -> None:
+    """What the study's settings cost in accuracy: bench/trade.py's packings of exactly these settings,
+    then the study's own runs, each against the converged reference."""
     page.h(3, "What the demo's speed costs")
     reference = bench.get("reference")
     if reference is None:
@@ -261,6 +264,8 @@ def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str
                "writes bench/results/reference.json) has not been run in this checkout, so the study's difference "
                "from a converged answer is unknown.")
         return
+    if "trade" in bench:
+        _trade_cost(page, cfg, samples, bench["trade"])
     rows = reference_rows(reference, group_replicates(samples))
     page.p(f"This study minus the converged reference (bench/results/reference.md, commit "
            f"{_e(str(reference['provenance']['commit'])[:10])}, {reference['replicates']} replicates), for the samples "
@@ -274,6 +279,29 @@ def _speed_cost(page: _Page, samples: Sequence[SampleSeries], bench: Mapping[str
     page.raw(_table(["sample", "quantity", "this study", "minus the reference", "uncertainty", "within it"],
                     [(s, q, _num(v), _num(d, "+.3g"), _num(u, ".2g"),
                       "-" if w is None else "yes" if w else "no") for s, q, v, d, u, w in rows]))
+
+
+def _trade_cost(page: _Page, cfg: Mapping[str, Any], samples: Sequence[SampleSeries],
+                trade: Mapping[str, Any]) -> None:
+    """bench/trade.py's points of exactly this study's settings (:func:`trade_points_of`), as a table."""
+    points, unmeasured = trade_points_of(trade, cfg, list(dict.fromkeys(s.sample for s in samples)))
+    commit = _e(str(trade["provenance"]["commit"])[:10])
+    if not points:
+        page.p(f"bench/trade.py (bench/results/trade.md, commit {commit}) has not measured this study's settings on "
+               "any of its samples" + (f" ({_e(', '.join(unmeasured))} it ran at other settings only)" if unmeasured
+                                       else "") + ": their error over several packings is unknown.")
+        return
+    runs = "; ".join(f"{_e(p['sample'])} {p['core_s']:,.0f} core-s a run, {p['quasi_static']} of {p['runs']} "
+                     "quasi-static" for p in points)
+    page.p(f"Measured by bench/trade.py (bench/results/trade.md, commit {commit}): packings of each sample at exactly "
+           "this study's settings (the digest of every setting a run of the sample depends on is this study's), "
+           "their mean minus the converged reference, with the 95 % CI over the packings; within: inside the 95 % "
+           f"band of the difference, the reference's CI and the packings' combined. {runs}."
+           + (f" {_e(', '.join(unmeasured))}: run by the trade at other settings only, so not measured at these."
+              if unmeasured else ""))
+    page.raw(_table(["sample", "quantity", "mean minus the reference", "95 % CI", "packings", "within the band"],
+                    [(s, q, _num(d, "+.3g"), _num(u, ".2g"), n, "-" if w is None else "yes" if w else "no")
+                     for s, q, d, u, n, w in trade_rows(points)]))
 
 
 def _run_name(s: SampleSeries) -> str:

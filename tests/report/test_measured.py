@@ -85,3 +85,48 @@ def test_the_study_minus_the_reference_within_the_band_of_the_difference():
     d, u, w = rows[("SC0C", "phi_p (deg)")]
     assert d == pytest.approx(0.0) and u == pytest.approx(np.hypot(0.3, 12.706), rel=1e-3) and w is True
     assert np.isnan(difference_band(0.3, 1, float("nan")))  # a one-run reference says nothing of the scatter
+
+
+def _trade_row(sample, run, level="the config's"):
+    return {"knob": "loading_rate", "level": level, "sample": sample, "run": run}
+
+
+def test_the_trades_points_of_the_studys_settings_are_found_by_their_digest():
+    """A point counts as the study's own only when its first run bears the study's digest of that
+    sample; the k-th packing (-r{k}) or another setting's run does not make it so."""
+    from gsmtools.config import default_config_path, load_config
+    from gsmtools.report.measured import trade_points_of, trade_rows
+    from gsmtools.run_digest import run_digest
+
+    cfg = load_config(default_config_path())
+    own = {s: f"{s}-{run_digest(cfg, s)[:12]}" for s in ("SC0B", "SC0C", "SC20C")}
+    points = [{"knob": "loading_rate", "level": level, "sample": s, "runs": 2, "phi_p_deg_ci95": 0.5,
+               "eps_v_end_ci95": 0.01, "diff": {"phi_p_deg": -0.4, "eps_v_end": 0.7},
+               "within_ci": {"phi_p_deg": True, "eps_v_end": True}}
+              for s in ("SC0B", "SC0C", "SC20C") for level in ("the config's", "the base's")]
+    trade = {"samples": ["SC0B", "SC0C", "SC20C"], "points": points,
+             "rows": [_trade_row("SC0B", own["SC0B"] + "-r2", "the base's"), _trade_row("SC0B", own["SC0B"]),
+                      _trade_row("SC0C", "SC0C-0123456789ab"), _trade_row("SC0C", own["SC0C"] + "-r2"),
+                      _trade_row("SC20C", own["SC20C"], "the base's")]}
+    found, unmeasured = trade_points_of(trade, cfg, ["SC20C", "SC0C", "SC0B", "SC10B"])
+    assert [(p["sample"], p["level"]) for p in found] == [("SC20C", "the base's"), ("SC0B", "the config's")]
+    assert unmeasured == ["SC0C"]  # SC10B: never run by the trade, so not named
+    assert trade_rows(found[-1:]) == [("SC0B", "phi_p (deg)", -0.4, 0.5, 2, True),
+                                      ("SC0B", "eps_v end (%)", 0.7, pytest.approx(1.0), 2, True)]
+    changed = {**cfg, "dem": {**cfg["dem"], "axial_strain_rate_per_s": 0.1}}
+    assert trade_points_of(trade, changed, ["SC0B"]) == ([], ["SC0B"])
+
+
+def test_the_trade_in_the_repository_measured_the_demo_as_shipped():
+    """bench/results/trade.json holds three packings of each trade sample at exactly the demo's settings,
+    every one quasi-static: the demo config's header and the report quote them. A change to a setting
+    the runs depend on needs the trade's loading-rate level "the config's" run again (README, "Using it")."""
+    from pathlib import Path
+
+    from gsmtools.config import default_config_path, load_config
+    from gsmtools.report.measured import trade_points_of
+
+    trade = read_json(Path(__file__).parents[2] / "bench" / "results" / "trade.json")
+    found, unmeasured = trade_points_of(trade, load_config(default_config_path()), trade["samples"])
+    assert unmeasured == [] and sorted(p["sample"] for p in found) == ["SC0B", "SC0C", "SC20B", "SC20C"]
+    assert all(p["runs"] == 3 and p["quasi_static"] == 3 and all(p["within_ci"].values()) for p in found)

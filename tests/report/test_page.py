@@ -188,3 +188,38 @@ def test_the_bench_results_it_quotes_reach_the_page(report, tmp_path):
     assert phi_p["within it"] == "no"
     assert "commit abcdef1234" in out.read_text()
     assert "its samples so far are SC0B; runs still to do: SC20B, SC20B_r2" in out.read_text()
+
+
+def test_the_trades_packings_of_the_studys_own_settings_reach_the_page(report, tmp_path):
+    """bench/results/trade.json's point whose runs bear this study's settings digest for a sample is
+    tabled as the study's measured error; a sample the trade ran at other settings only is named as
+    not measured at these."""
+    from gsmtools.run_digest import run_digest
+
+    cfg = report["cfg"]
+    cell = {"mean": 0.0, "ci95": 0.1}
+    reference = {"replicates": 3, "provenance": {"commit": "abcdef1234567"},
+                 "rows": [{"sample": "SC0B", "replicates": 3, "phi_p_deg": cell, "phi_c_deg": cell,
+                           "eps_v_end_pct": cell, "Z_cs": cell, "a_c_cs": cell, "a_n_cs": cell, "a_t_cs": cell}]}
+    point = {"knob": "loading_rate", "level": "the config's", "sample": "SC0B", "runs": 3, "core_s": 475.0,
+             "quasi_static": 3, "phi_p_deg_ci95": 1.5, "eps_v_end_ci95": 0.026,
+             "diff": {"phi_p_deg": 0.2, "eps_v_end": 1.0}, "within_ci": {"phi_p_deg": True, "eps_v_end": False}}
+    other = {**point, "level": "the base's", "sample": "SC10C", "diff": {}, "within_ci": {}}
+    trade = {"samples": ["SC0B", "SC10C"], "provenance": {"commit": "fedcba9876543"}, "points": [point, other],
+             "rows": [{"knob": "loading_rate", "level": "the config's", "sample": "SC0B",
+                       "run": f"SC0B-{run_digest(cfg, 'SC0B')[:12]}"},
+                      {"knob": "loading_rate", "level": "the base's", "sample": "SC10C", "run": "SC10C-0123456789ab"}]}
+    for name, data in (("reference", reference), ("trade", trade)):
+        (tmp_path / f"{name}.json").write_text(json.dumps(data))
+    out = tmp_path / "index.html"
+    study = report["out"].parents[1]
+    write_report(cfg, report["paths"], [study / "clumps" / "cobble.h5"], report["figures"],
+                 study / "tables" / "study.csv", out, [tmp_path / "reference.json", tmp_path / "trade.json"])
+    markup = out.read_text()
+    rows = Page(markup).table("sample", "quantity", "mean minus the reference", "95 % CI", "packings",
+                              "within the band")
+    assert [(r["sample"], r["quantity"], r["mean minus the reference"], r["95 % CI"], r["packings"],
+             r["within the band"]) for r in rows] == [("SC0B", "phi_p (deg)", "+0.2", "1.5", "3", "yes"),
+                                                      ("SC0B", "eps_v end (%)", "+1", "2.6", "3", "no")]
+    assert "commit fedcba9876" in markup and "SC0B 475 core-s a run, 3 of 3 quasi-static" in markup
+    assert "SC10C: run by the trade at other settings only" in markup

@@ -264,13 +264,13 @@ def get_clump_files(wildcards):
 
 
 def get_measured_files(wildcards):
-    """What the project's benches measured that the report quotes: bench/results/clump_mechanics.json and
-    reference.json of this checkout, those it has (a rerun of either bench remakes the report).
+    """What the project's benches measured that the report quotes: bench/results/clump_mechanics.json,
+    reference.json and trade.json of this checkout, those it has (a rerun of any bench remakes the report).
     """
     folder = Path(workflow.basedir) / "bench" / "results"
     return [
         str(folder / f"{name}.json")
-        for name in ("clump_mechanics", "reference")
+        for name in ("clump_mechanics", "reference", "trade")
         if (folder / f"{name}.json").exists()
     ]
 
