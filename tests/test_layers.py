@@ -7,8 +7,8 @@ import ast
 from pathlib import Path
 
 PACKAGE = Path(__file__).resolve().parents[1] / "gsmtools"
-FLOORS = (("shapes", "config"), ("io",), ("library", "scenes"), ("clumps", "recognition"), ("analysis",), ("dem",),
-          ("report",), ("pipeline", "cli", "doctor"))
+FLOORS = (("shapes", "config", "run_digest"), ("io",), ("library", "scenes"), ("clumps", "recognition"), ("analysis",),
+          ("dem",), ("report",), ("pipeline", "cli", "doctor"))
 FLOOR = {name: level for level, names in enumerate(FLOORS) for name in names}
 
 
