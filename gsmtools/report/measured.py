@@ -153,12 +153,11 @@ def reference_rows(reference: Mapping[str, Any],
     return out
 
 
-#: Quantities of a bench/trade.py point compared with the reference: its field, the column of
-#: bench/results/reference.json, the factor from the field to that column, label.
-TRADE_QUANTITIES = (("phi_p_deg", "phi_p_deg", 1.0, "phi_p (deg)"), ("phi_c_deg", "phi_c_deg", 1.0, "phi_c (deg)"),
-                    ("eps_v_end", "eps_v_end_pct", 100.0, "eps_v end (%)"), ("Z_cs", "Z_cs", 1.0, "Z_cs"),
-                    ("a_c_cs", "a_c_cs", 1.0, "a_c"), ("a_n_cs", "a_n_cs", 1.0, "a_n"),
-                    ("a_t_cs", "a_t_cs", 1.0, "a_t"))
+#: Quantities of a bench/trade.py point compared with the reference: its field (a variant row's, named as
+#: in :data:`SUMMARY_KEYS`), the column of bench/results/reference.json, the factor from the field to that
+#: column, label: :data:`REFERENCE_QUANTITIES` by the trade's field names.
+TRADE_QUANTITIES = tuple(({key: field for field, key in SUMMARY_KEYS.items()}[key], column, factor, label)
+                         for column, key, factor, label in REFERENCE_QUANTITIES)
 
 
 def trade_points_of(trade: Mapping[str, Any], cfg: Mapping[str, Any],
